@@ -1,0 +1,1 @@
+# deploy/ holds scripts; nothing to build yet.

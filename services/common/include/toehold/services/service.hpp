@@ -1,0 +1,90 @@
+// What every Toehold service main shares: common flags, logging, the DDS
+// participant, the shutdown guard, service_status heartbeats and the
+// waitset loop. A main builds its library object, its readers and writers,
+// and hands a handler to Run().
+#pragma once
+
+#include "toehold/dds/dds.hpp"
+#include "toehold/services/topics.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace toehold::services {
+
+struct CommonOptions {
+  std::optional<long> domain;
+  std::string log_level = "info";
+  bool realtime = false;
+  double heartbeat_s = 0.5;
+};
+
+// --domain, --log-level, --realtime, --heartbeat.
+void AddCommonOptions(CLI::App& app, CommonOptions& options);
+
+// spdlog default logger for the service: "[time] [level] message" on stderr
+// (the launcher prefixes the service name).
+void SetUpLogging(const std::string& service, const std::string& level);
+
+// Wraps a main: parses nothing, catches what escapes and turns it into a
+// clear message and an exit code (2 configuration/input, 3 DDS, 4 other).
+int GuardedMain(const std::string& service, const std::function<int()>& body);
+
+class ServiceNode {
+ public:
+  static constexpr dds_attach_t kShutdownToken = 0;
+
+  ServiceNode(std::string name, const CommonOptions& options);
+  ~ServiceNode();
+  ServiceNode(const ServiceNode&) = delete;
+  ServiceNode& operator=(const ServiceNode&) = delete;
+
+  const std::string& name() const { return name_; }
+  dds::Participant& participant() { return participant_; }
+  TimeMode mode() const { return mode_; }
+  dds::WaitSet& waitset() { return waitset_; }
+
+  // Tokens for AttachReader must be > 0 (0 is the shutdown guard).
+  void Attach(const dds::RawReader& reader, dds_attach_t token) { waitset_.AttachReader(reader, token); }
+
+  void SetState(toehold_msg_ServiceState state, const std::string& detail);
+  toehold_msg_ServiceState state() const { return status_.state; }
+  void NoteTick(uint64_t tick) { status_.last_tick = tick; }
+  void CountOverrun() { ++status_.overruns; }
+  void CountRejected() { ++status_.rejected_inputs; }
+  uint64_t rejected_inputs() const { return status_.rejected_inputs; }
+  void PublishStatus();
+
+  // Blocks on the waitset until shutdown; calls on_ready(token) for each
+  // triggered reader and publishes a heartbeat every heartbeat period.
+  // Exceptions from on_ready propagate (the main decides what is fatal).
+  void Run(const std::function<void(dds_attach_t)>& on_ready);
+
+ private:
+  std::string name_;
+  TimeMode mode_;
+  std::chrono::nanoseconds heartbeat_;
+  dds::Participant participant_;
+  dds::GuardCondition shutdown_guard_;
+  dds::WaitSet waitset_;
+  dds::Topic status_topic_;
+  dds::Writer<toehold_msg_ServiceStatus> status_writer_;
+  toehold_msg_ServiceStatus status_{};
+  std::chrono::steady_clock::time_point last_heartbeat_{};
+};
+
+// Copies a string into a fixed IDL char array, truncating and terminating.
+template <size_t N>
+void CopyString(char (&dst)[N], std::string_view src) {
+  const size_t n = src.size() < N - 1 ? src.size() : N - 1;
+  for (size_t i = 0; i < n; ++i) dst[i] = src[i];
+  for (size_t i = n; i < N; ++i) dst[i] = '\0';
+}
+
+}  // namespace toehold::services

@@ -1,0 +1,102 @@
+#include "toehold/services/service.hpp"
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <stdexcept>
+
+namespace toehold::services {
+
+void AddCommonOptions(CLI::App& app, CommonOptions& options) {
+  app.add_option("--domain", options.domain, "DDS domain id (default: $TOEHOLD_DOMAIN, else 0)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  app.add_flag("--realtime", options.realtime,
+               "Per-tick topics best-effort/keep-last-1 (wall-clock operation) instead of lockstep");
+  app.add_option("--heartbeat", options.heartbeat_s, "service_status period in seconds")
+      ->check(CLI::Range(0.01, 60.0));
+}
+
+void SetUpLogging(const std::string& service, const std::string& level) {
+  auto logger = spdlog::stderr_color_mt(service);
+  logger->set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
+  logger->set_level(spdlog::level::from_str(level));
+  spdlog::set_default_logger(logger);
+}
+
+int GuardedMain(const std::string& service, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const dds::DdsError& e) {
+    spdlog::critical("{}: DDS error: {}", service, e.what());
+    return 3;
+  } catch (const std::invalid_argument& e) {
+    spdlog::critical("{}: bad input: {}", service, e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::critical("{}: {}", service, e.what());
+    return 4;
+  }
+}
+
+ServiceNode::ServiceNode(std::string name, const CommonOptions& options)
+    : name_(std::move(name)),
+      mode_(options.realtime ? TimeMode::kRealtime : TimeMode::kLockstep),
+      heartbeat_(std::chrono::nanoseconds(static_cast<int64_t>(options.heartbeat_s * 1e9))),
+      participant_(dds::ResolveDomainConfig(options.domain)),
+      shutdown_guard_(participant_),
+      waitset_(participant_),
+      status_topic_(MakeTopic<toehold_msg_ServiceStatus>(participant_, mode_)),
+      status_writer_(participant_, status_topic_) {
+  waitset_.AttachGuard(shutdown_guard_, kShutdownToken);
+  dds::RegisterShutdownGuard(&shutdown_guard_);
+  CopyString(status_.service, name_);
+  status_.pid = static_cast<int32_t>(getpid());
+  status_.state = toehold_msg_SERVICE_STARTING;
+  spdlog::info("{} on DDS domain {} ({} mode)", name_, participant_.domain_id(),
+               mode_ == TimeMode::kLockstep ? "lockstep" : "realtime");
+  PublishStatus();
+}
+
+ServiceNode::~ServiceNode() {
+  dds::UnregisterShutdownGuard(&shutdown_guard_);
+  try {
+    SetState(toehold_msg_SERVICE_STOPPING, "shutting down");
+  } catch (const std::exception& e) {
+    spdlog::warn("{}: last status not sent: {}", name_, e.what());
+  }
+}
+
+void ServiceNode::SetState(toehold_msg_ServiceState state, const std::string& detail) {
+  const bool changed = state != status_.state;
+  status_.state = state;
+  CopyString(status_.detail, detail);
+  if (changed) PublishStatus();
+}
+
+void ServiceNode::PublishStatus() {
+  ++status_.header.seq;
+  status_.header.tick = status_.last_tick;
+  status_.header.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                std::chrono::system_clock::now().time_since_epoch())
+                                .count();
+  status_writer_.Write(status_);
+  last_heartbeat_ = std::chrono::steady_clock::now();
+}
+
+void ServiceNode::Run(const std::function<void(dds_attach_t)>& on_ready) {
+  while (!dds::ShutdownRequested()) {
+    const auto since = std::chrono::steady_clock::now() - last_heartbeat_;
+    if (since >= heartbeat_) PublishStatus();
+    const auto wait = heartbeat_ - std::min(since, heartbeat_);
+    for (dds_attach_t token : waitset_.Wait(wait > std::chrono::nanoseconds(0) ? wait : heartbeat_)) {
+      if (token == kShutdownToken) break;
+      on_ready(token);
+    }
+  }
+  spdlog::info("{}: shutdown requested", name_);
+}
+
+}  // namespace toehold::services

@@ -1,0 +1,30 @@
+# Fixtures shared by integration tests, and the tests themselves.
+add_library(toehold_test_fixtures STATIC fixtures/child_process.cpp)
+target_include_directories(toehold_test_fixtures PUBLIC fixtures)
+toehold_warnings(toehold_test_fixtures)
+
+set(TOEHOLD_BIN_DIR "${CMAKE_BINARY_DIR}/bin")
+
+# A test that starts processes talking DDS: own domain id, binaries and
+# sources located through the environment.
+function(toehold_mp_test name)
+  toehold_next_domain(domain)
+  add_test(NAME ${name} COMMAND ${ARGN})
+  set_tests_properties(${name} PROPERTIES
+    ENVIRONMENT "TOEHOLD_DOMAIN=${domain};TOEHOLD_BIN_DIR=${TOEHOLD_BIN_DIR};TOEHOLD_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+    LABELS multiprocess TIMEOUT 300)
+endfunction()
+
+add_executable(idl_roundtrip_peer integration/idl_roundtrip_peer.cpp)
+target_link_libraries(idl_roundtrip_peer PRIVATE toehold_service_common)
+add_executable(idl_roundtrip_test integration/idl_roundtrip_test.cpp)
+target_link_libraries(idl_roundtrip_test PRIVATE toehold_service_common toehold_test_fixtures GTest::gtest_main)
+foreach(t idl_roundtrip_peer idl_roundtrip_test)
+  toehold_warnings(${t})
+  set_target_properties(${t} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
+endforeach()
+
+toehold_mp_test(idl_roundtrip ${TOEHOLD_BIN_DIR}/idl_roundtrip_test)
+find_program(PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+toehold_mp_test(dds_runtime ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_runtime.py)
+toehold_mp_test(launcher ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_launch.py)

@@ -1,0 +1,117 @@
+#!/usr/bin/python3
+"""deploy/launch against real service processes: a crashing service ends the
+launch non-zero and is named; SIGINT to the launcher ends every child,
+including one that ignores SIGINT (escalation) and grandchildren."""
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+ROOT = os.environ["TOEHOLD_SOURCE_DIR"]
+BIN = os.environ["TOEHOLD_BIN_DIR"]
+LAUNCH = os.path.join(ROOT, "deploy", "launch")
+
+
+def write_launch(text):
+    f = tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False)
+    f.write(text)
+    f.close()
+    return f.name
+
+
+def alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def group_members(pgids):
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as f:
+                    fields = f.read().split(")")[-1].split()
+                if int(fields[2]) in pgids and fields[0] != "Z":
+                    out.append(int(d))
+            except (FileNotFoundError, ProcessLookupError, IndexError):
+                pass
+    return out
+
+
+def started_pids(output):
+    return {name: int(pid) for name, pid in re.findall(r"\[launch\] started (\S+) \(pid (\d+)\)", output)}
+
+
+class Launch(unittest.TestCase):
+    def launch(self, text, extra=()):
+        path = write_launch(text)
+        self.addCleanup(os.unlink, path)
+        return subprocess.Popen([LAUNCH, path, "--bin-dir", BIN, *extra], stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+
+    def test_crashing_service_ends_launch_nonzero_and_is_named(self):
+        p = self.launch("""
+services:
+  - name: estimator
+    command: [toehold-estimator]
+  - name: crasher
+    command: [/bin/sh, -c, "sleep 1; kill -SEGV $$"]
+""")
+        out, _ = p.communicate(timeout=30)
+        self.assertEqual(p.returncode, 1, out)
+        self.assertIn("service 'crasher' exited unexpectedly (killed by SIGSEGV)", out)
+        # Lines are prefixed with the service name.
+        self.assertRegex(out, r"\[estimator\]\s+\[.*\] \[info\] estimator on DDS domain")
+        for pid in started_pids(out).values():
+            self.assertFalse(alive(pid), f"pid {pid} survived")
+
+    def test_sigint_stops_every_child_with_escalation(self):
+        p = self.launch("""
+sigint_timeout: 1.0
+sigterm_timeout: 1.0
+services:
+  - name: plant
+    command: [toehold-plant]
+  - name: estimator
+    command: [toehold-estimator]
+  - name: controller
+    command: [toehold-controller]
+  - name: stubborn
+    command: [/bin/sh, -c, "trap '' INT TERM; sleep 300 & sleep 300; wait"]
+""")
+        # Read until all four started and the DDS services are up.
+        seen = ""
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and seen.count("on DDS domain") < 3:
+            seen += p.stdout.readline()
+        pids = started_pids(seen)
+        self.assertEqual(set(pids), {"plant", "estimator", "controller", "stubborn"}, seen)
+        p.send_signal(signal.SIGINT)
+        rest, _ = p.communicate(timeout=30)
+        out = seen + rest
+        self.assertIn("received SIGINT", out)
+        self.assertIn("stubborn still running after SIGINT: sending SIGTERM", out)
+        self.assertIn("stubborn still running after SIGTERM: sending SIGKILL", out)
+        # The services that honoured SIGINT exited 0; the one that had to be
+        # killed makes the launch fail, by name.
+        self.assertEqual(p.returncode, 1, out)
+        self.assertIn("service 'stubborn' did not stop cleanly (killed by SIGKILL)", out)
+        self.assertNotIn("service 'plant' did not stop cleanly", out)
+        self.assertEqual(group_members(set(pids.values())), [], "processes survived the launcher")
+
+    def test_malformed_launch_file_is_refused(self):
+        p = self.launch("services:\n  - name: x\n    comand: [true]\n")
+        out, _ = p.communicate(timeout=10)
+        self.assertEqual(p.returncode, 2, out)
+        self.assertIn("unknown key 'comand'", out)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
