@@ -54,6 +54,11 @@ endfunction()
 
 set(TOEHOLD_CYCLONEDDS_CONFIG "${CMAKE_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")
 
+# Heap-allocation counter for "no allocation per tick" tests (interposes
+# malloc; an object library so the definitions always link).
+add_library(toehold_allocation_counter OBJECT tests/fixtures/allocation_counter.cpp)
+target_include_directories(toehold_allocation_counter PUBLIC tests/fixtures)
+
 add_subdirectory(idl)
 add_subdirectory(model)
 add_subdirectory(plant)
