@@ -8,7 +8,8 @@ target_link_libraries(toehold_model PUBLIC Eigen3::Eigen PRIVATE urdfdom::urdfdo
 target_compile_definitions(toehold_model PUBLIC TOEHOLD_URDF_PATH="${CMAKE_CURRENT_SOURCE_DIR}/urdf/toehold.urdf")
 toehold_warnings(toehold_model)
 
-add_executable(model_test test/model_test.cpp test/dynamics_test.cpp test/allocation_test.cpp)
+add_executable(model_test test/model_test.cpp test/dynamics_test.cpp test/allocation_test.cpp
+                          test/stair_feasibility_test.cpp)
 target_link_libraries(model_test PRIVATE toehold_model toehold_allocation_counter GTest::gtest_main)
 target_compile_definitions(model_test PRIVATE TOEHOLD_MODEL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/test/data")
 toehold_warnings(model_test)
