@@ -1,3 +1,15 @@
-# ODE world of the robot (no DDS). Filled by the plant issue.
-add_library(toehold_plant INTERFACE)
-target_link_libraries(toehold_plant INTERFACE toehold_model PkgConfig::ODE)
+# ODE world of the robot (no DDS): model and ODE only.
+add_library(toehold_plant STATIC src/ode_plant.cpp src/mock_robot.cpp)
+target_include_directories(toehold_plant PUBLIC include)
+target_link_libraries(toehold_plant PUBLIC toehold_model PRIVATE PkgConfig::ODE)
+toehold_warnings(toehold_plant)
+
+add_executable(plant_test test/plant_test.cpp)
+target_link_libraries(plant_test PRIVATE toehold_plant GTest::gtest_main)
+toehold_warnings(plant_test)
+gtest_discover_tests(plant_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+add_executable(plant-bench bench/plant_bench.cpp)
+target_link_libraries(plant-bench PRIVATE toehold_plant benchmark::benchmark)
+set_target_properties(plant-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+toehold_warnings(plant-bench)

@@ -338,6 +338,20 @@ Eigen::VectorXd Model::NeutralConfiguration() const {
   return q;
 }
 
+Model Model::WithScaledMass(int body, double scale) const {
+  if (body < 0 || body >= nb()) throw ModelError("WithScaledMass: no body " + std::to_string(body));
+  if (!(scale > 0)) throw ModelError("WithScaledMass: scale must be positive, got " + std::to_string(scale));
+  Model m = *this;
+  Body& b = m.bodies_[body];
+  m.total_mass_ -= b.inertia.m;
+  b.inertia.m *= scale;
+  b.inertia.h *= scale;
+  b.inertia.I_O *= scale;
+  b.I_com_B *= scale;
+  m.total_mass_ += b.inertia.m;
+  return m;
+}
+
 Data::Data(const Model& model)
     : X_WB(model.nb()),
       S(model.nb(), Vector6d::Zero()),

@@ -111,6 +111,10 @@ class Model {
   // The neutral configuration: pelvis at the origin, identity orientation, q = 0.
   Eigen::VectorXd NeutralConfiguration() const;
 
+  // A copy with body `body`'s mass and inertia scaled by `scale` (CoM kept):
+  // model mismatch for simulation.
+  Model WithScaledMass(int body, double scale) const;
+
  private:
   std::vector<Body> bodies_;
   std::vector<JointInfo> joints_;

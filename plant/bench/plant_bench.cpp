@@ -1,0 +1,55 @@
+// plant-bench: cost of one 0.1 ms ODE substep with the robot standing on the
+// paper's stairs, and the plant alone's sim-seconds per wall-second.
+//   build/bin/plant-bench --benchmark_format=json
+#include "toehold/plant/ode_plant.hpp"
+
+#include <benchmark/benchmark.h>
+
+namespace {
+
+using namespace toehold;
+
+plant::PlantConfig StandingOnStairs(const model::Model& m, int iterations) {
+  plant::PlantConfig cfg;
+  cfg.stairs = true;
+  cfg.solver.quickstep_iterations = iterations;
+  Eigen::VectorXd q = m.NeutralConfiguration();
+  for (const char* s : {"l_", "r_"}) {
+    q(model::Model::PositionIndex(m.FindJoint(std::string(s) + "hip_pitch"))) = -0.2;
+    q(model::Model::PositionIndex(m.FindJoint(std::string(s) + "knee"))) = 0.4;
+    q(model::Model::PositionIndex(m.FindJoint(std::string(s) + "ankle_pitch"))) = -0.2;
+  }
+  model::Data d(m);
+  model::CalcForwardKinematics(m, d, q);
+  q(2) = -model::FramePose(m, d, m.humanoid().sole_frame[0]).p.z();
+  cfg.initial_q = q;
+  return cfg;
+}
+
+void BM_PlantTick(benchmark::State& state) {
+  static const model::Model m = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  plant::PlantConfig cfg = StandingOnStairs(m, static_cast<int>(state.range(0)));
+  plant::OdePlant p(m, cfg);
+  const Eigen::VectorXd q_d = cfg.initial_q.tail(m.nj());
+  plant::SensorReading s;
+  for (auto _ : state) {
+    const auto& g = p.ground_truth();
+    const Eigen::VectorXd tau = 400.0 * (q_d - g.q.tail(m.nj())) - 20.0 * g.v.tail(m.nj());
+    p.WriteCommand({plant::CommandMode::kTorque, tau, 0});
+    p.Step();
+    p.ReadSensors(s);
+    benchmark::DoNotOptimize(s.q.data());
+  }
+  const double ticks = static_cast<double>(state.iterations());
+  // One iteration is one 1 ms tick of 10 substeps.
+  state.SetLabel("iteration = one 1 ms tick of 10 substeps");
+  state.counters["s_per_substep"] =
+      benchmark::Counter(ticks * cfg.solver.substeps_per_tick, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["sim_s_per_wall_s"] = benchmark::Counter(ticks * 1e-3, benchmark::Counter::kIsRate);
+  state.counters["max_anchor_separation_um"] = p.stats().max_anchor_separation * 1e6;
+}
+BENCHMARK(BM_PlantTick)->Arg(10)->Arg(20)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+
+}  // namespace
+
+BENCHMARK_MAIN();

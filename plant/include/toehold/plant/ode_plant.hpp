@@ -1,0 +1,148 @@
+// The ODE world of the robot: one rigid body per link, hinge joints with
+// stops at the URDF limits, torque actuation, four contact points per foot
+// as the paper's spring-damper with Coulomb friction, stairs or flat ground,
+// sensors with seeded noise, perturbations and model mismatch. No DDS.
+#pragma once
+
+#include "toehold/model/algorithms.hpp"
+#include "toehold/plant/robot_interface.hpp"
+
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace toehold::plant {
+
+struct StairsConfig {
+  double tread = 0.15;    // m
+  double rise = 0.35;     // m
+  int count = 10;
+  double start_x = 0.20;  // x of the first riser (world)
+  double width = 1.5;     // m, along y
+};
+
+struct ContactConfig {
+  double stiffness = 1e6;  // N/m per contact point
+  double damping = 7.1e3;  // N s/m per contact point
+  double friction = 1.0;   // Coulomb mu
+  double sphere_radius = 0.01;
+};
+
+struct SolverConfig {
+  int quickstep_iterations = 20;
+  double substep = 1e-4;  // s (the paper's step)
+  int substeps_per_tick = 10;
+  double world_erp = 0.8;
+  double world_cfm = 1e-9;
+  uint32_t seed = 1;  // ODE's constraint-row shuffling (dRandSetSeed)
+};
+
+struct NoiseConfig {
+  double stddev = 0;
+  double bias = 0;
+};
+
+struct SensorNoiseConfig {
+  uint64_t seed = 1;
+  NoiseConfig joint_position, joint_velocity, joint_torque;
+  NoiseConfig imu_orientation;  // rad, about each axis
+  NoiseConfig imu_angular_velocity, imu_linear_acceleration, foot_force;
+};
+
+struct PerturbationConfig {
+  std::string body;                                                // link name
+  double start = 0;                                                // s
+  double duration = 0;                                             // s
+  Eigen::Matrix<double, 6, 1> wrench = Eigen::Matrix<double, 6, 1>::Zero();  // (tau; f), world, at the link CoM
+};
+
+struct MassScale {
+  std::string link;
+  double scale = 1.0;
+};
+
+struct PlantConfig {
+  bool stairs = false;  // flat ground otherwise
+  StairsConfig stairs_config;
+  ContactConfig contact;
+  SolverConfig solver;
+  SensorNoiseConfig noise;
+  bool gravity = true;
+  bool ground = true;  // false: no environment at all (robot in free space)
+  Eigen::VectorXd initial_q;  // model configuration (nq); empty = neutral
+  Eigen::VectorXd initial_v;  // nv; empty = zero
+  std::vector<PerturbationConfig> perturbations;
+  std::vector<MassScale> mass_scale;  // model mismatch: plant only
+};
+
+// Per-contact-point truth.
+struct ContactTruth {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // world
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();     // world, on the robot, averaged over the tick
+  bool in_contact = false;
+};
+
+struct GroundTruthState {
+  int64_t stamp_ns = 0;
+  model::Transform X_WP;                    // pelvis pose
+  Eigen::Matrix<double, 6, 1> V_WP;         // (omega; pdot of the pelvis origin), world axes
+  Eigen::VectorXd q, v;                     // model configuration and velocity (v_p in the paper's convention)
+  Eigen::Vector3d com = Eigen::Vector3d::Zero(), com_velocity = Eigen::Vector3d::Zero();
+  std::array<ContactTruth, 8> contacts;     // left 0..3, right 4..7
+  uint32_t non_foot_contact_count = 0;      // non-foot geoms touching the world this tick
+  uint64_t non_foot_contact_links = 0;      // bit b: model body b touched the world
+};
+
+struct PlantStats {
+  uint64_t torque_clamps = 0;            // joint-ticks with |tau| above the effort limit
+  double max_anchor_separation = 0;      // m, joint-anchor error over the run
+  double last_anchor_separation = 0;
+  uint64_t substeps = 0;
+};
+
+class OdePlant final : public RobotInterface {
+ public:
+  // Builds the world from `model` with config.mass_scale applied (the plant
+  // keeps its own copy: model mismatch never reaches the controller's model).
+  OdePlant(const model::Model& model, PlantConfig config);
+  ~OdePlant() override;
+  OdePlant(const OdePlant&) = delete;
+  OdePlant& operator=(const OdePlant&) = delete;
+
+  int num_joints() const override { return model_.nj(); }
+  void ReadSensors(SensorReading& out) override;
+  void WriteCommand(const JointCommandIn& cmd) override;
+  int64_t Step() override;  // one control tick (substeps_per_tick substeps)
+  int64_t Now() const override { return stamp_ns_; }
+
+  // A perturbation added at run time (sim/perturbation topic). `start` is sim time.
+  void AddPerturbation(const PerturbationConfig& p);
+
+  const GroundTruthState& ground_truth() const { return truth_; }
+  const PlantStats& stats() const { return stats_; }
+  const model::Model& model() const { return model_; }
+  const PlantConfig& config() const { return config_; }
+  // Contact stiffness/damping mapped to ODE's per-substep ERP/CFM.
+  double soft_erp() const { return soft_erp_; }
+  double soft_cfm() const { return soft_cfm_; }
+
+ private:
+  struct Impl;
+  model::Model model_;
+  PlantConfig config_;
+  std::unique_ptr<Impl> impl_;
+  int64_t stamp_ns_ = 0;
+  double soft_erp_ = 0, soft_cfm_ = 0;
+  GroundTruthState truth_;
+  PlantStats stats_;
+  void Substep();
+  void UpdateTruth();
+};
+
+// The model with each listed link's mass scaled; throws std::invalid_argument
+// naming an unknown link or a non-positive scale.
+model::Model ApplyMassScale(const model::Model& model, const std::vector<MassScale>& scales);
+
+}  // namespace toehold::plant
