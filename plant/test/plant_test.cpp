@@ -137,7 +137,7 @@ TEST(PlantVsModel, EveryJointStopSitsAtItsUrdfLimit) {
       // 0.3 rad beyond one limit; the other joints are damped.
       const double limit = sign > 0 ? m.joints()[j].upper : m.joints()[j].lower;
       const double w = 20.0;
-      for (int tick = 0; tick < 200; ++tick) {
+      for (int tick = 0; tick < 300; ++tick) {
         const GroundTruthState& g = plant.ground_truth();
         tau = -5.0 * g.v.tail(m.nj());
         tau(j) = inertia(j) * (w * w * (limit + 0.3 * sign - g.q(Model::PositionIndex(j))) -
