@@ -6,6 +6,7 @@ toehold_warnings(toehold_plant)
 
 add_executable(plant_test test/plant_test.cpp)
 target_link_libraries(plant_test PRIVATE toehold_plant GTest::gtest_main)
+target_include_directories(plant_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/fixtures)
 toehold_warnings(plant_test)
 gtest_discover_tests(plant_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 

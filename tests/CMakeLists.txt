@@ -1,6 +1,7 @@
 # Fixtures shared by integration tests, and the tests themselves.
 add_library(toehold_test_fixtures STATIC fixtures/child_process.cpp)
 target_include_directories(toehold_test_fixtures PUBLIC fixtures)
+target_link_libraries(toehold_test_fixtures PUBLIC toehold_model)
 toehold_warnings(toehold_test_fixtures)
 
 set(TOEHOLD_BIN_DIR "${CMAKE_BINARY_DIR}/bin")
@@ -28,3 +29,28 @@ toehold_mp_test(idl_roundtrip ${TOEHOLD_BIN_DIR}/idl_roundtrip_test)
 find_program(PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 toehold_mp_test(dds_runtime ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_runtime.py)
 toehold_mp_test(launcher ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_launch.py)
+
+# A gtest binary whose cases each run as their own CTest test, with their own
+# DDS domain, so they run in parallel without hearing each other.
+function(toehold_mp_gtest target)
+  foreach(case ${ARGN})
+    string(REPLACE "." "_" name "${target}_${case}")
+    toehold_mp_test(${name} ${TOEHOLD_BIN_DIR}/${target} --gtest_filter=${case})
+  endforeach()
+endfunction()
+
+add_executable(toehold-test-controller integration/test_controller.cpp)
+target_link_libraries(toehold-test-controller PRIVATE toehold_service_common toehold_test_fixtures nlohmann_json::nlohmann_json)
+add_executable(plant_service_test integration/plant_service_test.cpp)
+target_link_libraries(plant_service_test PRIVATE toehold_service_common toehold_test_fixtures nlohmann_json::nlohmann_json GTest::gtest_main)
+foreach(t toehold-test-controller plant_service_test)
+  toehold_warnings(${t})
+  set_target_properties(${t} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
+endforeach()
+toehold_mp_gtest(plant_service_test
+  PlantService.StandsTwoSecondsUnderGravityCompensationOverDds
+  PlantService.LockstepRerunsGiveByteIdenticalRobotStateStreams
+  PlantService.RefusesEveryMalformedCommandAndKeepsRunning
+  PlantService.RealtimeWatchdogGoesSafeWhenCommandsStop
+  PlantService.PerturbationTopicPushesTheRobot
+  BridgeMock.EmitsEveryFaultItOffers)

@@ -3,6 +3,7 @@
 // gravity compensation, a passive fall, momentum in free flight, determinism.
 #include "toehold/plant/mock_robot.hpp"
 #include "toehold/plant/ode_plant.hpp"
+#include "standing_controller.hpp"
 
 #include <gtest/gtest.h>
 
@@ -158,7 +159,8 @@ TEST(PlantVsModel, EveryJointStopSitsAtItsUrdfLimit) {
 // divergence time constant about 40 ms from numerical noise), so a joint PD
 // about the start pose stabilises it; that it holds the pose with the PD's
 // torque a small fraction of the gravity torques proves the RNEA torques
-// are what the plant needs (a wrong torque would show as PD effort).
+// are what the plant needs (a wrong torque would show as PD effort). Gains:
+// see tests/fixtures/standing_controller.hpp.
 TEST(PlantVsModel, GravityCompensationFromRneaHoldsTheRobotStill) {
   const Model& m = Robot();
   PlantConfig cfg;
@@ -166,42 +168,17 @@ TEST(PlantVsModel, GravityCompensationFromRneaHoldsTheRobotStill) {
   // Start at the static penetration (weight / 8 points / k).
   cfg.initial_q = StandingPose(m, 0.3, m.total_mass() * 9.81 / (8 * k));
   OdePlant plant(m, cfg);
-  model::Data d(m);
-  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(m.nv());
-  model::CalcCenterOfMass(m, d, cfg.initial_q, zero);
-  const auto& hl = m.humanoid();
-  model::ExternalWrench f[2];
-  for (int i = 0; i < 2; ++i) {
-    const model::Transform sole = model::FramePose(m, d, hl.sole_frame[i]);
-    Vector6d W = Vector6d::Zero();
-    W(5) = 0.5 * m.total_mass() * 9.81;
-    f[i] = {hl.foot_body[i], model::WrenchAtPointToWorld(Vector3d(d.com.x(), sole.p.y(), sole.p.z()), W)};
-  }
-  model::CalcInverseDynamics(m, d, cfg.initial_q, zero, zero, f);
-  ASSERT_LT(d.base_wrench.norm(), 1e-6);
-  const Eigen::VectorXd tau_g = d.tau;
+  const testkit::StandingController controller(m, cfg.initial_q);
+  ASSERT_LT(controller.base_residual(), 1e-6);
+  const Eigen::VectorXd& tau_g = controller.gravity_torque();
   const GroundTruthState start = plant.ground_truth();
-  // PD gains: legs and spine stiffer than the whole-body inverted pendulum
-  // about the ankles (m g h = 1.1 kN m/rad); arms and neck from their own
-  // inertia (30 rad/s, critically damped) since uniform gains would make the
-  // light links unstable with a 1 ms zero-order hold.
-  model::CalcMassMatrix(m, d, cfg.initial_q);
-  Eigen::ArrayXd kp(m.nj()), kd(m.nj());
-  for (int j = 0; j < m.nj(); ++j) {
-    const std::string& n = m.joints()[j].name;
-    const bool trunk = n.find("hip") != std::string::npos || n.find("knee") != std::string::npos ||
-                       n.find("ankle") != std::string::npos || n.find("spine") != std::string::npos;
-    const double I = d.M(Model::VelocityIndex(j), Model::VelocityIndex(j));
-    kp(j) = trunk ? 3000.0 : 900.0 * I;
-    kd(j) = trunk ? 60.0 : 60.0 * I;
-  }
   Eigen::VectorXd tau_pd = Eigen::VectorXd::Zero(m.nj());
   double pd_effort_max = 0;
   SensorReading s;
   Vector3d imu_mean = Vector3d::Zero();
   for (int tick = 0; tick < 1000; ++tick) {
     const GroundTruthState& g = plant.ground_truth();
-    tau_pd = (kp * (start.q.tail(m.nj()) - g.q.tail(m.nj())).array() - kd * g.v.tail(m.nj()).array()).matrix();
+    tau_pd = controller.Pd(g.q.tail(m.nj()), g.v.tail(m.nj()));
     if (tick >= 900) pd_effort_max = std::max(pd_effort_max, tau_pd.norm());  // settled: last 0.1 s
     plant.WriteCommand({CommandMode::kTorque, tau_g + tau_pd, 0});
     plant.Step();
@@ -248,9 +225,34 @@ TEST(PlantVsModel, PassiveRobotFallsAndReportsANonFootContact) {
     if (plant.ground_truth().non_foot_contact_count > 0) first = tick;
   }
   ASSERT_GE(first, 0) << "no non-foot contact within 2 s";
+
   EXPECT_LT(plant.ground_truth().com.z(), 0.7);
-  std::printf("passive fall: first non-foot contact after %d ms (links mask %llx)\n", first,
-              static_cast<unsigned long long>(plant.ground_truth().non_foot_contact_links));
+  std::printf("passive fall: first non-foot contact after %d ms; max joint-anchor separation %.2f um\n", first,
+              plant.stats().max_anchor_separation * 1e6);
+}
+
+// Landing on both feet from 2 cm (a hard touchdown) under the standing
+// controller: QuickStep's joint error stays within 50 um.
+TEST(Plant, FootImpactKeepsJointAnchorsTogether) {
+  const Model& m = Robot();
+  PlantConfig cfg;
+  cfg.initial_q = StandingPose(m, 0.4, -0.02);
+  OdePlant plant(m, cfg);
+  const testkit::StandingController controller(m, StandingPose(m, 0.4));
+  double peak_force = 0;
+  for (int tick = 0; tick < 500; ++tick) {
+    const GroundTruthState& g = plant.ground_truth();
+    plant.WriteCommand({CommandMode::kTorque, controller.Torque(g.q.tail(m.nj()), g.v.tail(m.nj())), 0});
+    plant.Step();
+    double fz = 0;
+    for (const auto& c : plant.ground_truth().contacts) fz += c.force.z();
+    peak_force = std::max(peak_force, fz);
+  }
+  std::printf("2 cm drop: peak contact force %.0f N, max joint-anchor separation %.2f um\n", peak_force,
+              plant.stats().max_anchor_separation * 1e6);
+  EXPECT_GT(peak_force, 1.5 * m.total_mass() * 9.81) << "it should have been an impact";
+  EXPECT_LE(plant.stats().max_anchor_separation, 50e-6);
+  EXPECT_EQ(plant.ground_truth().non_foot_contact_count, 0u);
 }
 
 TEST(PlantVsModel, FreeFloatingRobotConservesMomentum) {

@@ -1,14 +1,45 @@
-// toehold-plant: ODE simulation of the robot: publishes robot_state and ground_truth, applies joint_command
-#include "toehold/services/plumbing.hpp"
+// toehold-plant: the ODE simulation of the robot behind the robot seam.
+// Publishes robot_state and ground_truth every tick, applies joint_command,
+// takes sim/perturbation; lockstep (default) or realtime (--realtime).
+#include "toehold/plant/ode_plant.hpp"
+#include "toehold/services/robot_service.hpp"
+#include "toehold/services/scenario.hpp"
 
+#include <spdlog/spdlog.h>
+
+using namespace toehold;
 using namespace toehold::services;
 
 int main(int argc, char** argv) {
-  const PlumbingSpec spec{
-      "plant",
-      "toehold-plant: ODE simulation of the robot: publishes robot_state and ground_truth, applies joint_command",
-      {&TopicOf<toehold_msg_JointCommand>::kInfo, &TopicOf<toehold_msg_Perturbation>::kInfo},
-      {&TopicOf<toehold_msg_RobotState>::kInfo, &TopicOf<toehold_msg_GroundTruth>::kInfo},
-  };
-  return RunPlumbingOnlyMain(argc, argv, spec);
+  dds::InstallShutdownSignals();
+  CLI::App app{"toehold-plant: ODE simulation of the robot (robot_state, ground_truth <- joint_command)"};
+  CommonOptions common;
+  AddCommonOptions(app, common);
+  std::string scenario_name = "stand";
+  std::string urdf = TOEHOLD_URDF_PATH;
+  RobotServiceOptions opt;
+  double duration = -1;
+  app.add_option("--scenario", scenario_name, "scenario name (deploy/scenarios/<name>.yaml) or path");
+  app.add_option("--urdf", urdf, "robot description");
+  app.add_option("--duration", duration, "simulated seconds (default: the scenario's)");
+  app.add_option("--safe-timeout", opt.safe_timeout_s, "realtime: seconds without a valid command before damping");
+  CLI11_PARSE(app, argc, argv);
+  SetUpLogging("plant", common.log_level);
+  return GuardedMain("plant", [&] {
+    const model::Model model = model::Model::FromUrdfFile(urdf);
+    const Scenario scenario = LoadScenario(ScenarioPath(scenario_name), model);
+    opt.duration_s = duration >= 0 ? duration : scenario.duration;
+    plant::OdePlant sim(model, scenario.plant);
+    spdlog::info("scenario '{}': {} ground, {:.2f} s, contact k = {:.3g} N/m c = {:.3g} N s/m -> ERP {:.4f} CFM {:.3g}, "
+                 "QuickStep {} iterations, substep {} ms",
+                 scenario.name, scenario.plant.stairs ? "stairs" : "flat", opt.duration_s,
+                 scenario.plant.contact.stiffness, scenario.plant.contact.damping, sim.soft_erp(), sim.soft_cfm(),
+                 scenario.plant.solver.quickstep_iterations, scenario.plant.solver.substep * 1e3);
+    ServiceNode node("plant", common);
+    RobotService service(node, sim, model.joint_name_hash(), opt, &sim);
+    service.Run();
+    spdlog::info("torque clamps {}, max joint-anchor separation {:.2f} um", sim.stats().torque_clamps,
+                 sim.stats().max_anchor_separation * 1e6);
+    return 0;
+  });
 }

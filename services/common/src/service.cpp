@@ -86,17 +86,26 @@ void ServiceNode::PublishStatus() {
   last_heartbeat_ = std::chrono::steady_clock::now();
 }
 
-void ServiceNode::Run(const std::function<void(dds_attach_t)>& on_ready) {
-  while (!dds::ShutdownRequested()) {
+void ServiceNode::Run(const std::function<void(dds_attach_t)>& on_ready, const std::function<void()>& after_wait,
+                      const std::function<std::chrono::nanoseconds()>& next_wait) {
+  while (!dds::ShutdownRequested() && !stop_) {
     const auto since = std::chrono::steady_clock::now() - last_heartbeat_;
     if (since >= heartbeat_) PublishStatus();
-    const auto wait = heartbeat_ - std::min(since, heartbeat_);
-    for (dds_attach_t token : waitset_.Wait(wait > std::chrono::nanoseconds(0) ? wait : heartbeat_)) {
-      if (token == kShutdownToken) break;
+    auto wait = since >= heartbeat_ ? heartbeat_ : heartbeat_ - since;
+    if (next_wait) wait = std::max(std::chrono::nanoseconds(0), std::min(wait, next_wait()));
+    bool shutdown = false;
+    for (dds_attach_t token : waitset_.Wait(wait)) {
+      if (token == kShutdownToken) {
+        shutdown = true;
+        break;
+      }
       on_ready(token);
+      if (stop_) break;
     }
+    if (shutdown) break;
+    if (after_wait) after_wait();
   }
-  spdlog::info("{}: shutdown requested", name_);
+  spdlog::info("{}: {}", name_, stop_ ? "finished" : "shutdown requested");
 }
 
 }  // namespace toehold::services

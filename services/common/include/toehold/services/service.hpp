@@ -61,10 +61,16 @@ class ServiceNode {
   uint64_t rejected_inputs() const { return status_.rejected_inputs; }
   void PublishStatus();
 
-  // Blocks on the waitset until shutdown; calls on_ready(token) for each
-  // triggered reader and publishes a heartbeat every heartbeat period.
-  // Exceptions from on_ready propagate (the main decides what is fatal).
-  void Run(const std::function<void(dds_attach_t)>& on_ready);
+  // Blocks on the waitset until shutdown or Stop(); calls on_ready(token) for
+  // each triggered reader, after_wait() after every wake-up (data or
+  // timeout), and publishes a heartbeat every heartbeat period. `max_wait`
+  // (if > 0 and shorter than the heartbeat) bounds each wait; `next_wait`,
+  // if set, is asked for it before every wait. Exceptions propagate (the
+  // main decides what is fatal).
+  void Run(const std::function<void(dds_attach_t)>& on_ready, const std::function<void()>& after_wait = {},
+           const std::function<std::chrono::nanoseconds()>& next_wait = {});
+  // Ends Run() after the current wake-up (e.g. the scenario's end).
+  void Stop() { stop_ = true; }
 
  private:
   std::string name_;
@@ -77,6 +83,7 @@ class ServiceNode {
   dds::Writer<toehold_msg_ServiceStatus> status_writer_;
   toehold_msg_ServiceStatus status_{};
   std::chrono::steady_clock::time_point last_heartbeat_{};
+  bool stop_ = false;
 };
 
 // Copies a string into a fixed IDL char array, truncating and terminating.

@@ -1,0 +1,41 @@
+// Conversions between the robot seam's plain types and the wire types, and
+// the checks a consumer applies before it trusts a sample.
+#pragma once
+
+#include "toehold.h"
+#include "toehold/plant/ode_plant.hpp"
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+namespace toehold::services {
+
+constexpr int kNumJoints = 26;  // the IDL's fixed joint arrays
+
+void ToMessage(const plant::SensorReading& in, uint64_t joint_name_hash, toehold_msg_RobotState& out);
+void ToMessage(const plant::GroundTruthState& in, toehold_msg_GroundTruth& out);
+
+// Why a joint_command was refused; empty when it is acceptable.
+// `expected_tick` is the tick the receiver is waiting for (lockstep) or the
+// lowest tick it still accepts (realtime: anything newer than the last one).
+std::string CheckJointCommand(const toehold_msg_JointCommand& cmd, uint64_t expected_hash, uint64_t min_tick,
+                              bool exact_tick);
+plant::JointCommandIn FromMessage(const toehold_msg_JointCommand& cmd);
+
+// Logs a recurring problem at most once per period, with how many happened since.
+class RateLimitedWarning {
+ public:
+  explicit RateLimitedWarning(std::string what, std::chrono::milliseconds period = std::chrono::seconds(1))
+      : what_(std::move(what)), period_(period) {}
+  void Report(const std::string& detail);
+  uint64_t total() const { return total_; }
+
+ private:
+  std::string what_;
+  std::chrono::milliseconds period_;
+  std::chrono::steady_clock::time_point last_{};
+  uint64_t total_ = 0, since_last_ = 0;
+};
+
+}  // namespace toehold::services

@@ -1,0 +1,92 @@
+// The service loop on the robot side of the seam, shared by toehold-plant
+// (ODE) and toehold-bridge-mock: publishes robot_state (and ground_truth for
+// a simulation) every tick and applies joint_command.
+//
+// Lockstep: publish the state of tick k, wait for the joint_command of tick
+// k, step, repeat; deterministic. A command for tick k that fails its checks
+// is refused and counted, and tick k runs in joint damping (safe) so the
+// chain never stalls on a bad sample. While no command comes the state of
+// tick k is re-sent (the very same sample) so a late-joining controller
+// still gets it.
+//
+// Realtime: wall clock at 1 kHz, zero-order hold on the newest valid
+// command; after `safe_timeout` without one, joint damping and state SAFE.
+#pragma once
+
+#include "toehold/plant/ode_plant.hpp"
+#include "toehold/services/robot_messages.hpp"
+#include "toehold/services/service.hpp"
+
+#include <deque>
+
+namespace toehold::services {
+
+struct RobotServiceOptions {
+  double duration_s = 0;           // sim/run length; 0 = until SIGINT
+  double safe_timeout_s = 0.020;   // realtime watchdog
+  double safe_damping = 8.0;       // N m s/rad in safe mode
+  double republish_s = 0.1;        // lockstep: re-send the pending state
+};
+
+// Faults a mock bridge injects into its robot_state stream.
+struct SensorFaults {
+  int drop_every = 0;        // drop every N-th sample
+  int duplicate_every = 0;   // send every N-th sample twice
+  int nan_every = 0;         // every N-th sample has q[0] = NaN
+  bool wrong_hash = false;   // announce a different joint list
+  int64_t freeze_after = -1; // sensor values stop changing after this tick (ticks still advance)
+  double delay_ms = 0;       // every sample leaves this much later
+  bool any() const {
+    return drop_every || duplicate_every || nan_every || wrong_hash || freeze_after >= 0 || delay_ms > 0;
+  }
+};
+void AddSensorFaultOptions(CLI::App& app, SensorFaults& faults);
+
+class RobotService {
+ public:
+  // `sim` is the same object as `robot` when it is the ODE plant (ground
+  // truth and perturbations), else nullptr.
+  RobotService(ServiceNode& node, plant::RobotInterface& robot, uint64_t joint_name_hash, RobotServiceOptions options,
+               plant::OdePlant* sim = nullptr, SensorFaults faults = {});
+  void Run();
+  uint64_t tick() const { return tick_; }
+  uint64_t refused_commands() const { return refused_.total(); }
+
+ private:
+  void PublishState();
+  void Flush(bool force);
+  void Advance();
+  void OnCommands();
+  void OnPerturbations();
+  void CheckWatchdog();
+  void EnterSafe(const std::string& why);
+
+  ServiceNode& node_;
+  plant::RobotInterface& robot_;
+  plant::OdePlant* sim_;
+  uint64_t hash_;
+  RobotServiceOptions opt_;
+  SensorFaults faults_;
+  dds::Topic state_topic_, truth_topic_, command_topic_, perturbation_topic_;
+  dds::Writer<toehold_msg_RobotState> state_writer_;
+  dds::Writer<toehold_msg_GroundTruth> truth_writer_;
+  dds::Reader<toehold_msg_JointCommand> command_reader_;
+  dds::Reader<toehold_msg_Perturbation> perturbation_reader_;
+
+  plant::SensorReading reading_;
+  toehold_msg_RobotState state_msg_{};
+  toehold_msg_GroundTruth truth_msg_{};
+  toehold_msg_RobotState frozen_{};
+  uint64_t tick_ = 0;
+  uint64_t last_command_tick_ = 0;
+  bool have_command_ = false;
+  uint64_t samples_ = 0;
+  std::deque<std::pair<std::chrono::steady_clock::time_point, toehold_msg_RobotState>> delayed_;
+  std::chrono::steady_clock::time_point last_publish_{}, last_valid_command_{}, next_tick_{};
+  RateLimitedWarning refused_{"joint_command refused"};
+  RateLimitedWarning bad_perturbation_{"sim/perturbation refused"};
+  bool safe_ = false;
+  bool finished_ = false;
+};
+
+}  // namespace toehold::services

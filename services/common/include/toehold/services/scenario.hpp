@@ -1,0 +1,36 @@
+// Scenario files (deploy/scenarios/*.yaml): the world, the robot's initial
+// state, sensor noise, perturbations, model mismatch and run length.
+// Validation is strict: an unknown key, a wrong type, an out-of-range value
+// or a missing required field throws ScenarioError naming the file, the key
+// path and what was expected.
+#pragma once
+
+#include "toehold/model/model.hpp"
+#include "toehold/plant/ode_plant.hpp"
+
+#include <stdexcept>
+#include <string>
+
+namespace toehold::services {
+
+class ScenarioError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+struct Scenario {
+  std::string name;
+  std::string description;
+  std::string path;
+  double duration = 5.0;  // s of simulated time
+  plant::PlantConfig plant;
+};
+
+// Parses and validates; `model` resolves joint names and the initial height.
+Scenario LoadScenario(const std::string& path, const model::Model& model);
+Scenario ParseScenario(const std::string& yaml_text, const std::string& source, const model::Model& model);
+
+// Where the project's scenarios are, and `name` -> its file (a path is kept).
+std::string ScenarioPath(const std::string& name_or_path);
+
+}  // namespace toehold::services

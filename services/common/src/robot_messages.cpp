@@ -1,0 +1,102 @@
+#include "toehold/services/robot_messages.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <sstream>
+
+namespace toehold::services {
+
+namespace {
+void Put(const Eigen::Vector3d& v, toehold_msg_Vector3& out) { out = {v.x(), v.y(), v.z()}; }
+void Put(const Eigen::Quaterniond& q, toehold_msg_Quaternion& out) { out = {q.w(), q.x(), q.y(), q.z()}; }
+void Put(const Eigen::Matrix<double, 6, 1>& w, toehold_msg_Wrench& out) {
+  Put(Eigen::Vector3d(w.head<3>()), out.torque);
+  Put(Eigen::Vector3d(w.tail<3>()), out.force);
+}
+std::string Hex(uint64_t x) {
+  std::ostringstream os;
+  os << "0x" << std::hex << x;
+  return os.str();
+}
+}  // namespace
+
+void ToMessage(const plant::SensorReading& in, uint64_t joint_name_hash, toehold_msg_RobotState& out) {
+  out.header.stamp_ns = in.stamp_ns;
+  out.joint_name_hash = joint_name_hash;
+  for (int j = 0; j < kNumJoints; ++j) {
+    out.q[j] = in.q(j);
+    out.qd[j] = in.qd(j);
+    out.tau[j] = in.tau(j);
+  }
+  Put(in.imu.orientation, out.imu.orientation);
+  Put(in.imu.angular_velocity, out.imu.angular_velocity);
+  Put(in.imu.linear_acceleration, out.imu.linear_acceleration);
+  for (int f = 0; f < 2; ++f) {
+    for (int k = 0; k < 4; ++k) out.feet[f].contact_normal_force[k] = in.feet[f].contact_normal_force[k];
+    Put(in.feet[f].sole_wrench, out.feet[f].sole_wrench);
+  }
+}
+
+void ToMessage(const plant::GroundTruthState& in, toehold_msg_GroundTruth& out) {
+  out.header.stamp_ns = in.stamp_ns;
+  Put(in.X_WP.p, out.pelvis.position);
+  Put(Eigen::Quaterniond(in.X_WP.R).normalized(), out.pelvis.orientation);
+  Put(Eigen::Vector3d(in.V_WP.head<3>()), out.pelvis_twist.angular);
+  Put(Eigen::Vector3d(in.V_WP.tail<3>()), out.pelvis_twist.linear);
+  Put(in.com, out.com);
+  Put(in.com_velocity, out.com_velocity);
+  for (int c = 0; c < 8; ++c) {
+    Put(in.contacts[c].position, out.contacts[c].position);
+    Put(in.contacts[c].force, out.contacts[c].force);
+    out.contacts[c].in_contact = in.contacts[c].in_contact;
+  }
+  out.non_foot_contact_count = in.non_foot_contact_count;
+  out.non_foot_contact_links = in.non_foot_contact_links;
+}
+
+std::string CheckJointCommand(const toehold_msg_JointCommand& cmd, uint64_t expected_hash, uint64_t min_tick,
+                              bool exact_tick) {
+  if (cmd.joint_name_hash != expected_hash) {
+    return "joint-name hash: expected " + Hex(expected_hash) + ", got " + Hex(cmd.joint_name_hash) +
+           " (the sender's joint list differs from this robot's)";
+  }
+  if (exact_tick ? cmd.header.tick != min_tick : cmd.header.tick < min_tick) {
+    return std::string("tick: expected ") + (exact_tick ? "" : ">= ") + std::to_string(min_tick) + ", got " +
+           std::to_string(cmd.header.tick) + (cmd.header.tick < min_tick ? " (stale or out of order)" : " (from the future)");
+  }
+  if (cmd.mode != toehold_msg_COMMAND_OFF && cmd.mode != toehold_msg_COMMAND_TORQUE &&
+      cmd.mode != toehold_msg_COMMAND_DAMPING) {
+    return "mode: expected OFF, TORQUE or DAMPING, got " + std::to_string(static_cast<int>(cmd.mode));
+  }
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (!std::isfinite(cmd.tau[j])) return "tau[" + std::to_string(j) + "]: expected a finite torque, got " + std::to_string(cmd.tau[j]);
+  }
+  if (!std::isfinite(cmd.damping) || cmd.damping < 0) {
+    return "damping: expected a finite value >= 0, got " + std::to_string(cmd.damping);
+  }
+  return {};
+}
+
+plant::JointCommandIn FromMessage(const toehold_msg_JointCommand& cmd) {
+  plant::JointCommandIn in;
+  in.mode = cmd.mode == toehold_msg_COMMAND_TORQUE    ? plant::CommandMode::kTorque
+            : cmd.mode == toehold_msg_COMMAND_DAMPING ? plant::CommandMode::kDamping
+                                                      : plant::CommandMode::kOff;
+  in.tau = Eigen::Map<const Eigen::VectorXd>(cmd.tau, kNumJoints);
+  in.damping = cmd.damping;
+  return in;
+}
+
+void RateLimitedWarning::Report(const std::string& detail) {
+  ++total_;
+  ++since_last_;
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_ >= period_) {
+    spdlog::warn("{}: {} (refused {} since the last report, {} in total)", what_, detail, since_last_, total_);
+    last_ = now;
+    since_last_ = 0;
+  }
+}
+
+}  // namespace toehold::services

@@ -1,0 +1,235 @@
+#include "toehold/services/robot_service.hpp"
+
+#include "toehold/services/robot_messages.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <limits>
+
+namespace toehold::services {
+
+namespace {
+constexpr dds_attach_t kCommandToken = 1, kPerturbationToken = 2;
+constexpr auto kPeriod = std::chrono::milliseconds(1);
+}  // namespace
+
+void AddSensorFaultOptions(CLI::App& app, SensorFaults& f) {
+  app.add_option("--drop-every", f.drop_every, "fault: drop every N-th robot_state")->check(CLI::NonNegativeNumber);
+  app.add_option("--duplicate-every", f.duplicate_every, "fault: send every N-th robot_state twice")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--nan-every", f.nan_every, "fault: every N-th robot_state carries a NaN joint position")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--wrong-hash", f.wrong_hash, "fault: publish a joint-name hash that does not match the URDF");
+  app.add_option("--freeze-after", f.freeze_after, "fault: sensor values stop changing after tick N");
+  app.add_option("--delay-ms", f.delay_ms, "fault: every robot_state leaves this many ms late")
+      ->check(CLI::Range(0.0, 10000.0));
+}
+
+RobotService::RobotService(ServiceNode& node, plant::RobotInterface& robot, uint64_t joint_name_hash,
+                           RobotServiceOptions options, plant::OdePlant* sim, SensorFaults faults)
+    : node_(node),
+      robot_(robot),
+      sim_(sim),
+      hash_(joint_name_hash),
+      opt_(options),
+      faults_(faults),
+      state_topic_(MakeTopic<toehold_msg_RobotState>(node.participant(), node.mode())),
+      truth_topic_(MakeTopic<toehold_msg_GroundTruth>(node.participant(), node.mode())),
+      command_topic_(MakeTopic<toehold_msg_JointCommand>(node.participant(), node.mode())),
+      perturbation_topic_(MakeTopic<toehold_msg_Perturbation>(node.participant(), node.mode())),
+      state_writer_(node.participant(), state_topic_),
+      truth_writer_(node.participant(), truth_topic_),
+      command_reader_(node.participant(), command_topic_),
+      perturbation_reader_(node.participant(), perturbation_topic_) {
+  if (robot.num_joints() != kNumJoints) {
+    throw std::invalid_argument("robot: expected " + std::to_string(kNumJoints) + " joints (the wire contract), got " +
+                                std::to_string(robot.num_joints()));
+  }
+  node_.Attach(command_reader_, kCommandToken);
+  node_.Attach(perturbation_reader_, kPerturbationToken);
+}
+
+void RobotService::PublishState() {
+  robot_.ReadSensors(reading_);
+  ToMessage(reading_, faults_.wrong_hash ? hash_ ^ 0x5a5a5a5aull : hash_, state_msg_);
+  state_msg_.header.tick = tick_;
+  state_msg_.header.seq = ++samples_;
+  if (faults_.freeze_after >= 0) {
+    if (tick_ <= static_cast<uint64_t>(faults_.freeze_after)) {
+      frozen_ = state_msg_;
+    } else {
+      const auto header = state_msg_.header;
+      state_msg_ = frozen_;  // the sensor values stop; tick, stamp and seq still advance
+      state_msg_.header = header;
+    }
+  }
+  if (faults_.nan_every > 0 && samples_ % static_cast<uint64_t>(faults_.nan_every) == 0) {
+    state_msg_.q[0] = std::numeric_limits<double>::quiet_NaN();
+  }
+  if (sim_) {
+    ToMessage(sim_->ground_truth(), truth_msg_);
+    truth_msg_.header.tick = tick_;
+    truth_msg_.header.seq = samples_;
+    truth_writer_.Write(truth_msg_);
+  }
+  const bool drop = faults_.drop_every > 0 && samples_ % static_cast<uint64_t>(faults_.drop_every) == 0;
+  if (!drop) {
+    const auto due = std::chrono::steady_clock::now() +
+                     std::chrono::microseconds(static_cast<int64_t>(faults_.delay_ms * 1000));
+    delayed_.emplace_back(due, state_msg_);
+    if (faults_.duplicate_every > 0 && samples_ % static_cast<uint64_t>(faults_.duplicate_every) == 0) {
+      delayed_.emplace_back(due, state_msg_);
+    }
+  }
+  Flush(false);
+  last_publish_ = std::chrono::steady_clock::now();
+  node_.NoteTick(tick_);
+}
+
+void RobotService::Flush(bool force) {
+  const auto now = std::chrono::steady_clock::now();
+  while (!delayed_.empty() && (force || delayed_.front().first <= now)) {
+    state_writer_.Write(delayed_.front().second);
+    delayed_.pop_front();
+  }
+}
+
+void RobotService::Advance() {
+  robot_.Step();
+  ++tick_;
+  PublishState();
+  if (opt_.duration_s > 0 && static_cast<double>(robot_.Now()) * 1e-9 >= opt_.duration_s - 1e-12) {
+    Flush(true);
+    finished_ = true;  // commands already queued must not step past the end
+    node_.Stop();
+  }
+}
+
+void RobotService::EnterSafe(const std::string& why) {
+  plant::JointCommandIn damping;
+  damping.mode = plant::CommandMode::kDamping;
+  damping.damping = opt_.safe_damping;
+  robot_.WriteCommand(damping);
+  if (!safe_) {
+    spdlog::warn("entering safe mode (joint damping {} N m s/rad): {}", opt_.safe_damping, why);
+    safe_ = true;
+  }
+  node_.SetState(toehold_msg_SERVICE_SAFE, why);
+}
+
+void RobotService::OnCommands() {
+  toehold_msg_JointCommand cmd;
+  const bool lockstep = node_.mode() == TimeMode::kLockstep;
+  while (!finished_ && command_reader_.Take(cmd)) {
+    // Lockstep wants exactly the pending tick; realtime anything newer than
+    // the last accepted command and not ahead of the plant.
+    const uint64_t min_tick = lockstep ? tick_ : (have_command_ ? last_command_tick_ + 1 : 0);
+    std::string why = CheckJointCommand(cmd, hash_, min_tick, lockstep);
+    if (why.empty() && !lockstep && cmd.header.tick > tick_) {
+      why = "tick: expected <= " + std::to_string(tick_) + ", got " + std::to_string(cmd.header.tick) + " (from the future)";
+    }
+    if (!why.empty()) {
+      node_.CountRejected();
+      refused_.Report(why);
+      if (lockstep && cmd.header.tick == tick_) {
+        EnterSafe("refused joint_command for tick " + std::to_string(tick_) + ": " + why);
+        Advance();
+      }
+      continue;
+    }
+    robot_.WriteCommand(FromMessage(cmd));
+    have_command_ = true;
+    last_command_tick_ = cmd.header.tick;
+    last_valid_command_ = std::chrono::steady_clock::now();
+    if (safe_) {
+      spdlog::info("valid joint_command again at tick {}: leaving safe mode", cmd.header.tick);
+      safe_ = false;
+    }
+    node_.SetState(toehold_msg_SERVICE_RUNNING, "");
+    if (lockstep) Advance();
+  }
+}
+
+void RobotService::OnPerturbations() {
+  toehold_msg_Perturbation p;
+  while (perturbation_reader_.Take(p)) {
+    if (!sim_) {
+      bad_perturbation_.Report("this robot is not a simulation");
+      node_.CountRejected();
+      continue;
+    }
+    plant::PerturbationConfig cfg;
+    cfg.body = std::string(p.body, strnlen(p.body, sizeof p.body));
+    cfg.start = static_cast<double>(p.start_ns) * 1e-9;
+    cfg.duration = static_cast<double>(p.duration_ns) * 1e-9;
+    cfg.wrench << p.wrench.torque.x, p.wrench.torque.y, p.wrench.torque.z, p.wrench.force.x, p.wrench.force.y,
+        p.wrench.force.z;
+    try {
+      sim_->AddPerturbation(cfg);
+      spdlog::info("perturbation on {} at t = {:.3f} s for {:.3f} s: force ({:.1f}, {:.1f}, {:.1f}) N", cfg.body,
+                   cfg.start, cfg.duration, cfg.wrench(3), cfg.wrench(4), cfg.wrench(5));
+    } catch (const std::invalid_argument& e) {
+      node_.CountRejected();
+      bad_perturbation_.Report(e.what());
+    }
+  }
+}
+
+void RobotService::CheckWatchdog() {
+  const auto now = std::chrono::steady_clock::now();
+  const auto stale = now - last_valid_command_;
+  if (stale > std::chrono::duration<double>(opt_.safe_timeout_s) && !safe_) {
+    EnterSafe(have_command_ ? "no valid joint_command for " + std::to_string(opt_.safe_timeout_s * 1e3) + " ms"
+                            : "no joint_command yet");
+  }
+}
+
+void RobotService::Run() {
+  const bool lockstep = node_.mode() == TimeMode::kLockstep;
+  // Until a controller speaks, the robot is held in damping.
+  EnterSafe("waiting for the first joint_command");
+  safe_ = true;
+  last_valid_command_ = std::chrono::steady_clock::now();
+  PublishState();
+  next_tick_ = std::chrono::steady_clock::now() + kPeriod;
+  const auto republish = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      std::chrono::duration<double>(opt_.republish_s));
+  node_.Run(
+      [&](dds_attach_t token) {
+        if (token == kCommandToken) OnCommands();
+        if (token == kPerturbationToken) OnPerturbations();
+      },
+      [&] {
+        Flush(false);
+        const auto now = std::chrono::steady_clock::now();
+        if (lockstep) {
+          if (now - last_publish_ >= republish && delayed_.empty()) {
+            state_writer_.Write(state_msg_);  // the same sample again, for late joiners
+            if (sim_) truth_writer_.Write(truth_msg_);
+            last_publish_ = now;
+          }
+          return;
+        }
+        if (now >= next_tick_ && !finished_) {
+          CheckWatchdog();
+          Advance();
+          next_tick_ += kPeriod;
+          if (now - next_tick_ > 5 * kPeriod) {  // fell behind: count it and resynchronise
+            node_.CountOverrun();
+            next_tick_ = now + kPeriod;
+          }
+        }
+      },
+      [&]() -> std::chrono::nanoseconds {
+        const auto now = std::chrono::steady_clock::now();
+        std::chrono::nanoseconds wait = lockstep ? republish - (now - last_publish_) : next_tick_ - now;
+        if (!delayed_.empty()) wait = std::min<std::chrono::nanoseconds>(wait, delayed_.front().first - now);
+        return std::max(std::chrono::nanoseconds(0), wait);
+      });
+  Flush(true);
+  spdlog::info("stopped at tick {} (t = {:.3f} s); refused {} joint_command samples", tick_,
+               static_cast<double>(robot_.Now()) * 1e-9, refused_.total());
+}
+
+}  // namespace toehold::services

@@ -1,0 +1,319 @@
+#include "toehold/services/scenario.hpp"
+
+#include "toehold/model/algorithms.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <sys/stat.h>
+
+#ifndef TOEHOLD_SCENARIO_DIR
+#define TOEHOLD_SCENARIO_DIR ""
+#endif
+
+namespace toehold::services {
+
+namespace {
+
+// A YAML mapping with its path for messages; refuses keys it was not asked about.
+class Section {
+ public:
+  Section(YAML::Node node, std::string source, std::string path)
+      : node_(std::move(node)), source_(std::move(source)), path_(std::move(path)) {
+    if (Present(node_) && !node_.IsMap()) Fail(path_.empty() ? "top level" : path_, "a mapping");
+  }
+
+  bool Has(const std::string& key) const { return Present(node_) && Present(node_[key]); }
+  // Absent keys and explicit nulls both count as "not given".
+  static bool Present(const YAML::Node& n) { return n.IsDefined() && !n.IsNull(); }
+
+  [[noreturn]] void Fail(const std::string& key, const std::string& expected, const std::string& got = {}) const {
+    std::string msg = source_ + ": " + key + ": expected " + expected;
+    if (!got.empty()) msg += ", got " + got;
+    throw ScenarioError(msg);
+  }
+
+  std::string KeyPath(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+
+  YAML::Node Raw(const std::string& key) {
+    used_.insert(key);
+    return Present(node_) ? node_[key] : YAML::Node(YAML::NodeType::Undefined);
+  }
+
+  Section Child(const std::string& key) { return Section(Raw(key), source_, KeyPath(key)); }
+
+  double Number(const std::string& key, std::optional<double> fallback, double lo = -INFINITY, double hi = INFINITY) {
+    YAML::Node n = Raw(key);
+    if (!Present(n)) {
+      if (!fallback) Fail(KeyPath(key), "a number (required field is missing)");
+      return *fallback;
+    }
+    double v = 0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      Fail(KeyPath(key), "a number", "'" + Text(n) + "'");
+    }
+    if (!std::isfinite(v) || v < lo || v > hi) {
+      std::ostringstream range;
+      range << "a finite number in [" << lo << ", " << hi << "]";
+      Fail(KeyPath(key), range.str(), Text(n));
+    }
+    return v;
+  }
+
+  int Integer(const std::string& key, std::optional<int> fallback, int lo, int hi) {
+    const double v = Number(key, fallback ? std::optional<double>(*fallback) : std::nullopt, lo, hi);
+    if (v != std::floor(v)) Fail(KeyPath(key), "a whole number", std::to_string(v));
+    return static_cast<int>(v);
+  }
+
+  std::string String(const std::string& key, std::optional<std::string> fallback) {
+    YAML::Node n = Raw(key);
+    if (!Present(n)) {
+      if (!fallback) Fail(KeyPath(key), "a string (required field is missing)");
+      return *fallback;
+    }
+    if (!n.IsScalar()) Fail(KeyPath(key), "a string");
+    return n.as<std::string>();
+  }
+
+  bool Bool(const std::string& key, bool fallback) {
+    YAML::Node n = Raw(key);
+    if (!Present(n)) return fallback;
+    try {
+      return n.as<bool>();
+    } catch (const YAML::Exception&) {
+      Fail(KeyPath(key), "true or false", "'" + Text(n) + "'");
+    }
+  }
+
+  Eigen::Vector3d Vector(const std::string& key, std::optional<Eigen::Vector3d> fallback) {
+    YAML::Node n = Raw(key);
+    if (!Present(n)) {
+      if (!fallback) Fail(KeyPath(key), "a list of 3 numbers (required field is missing)");
+      return *fallback;
+    }
+    if (!n.IsSequence() || n.size() != 3) Fail(KeyPath(key), "a list of 3 numbers", "'" + Text(n) + "'");
+    Eigen::Vector3d v;
+    for (int i = 0; i < 3; ++i) {
+      try {
+        v(i) = n[i].as<double>();
+      } catch (const YAML::Exception&) {
+        Fail(KeyPath(key) + "[" + std::to_string(i) + "]", "a number", "'" + Text(n[i]) + "'");
+      }
+      if (!std::isfinite(v(i))) Fail(KeyPath(key) + "[" + std::to_string(i) + "]", "a finite number");
+    }
+    return v;
+  }
+
+  // Every key present must have been read.
+  void Done(const std::string& allowed) const {
+    if (!Present(node_)) return;
+    for (const auto& kv : node_) {
+      const std::string k = kv.first.as<std::string>();
+      if (!used_.count(k)) Fail(KeyPath(k), "no such key (known here: " + allowed + ")", "unknown key '" + k + "'");
+    }
+  }
+
+  // The mapping, or an undefined node when the section is absent.
+  YAML::Node node() const { return Present(node_) ? node_ : YAML::Node(YAML::NodeType::Undefined); }
+  const std::string& source() const { return source_; }
+
+  static std::string Text(const YAML::Node& n) {
+    std::ostringstream os;
+    os << n;
+    return os.str();
+  }
+
+ private:
+  YAML::Node node_;
+  std::string source_, path_;
+  std::set<std::string> used_;
+};
+
+plant::NoiseConfig ReadNoise(Section s) {
+  plant::NoiseConfig n;
+  n.stddev = s.Number("stddev", 0.0, 0.0);
+  n.bias = s.Number("bias", 0.0);
+  s.Done("stddev, bias");
+  return n;
+}
+
+}  // namespace
+
+std::string ScenarioPath(const std::string& name_or_path) {
+  if (name_or_path.find('/') != std::string::npos || name_or_path.ends_with(".yaml")) return name_or_path;
+  return std::string(TOEHOLD_SCENARIO_DIR) + "/" + name_or_path + ".yaml";
+}
+
+Scenario LoadScenario(const std::string& path, const model::Model& model) {
+  std::ifstream in(path);
+  struct stat st {};
+  if (!in || (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))) {
+    throw ScenarioError(path + ": cannot read the scenario file");
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  Scenario s = ParseScenario(ss.str(), path, model);
+  s.path = path;
+  return s;
+}
+
+Scenario ParseScenario(const std::string& text, const std::string& source, const model::Model& model) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(source + ": not valid YAML: " + e.what());
+  }
+  if (!root || root.IsNull()) throw ScenarioError(source + ": the scenario file is empty");
+  Section top(root, source, "");
+  Scenario sc;
+  sc.name = top.String("name", std::nullopt);
+  sc.description = top.String("description", std::string());
+  sc.duration = top.Number("duration", std::nullopt, 0.001, 3600);
+  plant::PlantConfig& pc = sc.plant;
+
+  {
+    Section world = top.Child("world");
+    const std::string ground = world.String("ground", std::nullopt);
+    if (ground != "flat" && ground != "stairs") world.Fail("world.ground", "'flat' or 'stairs'", "'" + ground + "'");
+    pc.stairs = ground == "stairs";
+    if (pc.stairs) {
+      Section st = world.Child("stairs");
+      if (!st.node().IsDefined()) world.Fail("world.stairs", "a mapping with tread, rise, count (ground is 'stairs')");
+      pc.stairs_config.tread = st.Number("tread", std::nullopt, 0.05, 2.0);
+      pc.stairs_config.rise = st.Number("rise", std::nullopt, 0.0, 1.0);
+      pc.stairs_config.count = st.Integer("count", std::nullopt, 1, 100);
+      pc.stairs_config.start_x = st.Number("start_x", 0.2, -10, 10);
+      pc.stairs_config.width = st.Number("width", 1.5, 0.2, 20);
+      st.Done("tread, rise, count, start_x, width");
+    } else if (world.Has("stairs")) {
+      world.Fail("world.stairs", "no stairs section when ground is 'flat'");
+    }
+    pc.gravity = world.Bool("gravity", true);
+    world.Done("ground, stairs, gravity");
+  }
+  {
+    Section c = top.Child("contact");
+    pc.contact.stiffness = c.Number("stiffness", pc.contact.stiffness, 1e3, 1e9);
+    pc.contact.damping = c.Number("damping", pc.contact.damping, 0, 1e7);
+    pc.contact.friction = c.Number("friction", pc.contact.friction, 0, 10);
+    c.Done("stiffness, damping, friction");
+  }
+  {
+    Section s = top.Child("solver");
+    pc.solver.quickstep_iterations = s.Integer("quickstep_iterations", pc.solver.quickstep_iterations, 1, 1000);
+    pc.solver.substep = s.Number("substep", pc.solver.substep, 1e-6, 1e-3);
+    const double per_tick = 1e-3 / pc.solver.substep;
+    if (std::abs(per_tick - std::round(per_tick)) > 1e-9) {
+      s.Fail("solver.substep", "a divisor of the 1 ms control period", std::to_string(pc.solver.substep));
+    }
+    pc.solver.substeps_per_tick = static_cast<int>(std::lround(per_tick));
+    pc.solver.seed = static_cast<uint32_t>(s.Integer("seed", 1, 0, 1 << 30));
+    s.Done("quickstep_iterations, substep, seed");
+  }
+  {
+    Section r = top.Child("robot");
+    Eigen::VectorXd q = model.NeutralConfiguration();
+    Section joints = r.Child("joints");
+    if (joints.node().IsDefined()) {
+      for (const auto& kv : joints.node()) {
+        const std::string name = kv.first.as<std::string>();
+        const int j = model.FindJoint(name);
+        if (j < 0) joints.Fail("robot.joints." + name, "a joint name of the URDF", "unknown joint '" + name + "'");
+        const auto& info = model.joints()[j];
+        q(model::Model::PositionIndex(j)) = joints.Number(name, std::nullopt, info.lower, info.upper);
+      }
+    }
+    const Eigen::Vector3d rpy = r.Vector("pelvis_rpy", Eigen::Vector3d::Zero());
+    model::Transform X;
+    X.R = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+           Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+              .toRotationMatrix();
+    YAML::Node pos = r.Raw("pelvis_position");
+    Eigen::Vector3d p(0, 0, 0);
+    bool auto_z = true;
+    if (Section::Present(pos)) {
+      if (!pos.IsSequence() || pos.size() != 3) r.Fail("robot.pelvis_position", "[x, y, z] with z a number or 'auto'");
+      try {
+        p.x() = pos[0].as<double>();
+        p.y() = pos[1].as<double>();
+        if (pos[2].as<std::string>() != "auto") {
+          p.z() = pos[2].as<double>();
+          auto_z = false;
+        }
+      } catch (const YAML::Exception&) {
+        r.Fail("robot.pelvis_position", "[x, y, z] with z a number or 'auto'", "'" + Section::Text(pos) + "'");
+      }
+    }
+    X.p = p;
+    model::SetBasePose(q, X);
+    if (auto_z) {
+      // Put the lowest contact point of either foot on the ground (z = 0),
+      // pressed in by its share of the weight so the start is at rest.
+      model::Data d(model);
+      model::CalcForwardKinematics(model, d, q);
+      double lowest = INFINITY;
+      const auto& hl = model.humanoid();
+      for (int f = 0; f < 2; ++f)
+        for (int c = 0; c < 4; ++c) lowest = std::min(lowest, model::FramePose(model, d, hl.contact_frame[f][c]).p.z());
+      q(2) -= lowest + model.total_mass() * 9.81 / (8 * pc.contact.stiffness);
+    }
+    pc.initial_q = q;
+    r.Done("pelvis_position, pelvis_rpy, joints");
+  }
+  {
+    Section s = top.Child("sensors");
+    pc.noise.seed = static_cast<uint64_t>(s.Integer("seed", 1, 0, 1 << 30));
+    auto noise = [&](const char* key, plant::NoiseConfig& out) {
+      Section n = s.Child(key);
+      if (n.node().IsDefined()) out = ReadNoise(std::move(n));
+    };
+    noise("joint_position", pc.noise.joint_position);
+    noise("joint_velocity", pc.noise.joint_velocity);
+    noise("joint_torque", pc.noise.joint_torque);
+    noise("imu_orientation", pc.noise.imu_orientation);
+    noise("imu_angular_velocity", pc.noise.imu_angular_velocity);
+    noise("imu_linear_acceleration", pc.noise.imu_linear_acceleration);
+    noise("foot_force", pc.noise.foot_force);
+    s.Done("seed, joint_position, joint_velocity, joint_torque, imu_orientation, imu_angular_velocity, "
+           "imu_linear_acceleration, foot_force");
+  }
+  {
+    YAML::Node list = top.Raw("perturbations");
+    if (Section::Present(list) && !list.IsSequence()) top.Fail("perturbations", "a list");
+    for (size_t i = 0; Section::Present(list) && i < list.size(); ++i) {
+      Section p(list[i], source, "perturbations[" + std::to_string(i) + "]");
+      plant::PerturbationConfig pert;
+      pert.body = p.String("body", std::nullopt);
+      if (model.FindBody(pert.body) < 0) p.Fail(p.KeyPath("body"), "a moving link of the URDF", "'" + pert.body + "'");
+      pert.start = p.Number("start", std::nullopt, 0, 3600);
+      pert.duration = p.Number("duration", std::nullopt, 0, 60);
+      pert.wrench << p.Vector("torque", Eigen::Vector3d::Zero()), p.Vector("force", Eigen::Vector3d::Zero());
+      p.Done("body, start, duration, force, torque");
+      pc.perturbations.push_back(pert);
+    }
+  }
+  {
+    YAML::Node list = top.Raw("model_mismatch");
+    if (Section::Present(list) && !list.IsSequence()) top.Fail("model_mismatch", "a list");
+    for (size_t i = 0; Section::Present(list) && i < list.size(); ++i) {
+      Section m(list[i], source, "model_mismatch[" + std::to_string(i) + "]");
+      plant::MassScale s;
+      s.link = m.String("link", std::nullopt);
+      if (model.FindBody(s.link) < 0) m.Fail(m.KeyPath("link"), "a moving link of the URDF", "'" + s.link + "'");
+      s.scale = m.Number("mass_scale", std::nullopt, 0.1, 10);
+      m.Done("link, mass_scale");
+      pc.mass_scale.push_back(s);
+    }
+  }
+  top.Done("name, description, duration, world, contact, solver, robot, sensors, perturbations, model_mismatch");
+  return sc;
+}
+
+}  // namespace toehold::services

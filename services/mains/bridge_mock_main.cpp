@@ -1,0 +1,35 @@
+// toehold-bridge-mock: a stand-in for a real-robot bridge. Speaks the robot
+// seam's topics (robot_state <- joint_command) with a joint-space model and
+// injects faults into what it publishes, to prove consumers refuse them.
+#include "toehold/plant/mock_robot.hpp"
+#include "toehold/services/robot_service.hpp"
+
+#include <spdlog/spdlog.h>
+
+using namespace toehold;
+using namespace toehold::services;
+
+int main(int argc, char** argv) {
+  dds::InstallShutdownSignals();
+  CLI::App app{"toehold-bridge-mock: mock robot bridge with fault injection (robot_state <- joint_command)"};
+  CommonOptions common;
+  AddCommonOptions(app, common);
+  std::string urdf = TOEHOLD_URDF_PATH;
+  RobotServiceOptions opt;
+  SensorFaults faults;
+  app.add_option("--urdf", urdf, "robot description");
+  app.add_option("--duration", opt.duration_s, "seconds to run (0: until SIGINT)");
+  app.add_option("--safe-timeout", opt.safe_timeout_s, "realtime: seconds without a valid command before damping");
+  AddSensorFaultOptions(app, faults);
+  CLI11_PARSE(app, argc, argv);
+  SetUpLogging("bridge-mock", common.log_level);
+  return GuardedMain("bridge-mock", [&] {
+    const model::Model model = model::Model::FromUrdfFile(urdf);
+    plant::MockRobot robot(model);
+    ServiceNode node("bridge-mock", common);
+    if (faults.any()) spdlog::warn("fault injection on: robot_state will carry faults");
+    RobotService service(node, robot, model.joint_name_hash(), opt, nullptr, faults);
+    service.Run();
+    return 0;
+  });
+}

@@ -1,0 +1,102 @@
+// Scenario files: every shipped file loads; malformed ones are refused with
+// the file, the key and what was expected.
+#include "toehold/services/scenario.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+namespace toehold::services {
+namespace {
+
+const model::Model& Robot() {
+  static const model::Model m = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  return m;
+}
+
+std::string ErrorOf(const std::string& yaml) {
+  try {
+    ParseScenario(yaml, "test.yaml", Robot());
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+const char* kMinimal = "name: t\nduration: 1\nworld: {ground: flat}\n";
+
+TEST(Scenario, EveryShippedScenarioLoads) {
+  int n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(ScenarioPath("x")).parent_path())) {
+    if (entry.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(entry.path().string());
+    const Scenario s = LoadScenario(entry.path().string(), Robot());
+    EXPECT_EQ(s.name + ".yaml", entry.path().filename().string()) << "name should match the file name";
+    EXPECT_EQ(s.plant.initial_q.size(), Robot().nq());
+    ++n;
+  }
+  EXPECT_GE(n, 2);
+}
+
+TEST(Scenario, MinimalFileGetsDefaults) {
+  const Scenario s = ParseScenario(kMinimal, "test.yaml", Robot());
+  EXPECT_EQ(s.name, "t");
+  EXPECT_FALSE(s.plant.stairs);
+  EXPECT_EQ(s.plant.solver.substeps_per_tick, 10);
+}
+
+TEST(Scenario, StandsOnTheGroundWithAutoHeight) {
+  const Scenario s = LoadScenario(ScenarioPath("stand"), Robot());
+  model::Data d(Robot());
+  model::CalcForwardKinematics(Robot(), d, s.plant.initial_q);
+  const double z = model::FramePose(Robot(), d, Robot().humanoid().contact_frame[0][0]).p.z();
+  EXPECT_NEAR(z, -Robot().total_mass() * 9.81 / (8 * s.plant.contact.stiffness), 1e-9);
+}
+
+TEST(Scenario, RefusesUnknownKey) {
+  EXPECT_EQ(ErrorOf(std::string(kMinimal) + "contact: {stifness: 1e6}\n"),
+            "test.yaml: contact.stifness: expected no such key (known here: stiffness, damping, friction), got unknown "
+            "key 'stifness'");
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "extra: 1\n").find("unknown key 'extra'"), std::string::npos);
+}
+
+TEST(Scenario, RefusesNegativeTread) {
+  const std::string e =
+      ErrorOf("name: t\nduration: 1\nworld: {ground: stairs, stairs: {tread: -0.15, rise: 0.35, count: 3}}\n");
+  EXPECT_EQ(e, "test.yaml: world.stairs.tread: expected a finite number in [0.05, 2], got -0.15");
+}
+
+TEST(Scenario, RefusesMissingFields) {
+  EXPECT_EQ(ErrorOf("name: t\nworld: {ground: flat}\n"),
+            "test.yaml: duration: expected a number (required field is missing)");
+  EXPECT_EQ(ErrorOf("name: t\nduration: 1\nworld: {ground: stairs, stairs: {tread: 0.15, count: 3}}\n"),
+            "test.yaml: world.stairs.rise: expected a number (required field is missing)");
+}
+
+TEST(Scenario, RefusesBadValues) {
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "robot: {joints: {l_knee: 3.0}}\n").find("robot.joints.l_knee: expected a finite number in [0, 2.45], got 3.0"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "robot: {joints: {l_kneee: 0.3}}\n").find("unknown joint 'l_kneee'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("name: t\nduration: 1\nworld: {ground: moon}\n").find("world.ground: expected 'flat' or 'stairs', got 'moon'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "perturbations: [{body: nose, start: 1, duration: 0.1}]\n")
+                .find("perturbations[0].body: expected a moving link of the URDF, got 'nose'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "solver: {substep: 3.0e-4}\n").find("a divisor of the 1 ms"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("name: [unclosed\n").find("not valid YAML"), std::string::npos);
+  EXPECT_NE(ErrorOf("").find("empty"), std::string::npos);
+}
+
+TEST(Scenario, MissingFileIsAClearError) {
+  try {
+    LoadScenario("/nonexistent/x.yaml", Robot());
+    FAIL();
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(std::string(e.what()), "/nonexistent/x.yaml: cannot read the scenario file");
+  }
+}
+
+}  // namespace
+}  // namespace toehold::services

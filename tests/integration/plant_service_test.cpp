@@ -1,0 +1,241 @@
+// toehold-plant as a process over DDS, with toehold-test-controller playing
+// the controller: standing under gravity compensation, byte-identical
+// lockstep reruns, refusal of malformed commands, the realtime watchdog,
+// and the mock bridge's fault injection.
+#include "child_process.hpp"
+#include "toehold/model/model.hpp"
+#include "toehold/services/topics.hpp"
+
+#include <dds/ddsi/ddsi_serdata.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <csignal>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+using namespace toehold;
+using testkit::BinaryPath;
+using testkit::ChildProcess;
+
+namespace {
+
+std::string TempPath(const std::string& stem) {
+  const char* dir = std::getenv("TMPDIR");
+  return std::string(dir ? dir : "/tmp") + "/toehold-" + std::to_string(getpid()) + "-" + stem;
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool ExitedCleanly(const std::optional<int>& st) { return st && WIFEXITED(*st) && WEXITSTATUS(*st) == 0; }
+
+// Watches service_status and remembers the last sample per service.
+class StatusWatcher {
+ public:
+  StatusWatcher()
+      : participant_(dds::ResolveDomainConfig(std::nullopt)),
+        topic_(services::MakeTopic<toehold_msg_ServiceStatus>(participant_, services::TimeMode::kLockstep)),
+        reader_(participant_, topic_) {}
+  void Poll() {
+    toehold_msg_ServiceStatus s;
+    while (reader_.Take(s)) {
+      last_[s.service] = s;
+      if (s.state == toehold_msg_SERVICE_SAFE) safe_details_[s.service].push_back(s.detail);
+    }
+  }
+  std::optional<toehold_msg_ServiceStatus> Last(const std::string& service) {
+    Poll();
+    auto it = last_.find(service);
+    if (it == last_.end()) return std::nullopt;
+    return it->second;
+  }
+  const std::vector<std::string>& SafeDetails(const std::string& service) { return safe_details_[service]; }
+
+ private:
+  dds::Participant participant_;
+  dds::Topic topic_;
+  dds::Reader<toehold_msg_ServiceStatus> reader_;
+  std::map<std::string, toehold_msg_ServiceStatus> last_;
+  std::map<std::string, std::vector<std::string>> safe_details_;
+};
+
+// Plant for `duration` s and a test controller; returns the controller's summary.
+nlohmann::json RunLockstep(double duration, std::vector<std::string> controller_args, const std::string& tag,
+                           StatusWatcher* watcher = nullptr, std::string* plant_log = nullptr) {
+  const std::string summary = TempPath(tag + "-summary.json");
+  std::vector<std::string> cargs = {BinaryPath("toehold-test-controller"), "--summary", summary};
+  cargs.insert(cargs.end(), controller_args.begin(), controller_args.end());
+  ChildProcess controller(cargs, {}, TempPath(tag + "-controller.log"));
+  ChildProcess plant({BinaryPath("toehold-plant"), "--scenario", "stand", "--duration", std::to_string(duration)}, {},
+                     TempPath(tag + "-plant.log"));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  std::optional<int> st;
+  while (!(st = plant.Wait(std::chrono::milliseconds(50))) && std::chrono::steady_clock::now() < deadline) {
+    if (watcher) watcher->Poll();
+  }
+  EXPECT_TRUE(ExitedCleanly(st)) << plant.ReadLog();
+  if (watcher) watcher->Poll();
+  controller.Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(controller.Wait(std::chrono::seconds(10)))) << controller.ReadLog();
+  if (plant_log) *plant_log = plant.ReadLog();
+  const std::string text = ReadAll(summary);
+  std::remove(summary.c_str());
+  if (text.empty()) {
+    ADD_FAILURE() << "no summary; controller log:\n" << controller.ReadLog();
+    return {};
+  }
+  return nlohmann::json::parse(text);
+}
+
+TEST(PlantService, StandsTwoSecondsUnderGravityCompensationOverDds) {
+  const nlohmann::json s = RunLockstep(2.0, {"--gravity-comp"}, "stand");
+  ASSERT_FALSE(s.empty());
+  EXPECT_EQ(s["last_tick"].get<uint64_t>(), 2000u);
+  EXPECT_EQ(s["max_non_foot_contacts"].get<int>(), 0);
+  EXPECT_LT(s["max_pelvis_drift_m"].get<double>(), 2e-3);
+  std::printf("stood 2 s over DDS: pelvis drift %.3f mm\n", s["max_pelvis_drift_m"].get<double>() * 1e3);
+}
+
+TEST(PlantService, LockstepRerunsGiveByteIdenticalRobotStateStreams) {
+  const std::string a = TempPath("det-a.cdr"), b = TempPath("det-b.cdr");
+  RunLockstep(0.5, {"--gravity-comp", "--dump", a}, "det-a");
+  RunLockstep(0.5, {"--gravity-comp", "--dump", b}, "det-b");
+  const std::string sa = ReadAll(a), sb = ReadAll(b);
+  if (sa == sb) {
+    std::remove(a.c_str());
+    std::remove(b.c_str());
+  }
+  EXPECT_GT(sa.size(), 500u * sizeof(toehold_msg_RobotState) / 2);
+  EXPECT_EQ(sa.size(), sb.size());
+  EXPECT_TRUE(sa == sb) << "robot_state streams differ (kept " << a << " and " << b << ")";
+}
+
+TEST(PlantService, RefusesEveryMalformedCommandAndKeepsRunning) {
+  StatusWatcher watcher;
+  std::string log;
+  const std::vector<std::string> faults = {"nan@50",   "inf@60",    "wrong-hash@70", "stale@80", "future@90",
+                                           "bad-mode@100", "negative-damping@110", "duplicate@120", "drop@130",
+                                           "delay@140"};
+  std::vector<std::string> args = {"--gravity-comp", "--delay-ms", "30"};
+  for (const auto& f : faults) args.insert(args.end(), {"--fault", f});
+  const nlohmann::json s = RunLockstep(0.4, args, "faults", &watcher, &log);
+  ASSERT_FALSE(s.empty());
+  // The plant ran to its end despite all of it, and the robot stayed up.
+  EXPECT_EQ(s["last_tick"].get<uint64_t>(), 400u);
+  EXPECT_EQ(s["max_non_foot_contacts"].get<int>(), 0);
+  // nan, inf, wrong-hash, stale, future, negative-damping, and the second
+  // copy of the duplicate: 7 refusals at least. (bad-mode never reaches the
+  // plant: Cyclone's deserializer drops a sample with an out-of-range enum,
+  // so that tick is carried by the re-sent good command, like the dropped one.)
+  const auto status = watcher.Last("plant");
+  ASSERT_TRUE(status.has_value());
+  EXPECT_GE(status->rejected_inputs, 7u) << log;
+  EXPECT_NE(log.find("joint_command refused: tau[3]: expected a finite torque, got nan"), std::string::npos) << log;
+  EXPECT_NE(log.find("entering safe mode"), std::string::npos);
+  EXPECT_NE(log.find("leaving safe mode"), std::string::npos);
+}
+
+TEST(PlantService, RealtimeWatchdogGoesSafeWhenCommandsStop) {
+  StatusWatcher watcher;
+  ChildProcess controller({BinaryPath("toehold-test-controller"), "--realtime", "--stop-after", "300"}, {},
+                          TempPath("rt-controller.log"));
+  ChildProcess plant({BinaryPath("toehold-plant"), "--realtime", "--scenario", "stand", "--duration", "30"}, {},
+                     TempPath("rt-plant.log"));
+  // Wait until the plant runs on commands, then until it reports safe after they stop.
+  bool was_running = false, went_safe = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline && !went_safe) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const auto st = watcher.Last("plant");
+    if (!st) continue;
+    if (st->state == toehold_msg_SERVICE_RUNNING) was_running = true;
+    if (was_running && st->state == toehold_msg_SERVICE_SAFE) went_safe = true;
+    ASSERT_TRUE(plant.Running()) << plant.ReadLog();
+  }
+  EXPECT_TRUE(was_running) << plant.ReadLog();
+  ASSERT_TRUE(went_safe) << plant.ReadLog();
+  bool named = false;
+  for (const auto& d : watcher.SafeDetails("plant")) named |= d.find("no valid joint_command for 20") != std::string::npos;
+  EXPECT_TRUE(named);
+  plant.Signal(SIGINT);
+  controller.Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(plant.Wait(std::chrono::seconds(5)))) << plant.ReadLog();
+  EXPECT_TRUE(ExitedCleanly(controller.Wait(std::chrono::seconds(5))));
+}
+
+// A push sent on sim/perturbation while the robot stands reaches the plant:
+// 200 N forward on the pelvis for 0.1 s moves it by centimetres, against
+// sub-millimetre drift without it.
+TEST(PlantService, PerturbationTopicPushesTheRobot) {
+  dds::Participant participant(dds::ResolveDomainConfig(std::nullopt));
+  auto topic = services::MakeTopic<toehold_msg_Perturbation>(participant, services::TimeMode::kLockstep);
+  dds::Writer<toehold_msg_Perturbation> writer(participant, topic);
+  toehold_msg_Perturbation p;
+  std::memset(&p, 0, sizeof p);
+  std::snprintf(p.body, sizeof p.body, "pelvis");
+  p.wrench.force.x = 200;
+  p.start_ns = 200'000'000;
+  p.duration_ns = 100'000'000;
+  writer.Write(p);  // transient-local: the plant gets it when it joins
+  std::string log;
+  const nlohmann::json s = RunLockstep(0.6, {"--gravity-comp"}, "push", nullptr, &log);
+  ASSERT_FALSE(s.empty());
+  EXPECT_NE(log.find("perturbation on pelvis at t = 0.200 s for 0.100 s"), std::string::npos) << log;
+  EXPECT_GT(s["max_pelvis_drift_m"].get<double>(), 5e-3);
+}
+
+// The mock bridge really emits each fault it offers, so consumers can be tested against it.
+TEST(BridgeMock, EmitsEveryFaultItOffers) {
+  dds::Participant participant(dds::ResolveDomainConfig(std::nullopt));
+  auto topic = services::MakeTopic<toehold_msg_RobotState>(participant, services::TimeMode::kLockstep);
+  dds::Reader<toehold_msg_RobotState> reader(participant, topic);
+  ChildProcess controller({BinaryPath("toehold-test-controller"), "--constant-torque", "0.5"}, {},
+                          TempPath("mock-controller.log"));
+  ChildProcess bridge({BinaryPath("toehold-bridge-mock"), "--duration", "0.3", "--drop-every", "7", "--duplicate-every",
+                       "5", "--nan-every", "11", "--wrong-hash", "--freeze-after", "200"},
+                      {}, TempPath("mock-bridge.log"));
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  std::map<uint64_t, int> copies;
+  int nan = 0, wrong_hash = 0, frozen = 0, moving = 0, total = 0;
+  double q5_at_200 = std::nan(""), q5_prev = 0;
+  toehold_msg_RobotState s;
+  auto drain = [&] {
+    while (reader.Take(s)) {
+      ++total;
+      ++copies[s.header.tick];
+      nan += std::isnan(s.q[0]);
+      wrong_hash += s.joint_name_hash != model.joint_name_hash();
+      if (s.header.tick == 200) q5_at_200 = s.q[5];
+      if (s.header.tick > 200 && s.q[5] == q5_at_200) ++frozen;
+      if (s.header.tick > 1 && s.header.tick < 200 && s.q[5] != q5_prev) ++moving;
+      q5_prev = s.q[5];
+    }
+  };
+  std::optional<int> st;
+  while (!(st = bridge.Wait(std::chrono::milliseconds(10)))) drain();
+  drain();
+  EXPECT_TRUE(ExitedCleanly(st)) << bridge.ReadLog();
+  controller.Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(controller.Wait(std::chrono::seconds(5))));
+  EXPECT_GT(moving, 100) << "the joints should move before the freeze";
+  int duplicated = 0;
+  for (auto& [tick, n] : copies) duplicated += n > 1;
+  EXPECT_GT(total, 250);
+  EXPECT_GT(nan, 0);
+  EXPECT_EQ(wrong_hash, total);
+  EXPECT_GT(duplicated, 0);
+  EXPECT_LT(copies.size(), 301u) << "no tick was dropped";
+  EXPECT_GT(frozen, 50);
+}
+
+}  // namespace
