@@ -12,5 +12,6 @@ gtest_discover_tests(plant_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 add_executable(plant-bench bench/plant_bench.cpp)
 target_link_libraries(plant-bench PRIVATE toehold_plant benchmark::benchmark)
+target_include_directories(plant-bench PRIVATE ${CMAKE_SOURCE_DIR}/tests/fixtures)
 set_target_properties(plant-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 toehold_warnings(plant-bench)

@@ -2,6 +2,7 @@
 // paper's stairs, and the plant alone's sim-seconds per wall-second.
 //   build/bin/plant-bench --benchmark_format=json
 #include "toehold/plant/ode_plant.hpp"
+#include "standing_controller.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -30,12 +31,11 @@ void BM_PlantTick(benchmark::State& state) {
   static const model::Model m = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
   plant::PlantConfig cfg = StandingOnStairs(m, static_cast<int>(state.range(0)));
   plant::OdePlant p(m, cfg);
-  const Eigen::VectorXd q_d = cfg.initial_q.tail(m.nj());
+  const testkit::StandingController controller(m, cfg.initial_q);
   plant::SensorReading s;
   for (auto _ : state) {
     const auto& g = p.ground_truth();
-    const Eigen::VectorXd tau = 400.0 * (q_d - g.q.tail(m.nj())) - 20.0 * g.v.tail(m.nj());
-    p.WriteCommand({plant::CommandMode::kTorque, tau, 0});
+    p.WriteCommand({plant::CommandMode::kTorque, controller.Torque(g.q.tail(m.nj()), g.v.tail(m.nj())), 0});
     p.Step();
     p.ReadSensors(s);
     benchmark::DoNotOptimize(s.q.data());

@@ -66,7 +66,8 @@ model::Model ApplyMassScale(const model::Model& model, const std::vector<MassSca
 
 struct OdePlant::Impl {
   dWorldID world = nullptr;
-  dSpaceID space = nullptr;
+  dSpaceID space = nullptr;        // the robot's geoms
+  dSpaceID world_space = nullptr;  // the environment's (static) geoms
   dJointGroupID contact_group = nullptr;
   std::vector<dBodyID> bodies;   // per model body
   std::vector<dJointID> hinges;  // per joint (wire order); body1 = parent, body2 = child
@@ -104,6 +105,7 @@ struct OdePlant::Impl {
     if (contact_group) dJointGroupDestroy(contact_group);
     for (dGeomID g : geoms) dGeomDestroy(g);
     if (space) dSpaceDestroy(space);
+    if (world_space) dSpaceDestroy(world_space);
     if (world) dWorldDestroy(world);
   }
 
@@ -175,7 +177,11 @@ OdePlant::OdePlant(const model::Model& model, PlantConfig config)
   dWorldSetCFM(w.world, sc.world_cfm);
   dWorldSetContactSurfaceLayer(w.world, 0.0);
   dWorldSetAutoDisableFlag(w.world, 0);
-  w.space = dHashSpaceCreate(nullptr);
+  // Two spaces so that only robot-vs-world pairs are ever tested.
+  w.space = dSimpleSpaceCreate(nullptr);
+  w.world_space = dSimpleSpaceCreate(nullptr);
+  dSpaceSetCleanup(w.space, 0);
+  dSpaceSetCleanup(w.world_space, 0);
   w.contact_group = dJointGroupCreate(0);
   w.tags.reserve(128);  // geom data points into this vector: never reallocate
 
@@ -296,7 +302,7 @@ OdePlant::OdePlant(const model::Model& model, PlantConfig config)
 
   // Environment.
   if (config_.ground) {
-    add_geom(dCreatePlane(w.space, 0, 0, 1, 0), {GeomTag::kWorld, -1}, false);
+    add_geom(dCreatePlane(w.world_space, 0, 0, 1, 0), {GeomTag::kWorld, -1}, false);
     if (config_.stairs) {
       const auto& s = config_.stairs_config;
       if (!(s.tread > 0) || !(s.rise > 0) || s.count < 0) throw std::invalid_argument("stairs: tread, rise > 0");
@@ -304,7 +310,7 @@ OdePlant::OdePlant(const model::Model& model, PlantConfig config)
         // Step k: top at k * rise, from its riser to the next; the last one is a long landing.
         const double len = k == s.count ? 2.0 : s.tread;
         const double x0 = s.start_x + (k - 1) * s.tread;
-        dGeomID g = dCreateBox(w.space, len, s.width, k * s.rise);
+        dGeomID g = dCreateBox(w.world_space, len, s.width, k * s.rise);
         dGeomSetPosition(g, x0 + 0.5 * len, 0, 0.5 * k * s.rise);
         add_geom(g, {GeomTag::kWorld, -1}, false);
       }
@@ -394,7 +400,8 @@ void OdePlant::Substep() {
     }
   }
   w.num_feedback = 0;
-  dSpaceCollide(w.space, &w, &Impl::NearCallback);
+  dSpaceCollide2(reinterpret_cast<dGeomID>(w.space), reinterpret_cast<dGeomID>(w.world_space), &w,
+                 &Impl::NearCallback);
   dWorldQuickStep(w.world, h);
   for (int i = 0; i < w.num_feedback; ++i) {
     const Vector3d f = V3(w.feedback[i].f1);
@@ -409,15 +416,6 @@ void OdePlant::Substep() {
     }
   }
   dJointGroupEmpty(w.contact_group);
-  double sep = 0;
-  for (dJointID hj : w.hinges) {
-    dVector3 a1, a2;
-    dJointGetHingeAnchor(hj, a1);
-    dJointGetHingeAnchor2(hj, a2);
-    sep = std::max(sep, (V3(a1) - V3(a2)).norm());
-  }
-  stats_.last_anchor_separation = sep;
-  stats_.max_anchor_separation = std::max(stats_.max_anchor_separation, sep);
   w.tau_sum += w.tau_applied;
   ++stats_.substeps;
 }
@@ -436,6 +434,17 @@ int64_t OdePlant::Step() {
   }
   const int n = config_.solver.substeps_per_tick;
   for (int k = 0; k < n; ++k) Substep();
+  // QuickStep's joint error: distance between each hinge's anchor as seen
+  // from its two bodies, once per tick.
+  double sep = 0;
+  for (dJointID hj : w.hinges) {
+    dVector3 a1, a2;
+    dJointGetHingeAnchor(hj, a1);
+    dJointGetHingeAnchor2(hj, a2);
+    sep = std::max(sep, (V3(a1) - V3(a2)).norm());
+  }
+  stats_.last_anchor_separation = sep;
+  stats_.max_anchor_separation = std::max(stats_.max_anchor_separation, sep);
   stamp_ns_ += static_cast<int64_t>(std::llround(n * config_.solver.substep * 1e9));
   UpdateTruth();
   return stamp_ns_;
