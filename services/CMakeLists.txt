@@ -5,11 +5,24 @@ target_link_libraries(toehold_dds PUBLIC CycloneDDS::ddsc Threads::Threads)
 target_compile_definitions(toehold_dds PRIVATE TOEHOLD_CYCLONEDDS_CONFIG="${TOEHOLD_CYCLONEDDS_CONFIG}")
 toehold_warnings(toehold_dds)
 
+# MCAP writer/reader from the specification (no DDS).
+add_library(toehold_mcap STATIC mcap/src/mcap.cpp)
+target_include_directories(toehold_mcap PUBLIC mcap/include)
+target_link_libraries(toehold_mcap PRIVATE PkgConfig::ZSTD ZLIB::ZLIB)
+toehold_warnings(toehold_mcap)
+
+# The IDL text, compiled in for recordings' schemas (re-configured when it changes).
+file(READ ${TOEHOLD_IDL_FILE} TOEHOLD_IDL_TEXT)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${TOEHOLD_IDL_FILE})
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/toehold_idl_text.hpp
+  "// Generated from idl/toehold.idl by CMake.\n#pragma once\ninline constexpr const char* kToeholdIdlText = R\"TOEHOLDIDL(${TOEHOLD_IDL_TEXT})TOEHOLDIDL\";\n")
+
 # What every service main shares: topic table, ServiceNode, logging.
 add_library(toehold_service_common STATIC common/src/service.cpp common/src/plumbing.cpp common/src/scenario.cpp
-            common/src/robot_messages.cpp common/src/robot_service.cpp)
-target_include_directories(toehold_service_common PUBLIC common/include)
-target_link_libraries(toehold_service_common PUBLIC toehold_dds toehold_idl toehold_plant spdlog::spdlog CLI11::CLI11
+            common/src/robot_messages.cpp common/src/robot_service.cpp common/src/idl_schema.cpp
+            recorder/recorder.cpp)
+target_include_directories(toehold_service_common PUBLIC common/include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(toehold_service_common PUBLIC toehold_dds toehold_idl toehold_plant toehold_mcap spdlog::spdlog CLI11::CLI11
                       PRIVATE yaml-cpp)
 target_compile_definitions(toehold_service_common PRIVATE TOEHOLD_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/deploy/scenarios")
 toehold_warnings(toehold_service_common)
@@ -27,8 +40,10 @@ toehold_service(toehold-planner mains/planner_main.cpp)
 toehold_service(toehold-controller mains/controller_main.cpp)
 toehold_service(toehold-recorder mains/recorder_main.cpp)
 toehold_service(toehold-bridge-mock mains/bridge_mock_main.cpp)
+toehold_service(toehold-bag mains/bag_main.cpp)
 
-add_executable(services_test test/scenario_test.cpp test/robot_messages_test.cpp)
+add_executable(services_test test/scenario_test.cpp test/robot_messages_test.cpp test/mcap_test.cpp
+                             test/idl_schema_test.cpp)
 target_link_libraries(services_test PRIVATE toehold_service_common GTest::gtest_main)
 toehold_warnings(services_test)
 gtest_discover_tests(services_test DISCOVERY_TIMEOUT 60)

@@ -54,3 +54,21 @@ toehold_mp_gtest(plant_service_test
   PlantService.RealtimeWatchdogGoesSafeWhenCommandsStop
   PlantService.PerturbationTopicPushesTheRobot
   BridgeMock.EmitsEveryFaultItOffers)
+
+add_executable(recorder_test integration/recorder_test.cpp)
+target_link_libraries(recorder_test PRIVATE toehold_service_common toehold_test_fixtures nlohmann_json::nlohmann_json GTest::gtest_main)
+toehold_warnings(recorder_test)
+set_target_properties(recorder_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
+toehold_mp_gtest(recorder_test
+  Recorder.EverySampleIsRecordedByteIdenticalInOrder
+  Recorder.TheMcapEcosystemsReadersDecodeEveryMessage
+  Recorder.AfterSigkillTheFileIsReadableUpToTheLastChunk
+  Bag.PlaysARecordingBackWithItsSourceTimestamps
+  Bag.SlicesAndExports
+  Bag.CorruptOrTruncatedFilesGiveAClearErrorWithTheOffset)
+
+add_executable(recorder-bench bench/recorder_bench.cpp)
+target_link_libraries(recorder-bench PRIVATE toehold_service_common toehold_test_fixtures nlohmann_json::nlohmann_json)
+target_compile_definitions(recorder-bench PRIVATE TOEHOLD_BIN_DIR_DEFAULT="${TOEHOLD_BIN_DIR}")
+toehold_warnings(recorder-bench)
+set_target_properties(recorder-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})

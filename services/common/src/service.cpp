@@ -8,6 +8,12 @@
 
 namespace toehold::services {
 
+const TopicInfo* FindTopic(std::string_view name) {
+  for (const TopicInfo& t : kAllTopics)
+    if (t.name == name) return &t;
+  return nullptr;
+}
+
 void AddCommonOptions(CLI::App& app, CommonOptions& options) {
   app.add_option("--domain", options.domain, "DDS domain id (default: $TOEHOLD_DOMAIN, else 0)")
       ->check(CLI::Range(0, 232));

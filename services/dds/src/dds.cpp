@@ -118,7 +118,19 @@ Qos::Qos(QosProfile profile) : qos_(dds_create_qos()) {
   }
 }
 
-Qos::~Qos() { dds_delete_qos(qos_); }
+Qos::~Qos() {
+  if (qos_) dds_delete_qos(qos_);
+}
+
+Qos Qos::LosslessReader(QosProfile profile) {
+  Qos q(profile);
+  if (profile == QosProfile::kRealtime) {
+    dds_qset_history(q.qos_, DDS_HISTORY_KEEP_LAST, 4096);
+  } else {
+    dds_qset_history(q.qos_, DDS_HISTORY_KEEP_ALL, 0);
+  }
+  return q;
+}
 
 Participant::Participant(const DomainConfig& config) : domain_id_(config.domain_id) {
   const std::string what = "domain " + std::to_string(config.domain_id) + ", config " + config.source;
@@ -143,6 +155,17 @@ RawReader::RawReader(const Participant& participant, const Topic& topic) : topic
   Qos qos(topic.profile());
   reader_ = Entity(Check(dds_create_reader(participant.handle(), topic.handle(), qos.get(), nullptr),
                          "dds_create_reader", topic_name_));
+}
+
+RawReader::RawReader(const Participant& participant, const Topic& topic, const Qos& qos) : topic_name_(topic.name()) {
+  reader_ = Entity(Check(dds_create_reader(participant.handle(), topic.handle(), qos.get(), nullptr),
+                         "dds_create_reader", topic_name_));
+}
+
+uint64_t RawReader::SamplesLost() const {
+  dds_sample_lost_status_t st;
+  Check(dds_get_sample_lost_status(reader_.handle(), &st), "dds_get_sample_lost_status", topic_name_);
+  return st.total_count;
 }
 
 uint32_t RawReader::MatchedPublications() const {

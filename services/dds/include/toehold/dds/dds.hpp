@@ -75,8 +75,13 @@ const char* ToString(QosProfile profile);
 class Qos {
  public:
   explicit Qos(QosProfile profile);
+  // A reader that must not lose samples (a recorder): reliable profiles get
+  // KEEP_ALL history, which makes writers wait rather than overwrite unread
+  // samples; best-effort ones a deep KEEP_LAST.
+  static Qos LosslessReader(QosProfile profile);
   Qos(const Qos&) = delete;
   Qos& operator=(const Qos&) = delete;
+  Qos(Qos&& o) noexcept : qos_(o.qos_) { o.qos_ = nullptr; }
   ~Qos();
   const dds_qos_t* get() const { return qos_; }
   dds_qos_t* get() { return qos_; }
@@ -117,10 +122,13 @@ class Topic {
 class RawReader {
  public:
   RawReader(const Participant& participant, const Topic& topic);
+  RawReader(const Participant& participant, const Topic& topic, const Qos& qos);
   dds_entity_t handle() const { return reader_.handle(); }
   const std::string& topic_name() const { return topic_name_; }
   // Number of writers matched right now.
   uint32_t MatchedPublications() const;
+  // Samples the middleware reports lost on this reader so far.
+  uint64_t SamplesLost() const;
 
  private:
   Entity reader_;

@@ -1,0 +1,292 @@
+// toehold-recorder over DDS: a publisher process writes every wire type,
+// the recorder writes MCAP, and the file is checked three ways: by the
+// project's reader (byte-identical CDR, counts, order), by the MCAP
+// ecosystem's npm readers (CRCs, decoded field values), and through
+// toehold-bag (info after a SIGKILL, play back, slice, export, corrupt files).
+#include "../fixtures/cdr.hpp"
+#include "../fixtures/sample_fill.hpp"
+#include "child_process.hpp"
+#include "toehold/mcap/mcap.hpp"
+#include "toehold/services/idl_schema.hpp"
+#include "wire_types.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include <csignal>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+using namespace toehold;
+using testkit::BinaryPath;
+using testkit::ChildProcess;
+
+namespace {
+
+constexpr int kCount = 40;
+
+std::string TempPath(const std::string& stem) {
+  return "/tmp/toehold-rec-" + std::to_string(getpid()) + "-" + stem;
+}
+
+bool ExitedCleanly(const std::optional<int>& st) { return st && WIFEXITED(*st) && WEXITSTATUS(*st) == 0; }
+
+// Starts the recorder and waits until it is up.
+std::unique_ptr<ChildProcess> StartRecorder(const std::string& file, std::vector<std::string> extra = {}) {
+  std::vector<std::string> args = {BinaryPath("toehold-recorder"), "-o", file};
+  args.insert(args.end(), extra.begin(), extra.end());
+  auto rec = std::make_unique<ChildProcess>(args, std::map<std::string, std::string>{}, file + ".log");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (rec->ReadLog().find("recording") == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return rec;
+}
+
+// Expected payload of sample `seed` of each type, by topic name.
+std::map<std::string, std::vector<std::string>> ExpectedPayloads(int count) {
+  std::map<std::string, std::vector<std::string>> out;
+  testkit::ForEachWireType([&](auto tag) {
+    using T = decltype(tag);
+    const auto& info = services::TopicOf<T>::kInfo;
+    for (int seed = 0; seed < count; ++seed) {
+      T sample;
+      testkit::FillSample(sample, static_cast<uint64_t>(seed));
+      out[std::string(info.name)].push_back(testkit::CdrPayload(&sample, info.descriptor));
+    }
+  });
+  return out;
+}
+
+// A recording of kCount samples of every type, made once for the tests that read it.
+const std::string& Recording() {
+  static const std::string path = [] {
+    const std::string file = TempPath("all.mcap");
+    auto rec = StartRecorder(file);
+    ChildProcess peer({BinaryPath("idl_roundtrip_peer"), "--count", std::to_string(kCount)});
+    EXPECT_TRUE(ExitedCleanly(peer.Wait(std::chrono::seconds(60)))) << peer.ReadLog();
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    rec->Signal(SIGINT);
+    EXPECT_TRUE(ExitedCleanly(rec->Wait(std::chrono::seconds(10)))) << rec->ReadLog();
+    std::atexit([] { std::remove(TempPath("all.mcap").c_str()); });
+    return file;
+  }();
+  return path;
+}
+
+bool IsTestStatus(const std::string& topic, std::string_view payload) {
+  // The recorder records its own service_status too; the peer's keys start "svc-".
+  return topic != "toehold/service_status" || payload.substr(4, 4) == "svc-";
+}
+
+TEST(Recorder, EverySampleIsRecordedByteIdenticalInOrder) {
+  const mcap::Reader r(Recording());
+  ASSERT_TRUE(r.has_summary()) << r.recovery_note();
+  const auto expected = ExpectedPayloads(kCount);
+  std::map<std::string, int> seen;
+  r.ForEachMessage([&](const mcap::Message& m) {
+    const std::string& topic = r.channels().at(m.channel_id).topic;
+    const std::string_view payload = testkit::RecordedPayload(m.data);
+    if (!IsTestStatus(topic, payload)) return true;
+    int& n = seen[topic];
+    EXPECT_LT(n, kCount) << topic;
+    if (n < kCount) EXPECT_TRUE(payload == expected.at(topic)[static_cast<size_t>(n)]) << topic << " sample " << n;
+    ++n;
+    return true;
+  });
+  ASSERT_EQ(seen.size(), 9u);
+  for (const auto& [topic, n] : seen) EXPECT_EQ(n, kCount) << topic;
+  // One omgidl schema per type, one cdr channel per topic.
+  EXPECT_EQ(r.schemas().size(), 9u);
+  for (const auto& [id, ch] : r.channels()) {
+    EXPECT_EQ(ch.message_encoding, "cdr");
+    EXPECT_EQ(r.schemas().at(ch.schema_id).encoding, "omgidl");
+    EXPECT_TRUE(services::IdlSchema::Parse(r.schemas().at(ch.schema_id).data).Has(r.schemas().at(ch.schema_id).name));
+  }
+}
+
+void FlattenJson(const nlohmann::json& j, const std::string& prefix, std::map<std::string, std::string>& out) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) FlattenJson(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), out);
+  } else if (j.is_array()) {
+    for (size_t i = 0; i < j.size(); ++i) FlattenJson(j[i], prefix + "[" + std::to_string(i) + "]", out);
+  } else if (j.is_boolean()) {
+    out[prefix] = j.get<bool>() ? "1" : "0";
+  } else if (j.is_string()) {
+    out[prefix] = j.get<std::string>();
+  } else {
+    out[prefix] = j.dump();
+  }
+}
+
+TEST(Recorder, TheMcapEcosystemsReadersDecodeEveryMessage) {
+  if (std::system("command -v npm >/dev/null 2>&1") != 0) GTEST_SKIP() << "SKIP: npm not found";
+  const std::string script = std::string(std::getenv("TOEHOLD_SOURCE_DIR")) + "/deploy/tools/mcap-decode.mjs";
+  const std::string out = TempPath("decoded.jsonl");
+  const std::string cmd = "node '" + script + "' '" + Recording() + "' > '" + out + "' 2> '" + out + ".err'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << std::ifstream(out + ".err").rdbuf();
+  const auto& idl = services::IdlSchema::Builtin();
+  const auto expected = ExpectedPayloads(kCount);
+  std::ifstream in(out);
+  std::map<std::string, int> seen;
+  size_t fields = 0;
+  for (std::string line; std::getline(in, line);) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    const std::string topic = j["topic"];
+    const services::TopicInfo* info = services::FindTopic(topic);
+    ASSERT_NE(info, nullptr) << topic;
+    if (topic == "toehold/service_status" && j["message"]["service"].get<std::string>().rfind("svc-", 0) != 0) continue;
+    std::map<std::string, std::string> got;
+    FlattenJson(j["message"], "", got);
+    const int n = seen[topic]++;
+    ASSERT_LT(n, kCount);
+    const std::string type(info->type_name);
+    const auto cols = idl.Columns(type);
+    const auto vals = idl.Decode(type, std::string("\x00\x01\x00\x00", 4) + expected.at(topic)[static_cast<size_t>(n)], false);
+    for (size_t c = 0; c < cols.size(); ++c) {
+      ASSERT_TRUE(got.count(cols[c])) << topic << ": npm reader lacks field " << cols[c];
+      std::string want = vals[c];
+      const bool text = want.size() >= 2 && want.front() == '"';
+      if (text) want = want.substr(1, want.size() - 2);
+      const std::string& have = got[cols[c]];
+      if (!text && want.find_first_of(".e") != std::string::npos) {
+        EXPECT_EQ(std::stod(have), std::stod(want)) << topic << " " << cols[c];
+      } else {
+        EXPECT_EQ(have, want) << topic << " " << cols[c];
+      }
+      ++fields;
+    }
+  }
+  ASSERT_EQ(seen.size(), 9u);
+  for (const auto& [topic, n] : seen) EXPECT_EQ(n, kCount) << topic;
+  std::printf("npm readers decoded %zu fields, all equal to what was published\n", fields);
+}
+
+std::string Shell(const std::string& cmd, int* status = nullptr) {
+  std::string out;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  char buf[4096];
+  while (size_t n = std::fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  const int st = pclose(p);
+  if (status) *status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return out;
+}
+
+TEST(Recorder, AfterSigkillTheFileIsReadableUpToTheLastChunk) {
+  const std::string file = TempPath("killed.mcap");
+  auto rec = StartRecorder(file, {"--chunk-size", "8192"});
+  ChildProcess peer({BinaryPath("idl_roundtrip_peer"), "--count", "60"});
+  EXPECT_TRUE(ExitedCleanly(peer.Wait(std::chrono::seconds(60)))) << peer.ReadLog();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  rec->Signal(SIGKILL);
+  rec->Wait(std::chrono::seconds(5));
+  int status = 0;
+  const std::string info = Shell(BinaryPath("toehold-bag") + " info " + file, &status);
+  EXPECT_EQ(status, 0) << info;
+  EXPECT_NE(info.find("Recovered:"), std::string::npos) << info;
+  EXPECT_NE(info.find("toehold/robot_state"), std::string::npos) << info;
+  const mcap::Reader r(file);
+  EXPECT_FALSE(r.has_summary());
+  uint64_t n = 0;
+  const auto expected = ExpectedPayloads(60);
+  std::map<std::string, int> seen;
+  r.ForEachMessage([&](const mcap::Message& m) {
+    const std::string& topic = r.channels().at(m.channel_id).topic;
+    const std::string_view payload = testkit::RecordedPayload(m.data);
+    if (!IsTestStatus(topic, payload)) return true;
+    const int k = seen[topic]++;
+    EXPECT_TRUE(payload == expected.at(topic)[static_cast<size_t>(k)]) << topic << " " << k;
+    ++n;
+    return true;
+  });
+  // Most of 9 x 60 samples made it into complete chunks; the open one is lost.
+  EXPECT_GT(n, 200u);
+  EXPECT_LT(n, 9u * 60u);
+  EXPECT_NE(info.find("Messages:          " + std::to_string(r.statistics().message_count)), std::string::npos) << info;
+  std::remove(file.c_str());
+}
+
+TEST(Bag, PlaysARecordingBackWithItsSourceTimestamps) {
+  const mcap::Reader r(Recording());
+  std::map<std::string, std::vector<std::pair<std::string, uint64_t>>> recorded;
+  r.ForEachMessage([&](const mcap::Message& m) {
+    recorded[r.channels().at(m.channel_id).topic].emplace_back(std::string(testkit::RecordedPayload(m.data)),
+                                                               m.publish_time);
+    return true;
+  });
+  dds::Participant participant(dds::ResolveDomainConfig(std::nullopt));
+  auto topic = services::MakeTopic<toehold_msg_JointCommand>(participant, services::TimeMode::kLockstep);
+  dds::Reader<toehold_msg_JointCommand> reader(participant, topic);
+  ChildProcess play({BinaryPath("toehold-bag"), "play", Recording(), "--topics", "toehold/joint_command", "--fast"});
+  std::vector<std::pair<std::string, uint64_t>> got;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (got.size() < static_cast<size_t>(kCount) && std::chrono::steady_clock::now() < deadline) {
+    toehold_msg_JointCommand c;
+    dds_sample_info_t info;
+    std::memset(&c, 0, sizeof c);
+    while (reader.Take(c, &info)) {
+      got.emplace_back(testkit::CdrPayload(&c, &toehold_msg_JointCommand_desc), static_cast<uint64_t>(info.source_timestamp));
+      std::memset(&c, 0, sizeof c);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_TRUE(ExitedCleanly(play.Wait(std::chrono::seconds(20)))) << play.ReadLog();
+  ASSERT_EQ(got.size(), recorded["toehold/joint_command"].size());
+  EXPECT_EQ(got, recorded["toehold/joint_command"]);
+}
+
+TEST(Bag, SlicesAndExports) {
+  const std::string sliced = TempPath("slice.mcap");
+  int status = 0;
+  std::string out = Shell(BinaryPath("toehold-bag") + " slice " + Recording() + " " + sliced + " --from 0 --to 1000", &status);
+  ASSERT_EQ(status, 0) << out;
+  const mcap::Reader a(Recording()), b(sliced);
+  EXPECT_EQ(a.statistics().message_count, b.statistics().message_count);
+  const std::string csv = TempPath("rs.csv");
+  out = Shell(BinaryPath("toehold-bag") + " export " + Recording() + " --topic toehold/robot_state -o " + csv, &status);
+  ASSERT_EQ(status, 0) << out;
+  std::ifstream in(csv);
+  std::string header, row;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("log_time_ns,publish_time_ns,header.tick,header.stamp_ns,header.seq,joint_name_hash,q[0],", 0), 0u);
+  int rows = 0;
+  while (std::getline(in, row)) ++rows;
+  EXPECT_EQ(rows, kCount);
+  std::remove(sliced.c_str());
+  std::remove(csv.c_str());
+}
+
+TEST(Bag, CorruptOrTruncatedFilesGiveAClearErrorWithTheOffset) {
+  std::ifstream in(Recording(), std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string d = ss.str();
+  const std::string bad = TempPath("bad.mcap");
+  // Damage the last 100 bytes (summary, footer): the summary CRC no longer holds.
+  std::string damaged = d;
+  for (size_t i = damaged.size() - 200; i < damaged.size() - 100; ++i) damaged[i] = static_cast<char>(damaged[i] ^ 0xff);
+  std::ofstream(bad, std::ios::binary) << damaged;
+  int status = 0;
+  std::string out = Shell(BinaryPath("toehold-bag") + " info " + bad, &status);
+  EXPECT_EQ(status, 2) << out;
+  EXPECT_NE(out.find("offset "), std::string::npos) << out;
+  // Garbage.
+  std::ofstream(bad, std::ios::binary) << "not an mcap file";
+  out = Shell(BinaryPath("toehold-bag") + " info " + bad, &status);
+  EXPECT_EQ(status, 2) << out;
+  EXPECT_NE(out.find("offset 0: not an MCAP file"), std::string::npos) << out;
+  // A chunk's bytes damaged: export names the chunk's offset.
+  damaged = d;
+  damaged[d.size() / 3] = static_cast<char>(damaged[d.size() / 3] ^ 0x55);
+  std::ofstream(bad, std::ios::binary) << damaged;
+  out = Shell(BinaryPath("toehold-bag") + " export " + bad + " --topic toehold/robot_state -o /dev/null", &status);
+  EXPECT_EQ(status, 2) << out;
+  EXPECT_NE(out.find("offset "), std::string::npos) << out;
+  std::remove(bad.c_str());
+}
+
+}  // namespace
