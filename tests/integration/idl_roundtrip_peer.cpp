@@ -37,10 +37,15 @@ int main(int argc, char** argv) {
     testkit::ForEachWireType([&](auto tag) {
       using T = decltype(tag);
       auto& w = static_cast<dds::Writer<T>&>(*writers[i++]);
+      // Command and status topics keep only the last 8 (1) samples per
+      // writer: a burst longer than that is paced by acknowledgements, as a
+      // real sender of commands would, so none is overwritten unsent.
+      const bool shallow = services::TopicOf<T>::kInfo.kind != services::TopicKind::kStream;
       for (int seed = 0; seed < count; ++seed) {
         T sample;
         testkit::FillSample(sample, static_cast<uint64_t>(seed));
         w.Write(sample);
+        if (shallow) dds::Check(dds_wait_for_acks(w.handle(), DDS_SECS(10)), "dds_wait_for_acks");
       }
     });
     for (auto& w : writers) dds::Check(dds_wait_for_acks(w->handle(), DDS_SECS(20)), "dds_wait_for_acks");
