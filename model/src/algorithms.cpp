@@ -9,15 +9,6 @@ namespace {
 inline double JointPosition(const Body& b, const ConstVectorRef& q) { return q(Model::PositionIndex(b.joint)); }
 inline double JointVelocity(const Body& b, const ConstVectorRef& v) { return v(Model::VelocityIndex(b.joint)); }
 
-Transform JointTransform(const Body& b, double qj) {
-  Transform X;
-  if (b.joint_type == JointType::kRevolute) {
-    X.R = AxisAngle(b.axis, qj);
-  } else {
-    X.p = b.axis * qj;
-  }
-  return X;
-}
 
 // World-frame inertias of every body (after forward kinematics).
 void ComputeWorldInertias(const Model& model, Data& data) {

@@ -240,7 +240,7 @@ TEST(Kinematics, LegJacobianGivesFootTwistRelativeToPelvis) {
 
 TEST(Dynamics, ForwardThenInverseDynamicsReturnsTheTorques) {
   Model m = Robot();
-  for (const Vector3d g : {Vector3d(0, 0, 0), Vector3d(0, 0, -9.81)}) {
+  for (const Vector3d& g : {Vector3d(0, 0, 0), Vector3d(0, 0, -9.81)}) {
     m.set_gravity(g);
     Data d(m);
     std::mt19937 rng(9);

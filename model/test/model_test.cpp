@@ -11,12 +11,6 @@ namespace {
 
 using test::Robot;
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 TEST(RobotModel, HasThePapersMassAndJoints) {
   const Model& m = Robot();

@@ -127,7 +127,9 @@ TEST(McapLayout, FileFollowsTheSpecification) {
       }
       ++chunk_index_seen;
     }
-    if (op == 0x0B) EXPECT_EQ(U(d, at + 9, 8), 300u) << "statistics message_count";
+    if (op == 0x0B) {
+      EXPECT_EQ(U(d, at + 9, 8), 300u) << "statistics message_count";
+    }
     at += 9 + U(d, at + 1, 8);
   }
   EXPECT_EQ(chunk_index_seen, chunks.size());

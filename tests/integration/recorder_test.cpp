@@ -94,7 +94,9 @@ TEST(Recorder, EverySampleIsRecordedByteIdenticalInOrder) {
     if (!IsTestStatus(topic, payload)) return true;
     int& n = seen[topic];
     EXPECT_LT(n, kCount) << topic;
-    if (n < kCount) EXPECT_TRUE(payload == expected.at(topic)[static_cast<size_t>(n)]) << topic << " sample " << n;
+    if (n < kCount) {
+      EXPECT_TRUE(payload == expected.at(topic)[static_cast<size_t>(n)]) << topic << " sample " << n;
+    }
     ++n;
     return true;
   });
