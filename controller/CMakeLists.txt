@@ -1,3 +1,10 @@
-# Momentum-based controller (no DDS). Filled by the controller issue.
-add_library(toehold_controller INTERFACE)
-target_link_libraries(toehold_controller INTERFACE toehold_model)
+# Momentum-based controller, paper section IV (no DDS): model only.
+add_library(toehold_controller STATIC src/controller.cpp src/support.cpp)
+target_include_directories(toehold_controller PUBLIC include)
+target_link_libraries(toehold_controller PUBLIC toehold_model)
+toehold_warnings(toehold_controller)
+
+add_executable(controller_test test/controller_test.cpp)
+target_link_libraries(controller_test PRIVATE toehold_controller toehold_allocation_counter GTest::gtest_main)
+toehold_warnings(controller_test)
+gtest_discover_tests(controller_test DISCOVERY_TIMEOUT 60)

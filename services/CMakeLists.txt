@@ -20,9 +20,10 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/toehold_idl_text.hpp
 # What every service main shares: topic table, ServiceNode, logging.
 add_library(toehold_service_common STATIC common/src/service.cpp common/src/plumbing.cpp common/src/scenario.cpp
             common/src/robot_messages.cpp common/src/robot_service.cpp common/src/idl_schema.cpp
-            recorder/recorder.cpp)
+            common/src/stack_messages.cpp recorder/recorder.cpp)
 target_include_directories(toehold_service_common PUBLIC common/include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(toehold_service_common PUBLIC toehold_dds toehold_idl toehold_plant toehold_mcap spdlog::spdlog CLI11::CLI11
+target_link_libraries(toehold_service_common PUBLIC toehold_dds toehold_idl toehold_plant toehold_estimator toehold_planner
+                      toehold_controller toehold_mcap spdlog::spdlog CLI11::CLI11
                       PRIVATE yaml-cpp)
 target_compile_definitions(toehold_service_common PRIVATE TOEHOLD_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/deploy/scenarios")
 toehold_warnings(toehold_service_common)

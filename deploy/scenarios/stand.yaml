@@ -1,6 +1,9 @@
-# Standing on flat ground on slightly bent knees.
+# Standing on flat ground, started like the paper's run: errors in CoM
+# height (the planner wants the CoM 1.05 m above the soles, it starts 6 cm
+# higher), in the ICP (the robot starts moving forward and sideways) and in
+# pelvis orientation (pitched and rolled, so the feet land tilted).
 name: stand
-description: Stand on flat ground, feet flat and parallel, knees slightly bent.
+description: Stand on flat ground and settle from initial CoM-height, ICP and pelvis-orientation errors.
 duration: 5.0
 world:
   ground: flat
@@ -12,8 +15,9 @@ solver:
   quickstep_iterations: 20
   substep: 1.0e-4       # s, the paper's step; 10 per 1 ms tick
 robot:
-  pelvis_position: [0.0, 0.0, auto]   # auto: soles on the ground
-  pelvis_rpy: [0.0, 0.0, 0.0]
+  pelvis_position: [0.0, 0.0, auto]   # auto: lowest contact point on the ground
+  pelvis_rpy: [0.02, 0.04, 0.0]       # rad: pelvis orientation error
+  pelvis_velocity: [0.08, 0.04, 0.0]  # m/s: ICP error of about 3 cm
   joints:
     l_hip_pitch: -0.2
     l_knee: 0.4

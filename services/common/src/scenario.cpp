@@ -265,7 +265,11 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       q(2) -= lowest + model.total_mass() * 9.81 / (8 * pc.contact.stiffness);
     }
     pc.initial_q = q;
-    r.Done("pelvis_position, pelvis_rpy, joints");
+    // Initial pelvis velocity (an ICP error at the start): the whole robot moves with it.
+    const Eigen::Vector3d vel = r.Vector("pelvis_velocity", Eigen::Vector3d::Zero());
+    pc.initial_v = Eigen::VectorXd::Zero(model.nv());
+    pc.initial_v.segment<3>(3) = vel;  // no rotation: the world-origin velocity equals the pelvis velocity
+    r.Done("pelvis_position, pelvis_rpy, pelvis_velocity, joints");
   }
   {
     Section s = top.Child("sensors");

@@ -1,0 +1,114 @@
+// The momentum-based controller of the paper (section IV), one tick at a time:
+//  (1) desired total ground-reaction wrench from ICP dynamics (eq. 10-19),
+//  (2) its distribution over the feet (Fig. 3, eq. 11, 12, 18),
+//  (3) joint accelerations compatible with it (eq. 25-30),
+//  (4) inverse dynamics with the distributed foot wrenches (section IV-D).
+// Everything is preallocated: a tick allocates nothing. No DDS.
+#pragma once
+
+#include "toehold/controller/support.hpp"
+#include "toehold/model/algorithms.hpp"
+
+#include <array>
+#include <cstdint>
+
+namespace toehold::controller {
+
+using model::Matrix6d;
+using model::Transform;
+using model::Vector3d;
+using model::Vector6d;
+
+enum class FootConstraint { kFree, kFlat, kToeLine };
+enum class WalkingState { kHalt, kTransfer, kSingleSupport };
+
+// One foot's reference from the planner (world frame).
+struct FootReference {
+  FootConstraint constraint = FootConstraint::kFlat;
+  Transform X_d;                            // desired sole pose
+  Vector6d V_d = Vector6d::Zero();          // desired (omega; pdot of the sole origin)
+  Vector6d A_ff = Vector6d::Zero();         // feed-forward (alpha; pddot of the sole origin)
+};
+
+struct Reference {
+  WalkingState state = WalkingState::kHalt;
+  std::array<FootReference, 2> feet;
+  double z_d = 1.0, dz_dx = 0, d2z_dx2 = 0;  // z_d = f(x) and its derivatives
+  Vector3d icp_d = Vector3d::Zero(), icp_velocity_d = Vector3d::Zero();
+  Vector3d pcmp_nominal = Vector3d::Zero();
+  Eigen::VectorXd q_u_d, v_u_d;  // upper body (spine, neck, arms), HumanoidLayout order
+  double pelvis_yaw_d = 0;
+};
+
+struct Gains {
+  double k_ic = 4.0;                  // ICP feedback, 1/s
+  double k_z = 100.0, b_z = 20.0;     // CoM height PD
+  double f_z_min_fraction = 0.1, f_z_max_fraction = 2.5;  // of m g
+  double max_cmp_offset = 0.05;       // m
+  double k_yaw = 25.0, b_yaw = 10.0;  // pelvis yaw -> normal torque (per kg m^2)
+  double yaw_inertia = 8.0;           // kg m^2
+  double k_tilt = 10.0, b_tilt = 6.0; // pelvis roll/pitch -> CMP offset (low gain, paper VI-C)
+  double tilt_inertia = 12.0;         // kg m^2
+  double k_u = 100.0, b_u = 20.0;     // upper body PD (27)
+  double kp_foot = 400.0, kd_foot = 40.0, kp_foot_rot = 300.0, kd_foot_rot = 35.0;  // SE(3) PD
+  double dls_epsilon = 0.04, dls_lambda_max = 0.05;  // damped least squares (smallest singular value)
+  double escape_gain = 20.0, escape_knee_angle = 0.25;  // singularity escape, rad/s^2 and rad
+  double damping = 8.0;                // safe mode joint damping, N m s/rad
+  double max_friction_ratio = 0.7;     // |f_t| / f_n kept below this
+};
+
+enum class Mode { kTorque, kSafeDamping };
+
+struct Diagnostics {
+  Mode mode = Mode::kSafeDamping;
+  Vector6d W_gr = Vector6d::Zero();          // desired W_GR^c (17), about the CoM, world axes
+  std::array<Vector6d, 2> foot_wrench{};     // (tau; f) at each foot's CoP, world axes
+  std::array<Vector3d, 2> foot_cop{};
+  Vector3d pseudo_cop = Vector3d::Zero(), pseudo_cmp = Vector3d::Zero(), cmp_offset = Vector3d::Zero();
+  Vector3d icp = Vector3d::Zero();
+  double w = 0.5, omega0 = 0;
+  Vector6d residual = Vector6d::Zero();      // floating-base residual of inverse dynamics
+  std::array<bool, 2> support{};
+  const char* reason = "";                   // why safe mode (static text)
+};
+
+class MomentumController {
+ public:
+  MomentumController(const model::Model& model, Gains gains = {});
+
+  // One control tick from the estimated state (q, v in the model's
+  // convention) and the planner's reference. Fills tau (nj). Returns false,
+  // with diagnostics().reason, when the tick falls back to safe damping
+  // (infeasible wrench, no support, non-finite input or output).
+  bool Compute(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref);
+  const Eigen::VectorXd& tau() const { return tau_; }
+  const Eigen::VectorXd& vdot() const { return vdot_; }
+  const Diagnostics& diagnostics() const { return diag_; }
+  const Gains& gains() const { return gains_; }
+  const model::Model& model() const { return model_; }
+  // CoM, its velocity and the centroidal momentum of the last tick.
+  const model::Data& data() const { return d_; }
+
+ private:
+  bool Fail(const char* reason);
+  Vector6d FootAcceleration(int foot, const FootReference& r);
+  void DampedInverse(const Matrix6d& J, Matrix6d& J_pinv, double& sigma_min, Vector6d& v_min);
+
+  const model::Model& model_;
+  Gains gains_;
+  model::Data d_;
+  Diagnostics diag_;
+  Eigen::VectorXd tau_, vdot_;
+  Eigen::VectorXd v_u_;  // scratch
+  double z_pcop_prev_ = 0;
+  bool have_prev_ = false;
+  std::array<model::ExternalWrench, 2> f_ext_{};
+  std::array<std::array<Vector3d, 4>, 2> contacts_{};
+};
+
+// The paper's SE(3) PD with feed-forward, in world axes at the sole origin:
+// alpha = Kr log(R_d R^T) + Dr (omega_d - omega) + alpha_ff,
+// pddot = Kp (p_d - p) + Dp (pdot_d - pdot) + pddot_ff.
+Vector6d PoseFeedback(const Transform& X, const Vector6d& V, const FootReference& r, const Gains& g);
+
+}  // namespace toehold::controller

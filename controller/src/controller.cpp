@@ -1,0 +1,271 @@
+#include "toehold/controller/controller.hpp"
+
+#include <Eigen/SVD>
+
+#include <algorithm>
+#include <cmath>
+
+namespace toehold::controller {
+
+using model::Model;
+
+namespace {
+
+Vec2 P2(const Vector3d& v) { return v.head<2>(); }
+
+double Yaw(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
+double WrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+// Classical acceleration (alpha; pddot at point p, world axes) of a body
+// moving with (omega; pdot at p) -> the world-spatial acceleration Tdot^{w,w}
+// (its linear part is d/dt of the velocity of the body point at the origin):
+// a_O = pddot - alpha x p - omega x pdot.
+Vector6d ClassicalToSpatial(const Vector6d& classical, const Vector3d& p, const Vector6d& V_at_p) {
+  Vector6d a;
+  a.head<3>() = classical.head<3>();
+  a.tail<3>() = classical.tail<3>() - classical.head<3>().cross(p) - V_at_p.head<3>().cross(V_at_p.tail<3>());
+  return a;
+}
+
+}  // namespace
+
+Vector6d PoseFeedback(const Transform& X, const Vector6d& V, const FootReference& r, const Gains& g) {
+  Vector6d a;
+  // Orientation error on SO(3) (geodesic) and position error in world.
+  a.head<3>() = g.kp_foot_rot * model::LogSO3(r.X_d.R * X.R.transpose()) + g.kd_foot_rot * (r.V_d.head<3>() - V.head<3>()) +
+                r.A_ff.head<3>();
+  a.tail<3>() = g.kp_foot * (r.X_d.p - X.p) + g.kd_foot * (r.V_d.tail<3>() - V.tail<3>()) + r.A_ff.tail<3>();
+  return a;
+}
+
+MomentumController::MomentumController(const Model& model, Gains gains)
+    : model_(model),
+      gains_(gains),
+      d_(model),
+      tau_(Eigen::VectorXd::Zero(model.nj())),
+      vdot_(Eigen::VectorXd::Zero(model.nv())),
+      v_u_(Eigen::VectorXd::Zero(static_cast<int>(model.humanoid().upper_body_joints.size()))) {
+  for (int f = 0; f < 2; ++f) {
+    if (model.humanoid().leg_joints[f].size() != 6) throw model::ModelError("controller: each leg needs 6 joints");
+  }
+}
+
+bool MomentumController::Fail(const char* reason) {
+  diag_.mode = Mode::kSafeDamping;
+  diag_.reason = reason;
+  tau_.setZero();
+  return false;
+}
+
+void MomentumController::DampedInverse(const Matrix6d& J, Matrix6d& J_pinv, double& sigma_min, Vector6d& v_min) {
+  // Damped least squares: J+ = V diag(s / (s^2 + lambda^2)) U^T, with lambda
+  // growing from 0 as the smallest singular value falls below epsilon.
+  const Eigen::JacobiSVD<Matrix6d> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Vector6d s = svd.singularValues();
+  sigma_min = s(5);
+  v_min = svd.matrixV().col(5);
+  const double eps = gains_.dls_epsilon;
+  const double lambda2 =
+      sigma_min >= eps ? 0.0 : gains_.dls_lambda_max * gains_.dls_lambda_max * (1.0 - (sigma_min / eps) * (sigma_min / eps));
+  Vector6d inv;
+  for (int i = 0; i < 6; ++i) inv(i) = s(i) / (s(i) * s(i) + lambda2);
+  J_pinv.noalias() = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
+}
+
+Vector6d MomentumController::FootAcceleration(int foot, const FootReference& r) {
+  const auto& hl = model_.humanoid();
+  const int sole = hl.sole_frame[foot];
+  if (r.constraint == FootConstraint::kFlat) return Vector6d::Zero();  // no relative motion allowed
+  const Transform X = model::FramePose(model_, d_, sole);
+  const Vector6d V = model::FrameVelocity(model_, d_, sole, model::ReferenceFrame::kWorldAligned);
+  const Vector6d tentative = PoseFeedback(X, V, r, gains_);
+  if (r.constraint == FootConstraint::kFree) return ClassicalToSpatial(tentative, X.p, V);
+  // Toes only: the foot may only rotate about its front edge (the toe line),
+  // fixed in the world; project the tentative angular acceleration onto it.
+  const Vector3d toe_l = contacts_[foot][0], toe_r = contacts_[foot][1];
+  const Vector3d axis = (toe_l - toe_r).normalized();
+  const Vector3d o = 0.5 * (toe_l + toe_r);
+  const double theta_dd = axis.dot(tentative.head<3>());
+  Vector6d a;
+  a << axis * theta_dd, o.cross(axis) * theta_dd;  // S theta_dd with S = (a; o x a) constant in world
+  return a;
+}
+
+bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref) {
+  diag_ = Diagnostics{};
+  if (q.size() != model_.nq() || v.size() != model_.nv()) return Fail("state of the wrong size");
+  if (!q.allFinite() || !v.allFinite()) return Fail("non-finite estimated state");
+  const auto& hl = model_.humanoid();
+  const Gains& G = gains_;
+  const double m = model_.total_mass();
+  const double g = -model_.gravity().z();
+
+  // Kinematics once per tick, then A and Adot v (eq. 25).
+  model::CalcForwardKinematics(model_, d_, q, v);
+  model::CalcCentroidalMomentumMatrixFromKinematics(model_, d_, v);
+  const Vector3d r = d_.com, rd = d_.com_velocity;
+
+  // Support polygon from the feet the planner constrains.
+  Polygon foot_poly[2], all;
+  double foot_z[2] = {0, 0};
+  for (int f = 0; f < 2; ++f) {
+    for (int c = 0; c < 4; ++c) contacts_[f][c] = model::FramePose(model_, d_, hl.contact_frame[f][c]).p;
+    diag_.support[f] = ref.feet[f].constraint != FootConstraint::kFree;
+    if (!diag_.support[f]) continue;
+    const int n = ref.feet[f].constraint == FootConstraint::kToeLine ? 2 : 4;  // toes are contacts 0, 1
+    Polygon pts;
+    for (int c = 0; c < n; ++c) {
+      pts.Add(P2(contacts_[f][c]));
+      all.Add(P2(contacts_[f][c]));
+      foot_z[f] += contacts_[f][c].z() / n;
+    }
+    foot_poly[f] = ConvexHull(pts);
+  }
+  if (!diag_.support[0] && !diag_.support[1]) return Fail("no foot in support: the wrench is infeasible");
+  const Polygon support = ConvexHull(all);
+
+  // (1) Total ground-reaction wrench.
+  // Height: z_d = f(x), zdot_d = f' xdot, zddot_d = f'' xdot^2 (the f' xddot term dropped).
+  const double zd_dot = ref.dz_dx * rd.x(), zd_ddot = ref.d2z_dx2 * rd.x() * rd.x();
+  double f_z = m * (g + zd_ddot + G.k_z * (ref.z_d - r.z()) + G.b_z * (zd_dot - rd.z()));
+  f_z = std::clamp(f_z, G.f_z_min_fraction * m * g, G.f_z_max_fraction * m * g);
+  if (!have_prev_) z_pcop_prev_ = diag_.support[0] && diag_.support[1] ? 0.5 * (foot_z[0] + foot_z[1])
+                                                                        : (diag_.support[0] ? foot_z[0] : foot_z[1]);
+  double height = r.z() - z_pcop_prev_;
+  if (height < 0.2) return Fail("CoM too low above the support");
+  double omega0 = std::sqrt(f_z / (m * height));  // omega0 = sqrt((k0 + k1) / m), z_PCoP of the last tick
+  Vector3d r_ic = r + rd / omega0;                // eq. (13)
+  r_ic.z() = 0;
+  // ICP feedback, then (14) inverted: P r_PCMP = r_ic - rdot_ic,des / omega0.
+  const Vec2 ric_dot_des = P2(ref.icp_velocity_d) + G.k_ic * (P2(ref.icp_d) - P2(r_ic));
+  const Vec2 r_pcmp_des = P2(r_ic) - ric_dot_des / omega0;
+  // Pelvis roll/pitch (low gain): the horizontal angular-momentum rate it
+  // asks for is produced by a CMP offset, i.e. by moving the CoP (eq. 16).
+  const Transform X_WP = model::BasePose(q);
+  const double yaw = Yaw(X_WP.R);
+  const Eigen::Matrix3d R_d = Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix();
+  const Vector3d tilt = model::LogSO3(R_d * X_WP.R.transpose());
+  const Vector3d k_c = d_.h_c.head<3>();
+  const Vec2 kdot_tilt(G.tilt_inertia * G.k_tilt * tilt.x() - G.b_tilt * k_c.x(),
+                       G.tilt_inertia * G.k_tilt * tilt.y() - G.b_tilt * k_c.y());
+  Vec2 delta_tilt(kdot_tilt.y() / (m * omega0 * omega0 * height), -kdot_tilt.x() / (m * omega0 * omega0 * height));
+  if (delta_tilt.norm() > G.max_cmp_offset) delta_tilt *= G.max_cmp_offset / delta_tilt.norm();
+  // Pseudo-CoP inside the support polygon; the rest is the CMP offset (19).
+  const Vec2 r_pcop_2d = Project(support, r_pcmp_des - delta_tilt);
+  Vec2 delta = r_pcmp_des - r_pcop_2d;
+  if (delta.norm() > G.max_cmp_offset) delta *= G.max_cmp_offset / delta.norm();
+
+  // (2) Distribution over the feet (Fig. 3, eq. 12, 18).
+  Vec2 cop[2];
+  double w;
+  if (diag_.support[0] && diag_.support[1]) {
+    const CopDistribution dist = DistributeCop(foot_poly[0], foot_poly[1], r_pcop_2d);
+    cop[0] = dist.cop0;
+    cop[1] = dist.cop1;
+    w = dist.w;
+  } else {
+    const int s = diag_.support[0] ? 0 : 1;
+    cop[s] = r_pcop_2d;
+    cop[1 - s] = P2(contacts_[1 - s][0]);
+    w = s == 0 ? 1.0 : 0.0;
+  }
+  Vector3d r_cop[2];
+  for (int f = 0; f < 2; ++f) r_cop[f] << cop[f], foot_z[f];
+  const Vector3d r_pcop = w * r_cop[0] + (1 - w) * r_cop[1];  // eq. (18)
+  height = r.z() - r_pcop.z();
+  if (height < 0.2) return Fail("CoM too low above the support");
+  const double k_total = f_z / height;
+  omega0 = std::sqrt(k_total / m);  // with this tick's z_PCoP: the wrench below sums exactly
+  const double k_i[2] = {w * k_total, (1 - w) * k_total};  // eq. (12)
+  const Vector3d delta3(delta.x(), delta.y(), 0);
+  // Normal torque: PD on pelvis yaw.
+  const double tau_n = G.yaw_inertia * (G.k_yaw * WrapAngle(ref.pelvis_yaw_d - yaw) - G.b_yaw * v(2));
+  const double tau_n_i[2] = {w * tau_n, (1 - w) * tau_n};  // split by w (CONTROL-NOTES: (11), (12), (18))
+  for (int f = 0; f < 2; ++f) {
+    Vector6d& W = diag_.foot_wrench[f];
+    W.setZero();
+    if (!diag_.support[f]) continue;
+    diag_.foot_cop[f] = r_cop[f];
+    const Vector3d force = k_i[f] * (r - r_cop[f] - delta3);  // eq. (7)
+    W << 0, 0, tau_n_i[f], force;
+  }
+  const double mw2 = m * omega0 * omega0;
+  diag_.W_gr << mw2 * (r - r_pcop).cross(delta3) + Vector3d(0, 0, tau_n), mw2 * (r - r_pcop - delta3);  // eq. (17)
+  diag_.pseudo_cop = r_pcop;
+  diag_.cmp_offset = delta3;
+  diag_.pseudo_cmp = r_pcop + delta3;  // eq. (19)
+  diag_.w = w;
+  diag_.omega0 = omega0;
+  diag_.icp = r + rd / omega0;
+  diag_.icp.z() = 0;
+  z_pcop_prev_ = r_pcop.z();
+  have_prev_ = true;
+
+  // (3) Compatible accelerations: A vdot = b = hdot_d - Adot v (25).
+  Vector6d hdot_d = diag_.W_gr;
+  hdot_d(5) -= m * g;  // + W_g (5)
+  const Vector6d b = hdot_d - d_.Agdot_v;
+  // Upper body PD (27).
+  const auto& upper = hl.upper_body_joints;
+  for (size_t k = 0; k < upper.size(); ++k) {
+    const int j = upper[k];
+    const double qd_d = ref.v_u_d.size() ? ref.v_u_d(static_cast<int>(k)) : 0.0;
+    const double q_d = ref.q_u_d.size() ? ref.q_u_d(static_cast<int>(k)) : 0.0;
+    v_u_(static_cast<int>(k)) = G.k_u * (q_d - q(Model::PositionIndex(j))) + G.b_u * (qd_d - v(Model::VelocityIndex(j)));
+  }
+  // Legs (29): vdot_l,i = J_i+ c_i - J_i+ vdot_p, c_i = Tdot_i - Jdot_i v_l,i.
+  Matrix6d J_pinv[2];
+  Vector6d c_leg[2];
+  for (int f = 0; f < 2; ++f) {
+    Matrix6d J;
+    model::CalcLegJacobian(model_, d_, f, J);
+    double sigma_min;
+    Vector6d v_min;
+    DampedInverse(J, J_pinv[f], sigma_min, v_min);
+    const Vector6d c = FootAcceleration(f, ref.feet[f]) - model::CalcLegJacobianDotTimesV(model_, d_, f, v);
+    c_leg[f].noalias() = J_pinv[f] * c;
+    // Singularity escape for a swing leg with a stretched knee: accelerate
+    // along the right-singular vector of the smallest singular value, signed to bend the knee.
+    const double knee = q(Model::PositionIndex(hl.leg_joints[f][3]));
+    if (ref.feet[f].constraint == FootConstraint::kFree && sigma_min < G.dls_epsilon && knee < G.escape_knee_angle) {
+      c_leg[f] += G.escape_gain * (1.0 - sigma_min / G.dls_epsilon) * (v_min(3) >= 0 ? 1.0 : -1.0) * v_min;
+    }
+  }
+  // Pelvis (30): vdot_p = (A_p - A_l J)^-1 (b - A_u vdot_u - A_l c).
+  Matrix6d M6 = d_.Ag.leftCols<6>();
+  Vector6d rhs = b;
+  for (int f = 0; f < 2; ++f) {
+    for (int k = 0; k < 6; ++k) {
+      const int col = Model::VelocityIndex(hl.leg_joints[f][k]);
+      M6.noalias() -= d_.Ag.col(col) * J_pinv[f].row(k);
+      rhs.noalias() -= d_.Ag.col(col) * c_leg[f](k);
+    }
+  }
+  for (size_t k = 0; k < upper.size(); ++k) rhs.noalias() -= d_.Ag.col(Model::VelocityIndex(upper[k])) * v_u_(static_cast<int>(k));
+  const Eigen::PartialPivLU<Matrix6d> lu(M6);
+  const Vector6d vdot_p = lu.solve(rhs);
+  vdot_.head<6>() = vdot_p;
+  for (size_t k = 0; k < upper.size(); ++k) vdot_(Model::VelocityIndex(upper[k])) = v_u_(static_cast<int>(k));
+  for (int f = 0; f < 2; ++f) {
+    const Vector6d vdot_l = c_leg[f] - J_pinv[f] * vdot_p;
+    for (int k = 0; k < 6; ++k) vdot_(Model::VelocityIndex(hl.leg_joints[f][k])) = vdot_l(k);
+  }
+
+  // (4) Inverse dynamics with the distributed foot wrenches (section IV-D).
+  int n_ext = 0;
+  for (int f = 0; f < 2; ++f) {
+    if (!diag_.support[f]) continue;
+    f_ext_[static_cast<size_t>(n_ext++)] = {hl.foot_body[f], model::WrenchAtPointToWorld(r_cop[f], diag_.foot_wrench[f])};
+  }
+  model::CalcInverseDynamicsFromKinematics(model_, d_, v, vdot_, std::span<const model::ExternalWrench>(f_ext_.data(), static_cast<size_t>(n_ext)));
+  // The residual, moved to the CoM like the momenta.
+  diag_.residual = d_.base_wrench;
+  diag_.residual.head<3>() -= r.cross(d_.base_wrench.tail<3>());
+  tau_ = d_.tau;
+  if (!tau_.allFinite() || !vdot_.allFinite()) return Fail("non-finite torques");
+  diag_.mode = Mode::kTorque;
+  return true;
+}
+
+}  // namespace toehold::controller

@@ -1,0 +1,223 @@
+// The momentum controller against its own equations: the foot wrenches sum
+// to the desired total wrench, every CoP lies in its foot's polygon, the
+// accelerations are compatible (zero inverse-dynamics residual), the ICP
+// closed form matches integration, safe mode, and no allocation per tick.
+#include "allocation_counter.hpp"
+#include "toehold/controller/controller.hpp"
+#include "toehold/controller/icp.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace toehold::controller {
+namespace {
+
+using model::Model;
+
+const Model& Robot() {
+  static const Model m = Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  return m;
+}
+
+// Standing pose: knees bent, feet flat on z = 0.
+Eigen::VectorXd Standing(double knee = 0.4, double x = 0.0) {
+  const Model& m = Robot();
+  Eigen::VectorXd q = m.NeutralConfiguration();
+  for (const char* s : {"l_", "r_"}) {
+    q(Model::PositionIndex(m.FindJoint(std::string(s) + "hip_pitch"))) = -knee / 2;
+    q(Model::PositionIndex(m.FindJoint(std::string(s) + "knee"))) = knee;
+    q(Model::PositionIndex(m.FindJoint(std::string(s) + "ankle_pitch"))) = -knee / 2;
+  }
+  model::Data d(m);
+  model::CalcForwardKinematics(m, d, q);
+  q(2) = -model::FramePose(m, d, m.humanoid().sole_frame[0]).p.z();
+  q(0) = x;
+  return q;
+}
+
+Reference HaltReference(const Eigen::VectorXd& q) {
+  const Model& m = Robot();
+  model::Data d(m);
+  model::CalcForwardKinematics(m, d, q);
+  Reference r;
+  for (int f = 0; f < 2; ++f) {
+    r.feet[f].constraint = FootConstraint::kFlat;
+    r.feet[f].X_d = model::FramePose(m, d, m.humanoid().sole_frame[f]);
+  }
+  r.z_d = 1.05;
+  r.icp_d = Vector3d(0.04, 0, 0);
+  r.q_u_d = Eigen::VectorXd::Zero(14);
+  r.v_u_d = Eigen::VectorXd::Zero(14);
+  return r;
+}
+
+Polygon FootPolygon(const MomentumController& c, int foot, int n) {
+  const Model& m = Robot();
+  Polygon p;
+  for (int k = 0; k < n; ++k) p.Add(model::FramePose(m, c.data(), m.humanoid().contact_frame[foot][k]).p.head<2>());
+  return ConvexHull(p);
+}
+
+void ExpectConsistent(const MomentumController& c, const std::string& what) {
+  const Diagnostics& d = c.diagnostics();
+  const Vector3d r = c.data().com;
+  Vector6d sum = Vector6d::Zero();
+  for (int f = 0; f < 2; ++f) {
+    if (!d.support[f]) continue;
+    const Vector6d& W = d.foot_wrench[f];
+    sum.head<3>() += (d.foot_cop[f] - r).cross(W.tail<3>()) + W.head<3>();  // eq. (6), about the CoM
+    sum.tail<3>() += W.tail<3>();
+  }
+  EXPECT_LT((sum - d.W_gr).norm(), 1e-9 * std::max(1.0, d.W_gr.norm())) << what << ": foot wrenches sum to W_GR";
+  EXPECT_LT(d.residual.head<3>().norm(), 1e-6) << what << ": residual torque";
+  EXPECT_LT(d.residual.tail<3>().norm(), 1e-6) << what << ": residual force";
+}
+
+TEST(MomentumController, DoubleSupportWrenchesSumAndCopsStayInTheFeet) {
+  const Model& m = Robot();
+  MomentumController c(m);
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int trial = 0; trial < 30; ++trial) {
+    const Eigen::VectorXd q = Standing(0.4 + 0.2 * u(rng), 0.02 * u(rng));
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+    v.segment<3>(3) = Vector3d(0.3 * u(rng), 0.2 * u(rng), 0.05 * u(rng));  // pelvis moving: ICP error
+    Reference ref = HaltReference(q);
+    ref.icp_d = Vector3d(0.05 * u(rng), 0.05 * u(rng), 0);
+    ASSERT_TRUE(c.Compute(q, v, ref)) << c.diagnostics().reason;
+    ExpectConsistent(c, "double support " + std::to_string(trial));
+    const Diagnostics& d = c.diagnostics();
+    for (int f = 0; f < 2; ++f) {
+      EXPECT_TRUE(Contains(FootPolygon(c, f, 4), d.foot_cop[f].head<2>(), 1e-9)) << "foot " << f << " trial " << trial;
+    }
+    EXPECT_GE(d.w, 0);
+    EXPECT_LE(d.w, 1);
+    EXPECT_NEAR(d.W_gr(5), d.foot_wrench[0](5) + d.foot_wrench[1](5), 1e-9);
+  }
+}
+
+TEST(MomentumController, SingleSupportAndToeStance) {
+  const Model& m = Robot();
+  MomentumController c(m);
+  const Eigen::VectorXd q = Standing(0.5);
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+  v.segment<3>(3) = Vector3d(0.1, -0.05, 0);
+  for (FootConstraint stance : {FootConstraint::kFlat, FootConstraint::kToeLine}) {
+    Reference ref = HaltReference(q);
+    ref.feet[1].constraint = FootConstraint::kFree;  // right foot swings towards a raised target
+    ref.feet[1].X_d.p += Vector3d(0.1, 0, 0.05);
+    ref.feet[0].constraint = stance;
+    ref.icp_d = Vector3d(0.05, 0.1, 0);
+    ASSERT_TRUE(c.Compute(q, v, ref)) << c.diagnostics().reason;
+    ExpectConsistent(c, stance == FootConstraint::kFlat ? "single support" : "toe stance");
+    const Diagnostics& d = c.diagnostics();
+    EXPECT_DOUBLE_EQ(d.w, 1.0);
+    EXPECT_EQ(d.foot_wrench[1].norm(), 0.0);
+    EXPECT_TRUE(Contains(FootPolygon(c, 0, stance == FootConstraint::kFlat ? 4 : 2), d.foot_cop[0].head<2>(), 1e-9));
+  }
+}
+
+TEST(MomentumController, StanceFootAccelerationIsZeroAndSwingFootFollowsThePd) {
+  const Model& m = Robot();
+  MomentumController c(m);
+  const Eigen::VectorXd q = Standing(0.5);
+  const Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+  Reference ref = HaltReference(q);
+  ref.feet[1].constraint = FootConstraint::kFree;
+  ref.feet[1].X_d.p += Vector3d(0.0, 0, 0.02);
+  ASSERT_TRUE(c.Compute(q, v, ref));
+  // The resulting vdot moves the stance sole with zero spatial acceleration.
+  model::Data d(m);
+  model::CalcForwardKinematics(m, d, q, v, c.vdot());
+  const Vector6d a0 = d.A[m.humanoid().foot_body[0]];
+  EXPECT_LT(a0.norm(), 1e-9);
+  // And the swing sole accelerates upwards (towards its raised target).
+  const Vector6d a1 = d.A[m.humanoid().foot_body[1]];
+  EXPECT_GT(a1(5), 1.0);
+}
+
+TEST(MomentumController, FallsBackToSafeModeOnBadInput) {
+  const Model& m = Robot();
+  MomentumController c(m);
+  const Eigen::VectorXd q = Standing();
+  const Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+  Reference ref = HaltReference(q);
+  ref.feet[0].constraint = ref.feet[1].constraint = FootConstraint::kFree;
+  EXPECT_FALSE(c.Compute(q, v, ref));
+  EXPECT_EQ(c.diagnostics().mode, Mode::kSafeDamping);
+  EXPECT_STREQ(c.diagnostics().reason, "no foot in support: the wrench is infeasible");
+  EXPECT_EQ(c.tau().norm(), 0.0);
+  Eigen::VectorXd bad = q;
+  bad(9) = std::nan("");
+  EXPECT_FALSE(c.Compute(bad, v, HaltReference(q)));
+  EXPECT_TRUE(c.tau().allFinite());
+}
+
+TEST(MomentumController, ATickAllocatesNothing) {
+  const Model& m = Robot();
+  MomentumController c(m);
+  const Eigen::VectorXd q = Standing();
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+  v(3) = 0.1;
+  const Reference ref = HaltReference(q);
+  ASSERT_TRUE(c.Compute(q, v, ref));  // warm-up
+  const long before = testkit::HeapAllocationCount();
+  for (int i = 0; i < 100; ++i) c.Compute(q, v, ref);
+  EXPECT_EQ(testkit::HeapAllocationCount() - before, 0);
+}
+
+// eq. (14)/(15): with a constant pseudo-CMP the closed form matches RK4.
+TEST(Icp, ClosedFormMatchesIntegration) {
+  const Eigen::Vector2d r_pcmp(0.03, -0.02), r0(0.05, 0.01);
+  const double omega0 = 3.1;
+  Eigen::Vector2d r = r0;
+  const double dt = 1e-4;
+  for (int k = 0; k < 5000; ++k) {  // 0.5 s
+    const auto f = [&](const Eigen::Vector2d& x) { return IcpVelocity(x, r_pcmp, omega0); };
+    const Eigen::Vector2d k1 = f(r), k2 = f(r + dt / 2 * k1), k3 = f(r + dt / 2 * k2), k4 = f(r + dt * k3);
+    r += dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+  EXPECT_LT((r - IcpAfter(r0, r_pcmp, omega0, 0.5)).norm(), 1e-12);
+  // The ICP diverges away from the pseudo-CMP.
+  EXPECT_GT((r - r_pcmp).norm(), (r0 - r_pcmp).norm());
+}
+
+TEST(Support, HullProjectionAndFig3Distribution) {
+  // Two flat feet side by side: left at y = +0.1, right at y = -0.1, 22 x 10 cm.
+  auto foot = [](double y) {
+    Polygon p;
+    for (double x : {0.15, -0.07})
+      for (double dy : {0.05, -0.05}) p.Add(Vec2(x, y + dy));
+    return ConvexHull(p);
+  };
+  const Polygon l = foot(0.1), r = foot(-0.1);
+  EXPECT_EQ(l.n, 4);
+  EXPECT_TRUE(Contains(l, Vec2(0.0, 0.1)));
+  EXPECT_FALSE(Contains(l, Vec2(0.2, 0.1)));
+  EXPECT_TRUE(Project(l, Vec2(0.3, 0.1)).isApprox(Vec2(0.15, 0.1)));
+  // Desired CoP midway: each foot's CoP at its own centre line, w = 0.5.
+  CopDistribution d = DistributeCop(l, r, Vec2(0.04, 0.0));
+  EXPECT_TRUE(d.ok);
+  EXPECT_NEAR(d.w, 0.5, 1e-12);
+  EXPECT_NEAR(d.cop0.y(), 0.1, 1e-12);
+  EXPECT_NEAR(d.cop1.y(), -0.1, 1e-12);
+  EXPECT_NEAR(d.cop0.x(), 0.04, 1e-12);  // parallel edges: L_CoP parallel to them
+  // Desired CoP in the left foot beyond its centre: the left CoP is the desired one, w = 1.
+  d = DistributeCop(l, r, Vec2(0.04, 0.13));
+  EXPECT_NEAR(d.cop0.y(), 0.13, 1e-12);
+  EXPECT_NEAR(d.w, 1.0, 1e-12);
+  // Staggered feet: the pseudo-CoP w cop0 + (1 - w) cop1 is the desired CoP.
+  Polygon l2;
+  for (const Vec2& p : l.v) l2.Add(p + Vec2(0.15, 0));
+  l2.n = 4;
+  const Vec2 want(0.1, 0.02);
+  d = DistributeCop(ConvexHull(l2), r, want);
+  EXPECT_TRUE(d.ok);
+  EXPECT_LT((d.w * d.cop0 + (1 - d.w) * d.cop1 - want).norm(), 1e-9);
+  EXPECT_TRUE(Contains(ConvexHull(l2), d.cop0, 1e-9));
+  EXPECT_TRUE(Contains(r, d.cop1, 1e-9));
+}
+
+}  // namespace
+}  // namespace toehold::controller

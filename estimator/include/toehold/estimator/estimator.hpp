@@ -1,0 +1,81 @@
+// Floating-base state estimation from the robot's own sensors only (never
+// ground truth): pelvis orientation and angular velocity from the IMU;
+// pelvis position and velocity from the kinematics of the loaded contact
+// points (each held where it was when it became loaded), fused with the IMU
+// acceleration in a complementary filter; then CoM, CoM velocity, centroidal
+// momentum (A v), foot poses, omega0 and the ICP r_ic = P (r + rdot / omega0)
+// (paper eq. 13). No DDS, no allocation per tick.
+#pragma once
+
+#include "toehold/model/algorithms.hpp"
+
+#include <array>
+#include <string>
+
+namespace toehold::estimator {
+
+// What the estimator reads from a robot_state sample.
+struct SensorInput {
+  Eigen::VectorXd q, qd;                     // joints, wire order
+  Eigen::Quaterniond imu_orientation = Eigen::Quaterniond::Identity();  // IMU frame in world
+  model::Vector3d imu_angular_velocity = model::Vector3d::Zero();        // IMU frame
+  model::Vector3d imu_linear_acceleration = model::Vector3d::Zero();     // specific force, IMU frame
+  std::array<std::array<double, 4>, 2> contact_normal_force{};           // per foot, per contact point
+};
+
+struct EstimatorConfig {
+  // Contact from the foot's summed normal force, with hysteresis (N).
+  double contact_on = 80.0, contact_off = 40.0;
+  // A contact point counts as loaded (and anchored) above this force (N).
+  double point_loaded = 15.0;
+  // Complementary filter: crossover frequencies (rad/s) at which the leg
+  // kinematics take over from integrating the IMU acceleration.
+  double position_gain = 2 * M_PI * 5.0;
+  double velocity_gain = 2 * M_PI * 10.0;
+  // The world frame: where the pelvis is at the start, horizontally; the
+  // ground under the first loaded contact points is z = 0.
+  Eigen::Vector2d initial_pelvis_xy = Eigen::Vector2d::Zero();
+  double dt = 1e-3;
+};
+
+struct EstimatorOutput {
+  bool valid = false;
+  Eigen::VectorXd q, v;  // model configuration and velocity
+  model::Vector3d com = model::Vector3d::Zero(), com_velocity = model::Vector3d::Zero();
+  model::Vector6d h_c = model::Vector6d::Zero();  // centroidal momentum (k; l)
+  model::Vector3d icp = model::Vector3d::Zero();
+  double omega0 = 0;
+  std::array<model::Transform, 2> feet;
+  std::array<bool, 2> foot_in_contact{};
+  std::array<double, 2> foot_normal_force{};
+  model::Vector6d V_WP = model::Vector6d::Zero();  // (omega; velocity of the pelvis origin), world axes
+};
+
+class Estimator {
+ public:
+  Estimator(const model::Model& model, EstimatorConfig config = {});
+
+  // One tick; false (with why()) when the reading is refused: NaN or
+  // infinite values, wrong joint count. The state is then left as it was.
+  bool Update(const SensorInput& s);
+  const EstimatorOutput& output() const { return out_; }
+  const std::string& why() const { return why_; }
+  void Reset() { initialized_ = false; }
+
+ private:
+  const model::Model& model_;
+  EstimatorConfig cfg_;
+  model::Data d_;
+  EstimatorOutput out_;
+  std::string why_;
+  bool initialized_ = false;
+  model::Vector3d p_ = model::Vector3d::Zero(), v_ = model::Vector3d::Zero();  // pelvis origin, world
+  std::array<std::array<bool, 4>, 2> loaded_{};
+  std::array<std::array<model::Vector3d, 4>, 2> anchor_{};
+  Eigen::VectorXd q_rel_, v_rel_;  // pelvis at the origin with the measured orientation
+};
+
+// The paper's omega0 for a given CoM height above the support (eq. 10 with k0 + k1 = m g / (z - z_CoP)).
+inline double NominalOmega0(double height, double g = 9.81) { return std::sqrt(g / std::max(height, 0.05)); }
+
+}  // namespace toehold::estimator

@@ -1,0 +1,158 @@
+#include "toehold/estimator/estimator.hpp"
+
+#include <cmath>
+
+namespace toehold::estimator {
+
+using model::Model;
+using model::Transform;
+using model::Vector3d;
+
+Estimator::Estimator(const Model& model, EstimatorConfig config)
+    : model_(model), cfg_(config), d_(model), q_rel_(model.NeutralConfiguration()), v_rel_(Eigen::VectorXd::Zero(model.nv())) {
+  out_.q = model.NeutralConfiguration();
+  out_.v = Eigen::VectorXd::Zero(model.nv());
+  model.humanoid();  // throws if the model lacks the frames the estimator needs
+}
+
+bool Estimator::Update(const SensorInput& s) {
+  const int nj = model_.nj();
+  if (s.q.size() != nj || s.qd.size() != nj) {
+    why_ = "joint arrays: expected " + std::to_string(nj) + ", got " + std::to_string(s.q.size());
+    return false;
+  }
+  if (!s.q.allFinite() || !s.qd.allFinite() || !s.imu_orientation.coeffs().allFinite() ||
+      !s.imu_angular_velocity.allFinite() || !s.imu_linear_acceleration.allFinite()) {
+    why_ = "non-finite value in joint positions, velocities or IMU";
+    return false;
+  }
+  for (const auto& f : s.contact_normal_force)
+    for (double x : f)
+      if (!std::isfinite(x)) {
+        why_ = "non-finite foot force";
+        return false;
+      }
+  const double qn = s.imu_orientation.norm();
+  if (qn < 0.5 || qn > 1.5) {
+    why_ = "IMU orientation: expected a unit quaternion, got norm " + std::to_string(qn);
+    return false;
+  }
+  const auto& hl = model_.humanoid();
+  // Orientation and angular velocity of the pelvis from the IMU.
+  const Transform& X_PI = model_.frames()[hl.imu_frame].X_body_frame;
+  const Eigen::Matrix3d R_WI = s.imu_orientation.normalized().toRotationMatrix();
+  const Eigen::Matrix3d R_WP = R_WI * X_PI.R.transpose();
+  const Vector3d omega_W = R_WI * s.imu_angular_velocity;
+
+  // Leg kinematics with the pelvis at the origin (measured orientation):
+  // contact points relative to the pelvis, and their velocities when the
+  // pelvis does not translate.
+  Transform X0;
+  X0.R = R_WP;
+  model::SetBasePose(q_rel_, X0);
+  q_rel_.tail(nj) = s.q;
+  v_rel_.head<3>() = omega_W;
+  v_rel_.segment<3>(3).setZero();
+  v_rel_.tail(nj) = s.qd;
+  model::CalcForwardKinematics(model_, d_, q_rel_, v_rel_);
+
+  std::array<std::array<Vector3d, 4>, 2> r{}, u{};
+  for (int f = 0; f < 2; ++f) {
+    for (int c = 0; c < 4; ++c) {
+      const int frame = hl.contact_frame[f][c];
+      r[f][c] = model::FramePose(model_, d_, frame).p;
+      u[f][c] = model::FrameVelocity(model_, d_, frame, model::ReferenceFrame::kWorldAligned).tail<3>();
+    }
+  }
+  const double dt = cfg_.dt;
+  const Vector3d g = model_.gravity();
+  if (!initialized_) {
+    double lowest = INFINITY;
+    bool any = false;
+    for (int f = 0; f < 2; ++f)
+      for (int c = 0; c < 4; ++c)
+        if (s.contact_normal_force[f][c] > cfg_.point_loaded) {
+          lowest = std::min(lowest, r[f][c].z());
+          any = true;
+        }
+    if (!any) {
+      why_ = "no loaded contact point yet: the world frame is set on the ground under the feet";
+      out_.valid = false;
+      return false;
+    }
+    p_ = Vector3d(cfg_.initial_pelvis_xy.x(), cfg_.initial_pelvis_xy.y(), -lowest);
+    v_.setZero();
+    for (auto& f : loaded_) f.fill(false);
+    initialized_ = true;
+  } else {
+    // Predict with the IMU: a = R f + g.
+    const Vector3d a = R_WI * s.imu_linear_acceleration + g;
+    p_ += v_ * dt + 0.5 * a * dt * dt;
+    v_ += a * dt;
+  }
+  // Kinematic measurement from the loaded contact points, each held where it
+  // was when it became loaded.
+  Vector3d p_kin = Vector3d::Zero(), v_kin = Vector3d::Zero();
+  double wsum = 0;
+  for (int f = 0; f < 2; ++f) {
+    for (int c = 0; c < 4; ++c) {
+      const double fn = s.contact_normal_force[f][c];
+      const bool was = loaded_[f][c];
+      const bool now = was ? fn > 0.3 * cfg_.point_loaded : fn > cfg_.point_loaded;
+      if (now && !was) anchor_[f][c] = p_ + r[f][c];
+      loaded_[f][c] = now;
+      if (!now) continue;
+      p_kin += fn * (anchor_[f][c] - r[f][c]);
+      v_kin += fn * (-u[f][c]);
+      wsum += fn;
+    }
+  }
+  if (wsum > 0) {
+    p_kin /= wsum;
+    v_kin /= wsum;
+    v_ += std::min(1.0, cfg_.velocity_gain * dt) * (v_kin - v_);
+    p_ += std::min(1.0, cfg_.position_gain * dt) * (p_kin - p_);
+  }
+
+  // The estimate in the model's terms, then CoM, momentum, feet.
+  Transform X_WP;
+  X_WP.R = R_WP;
+  X_WP.p = p_;
+  model::SetBasePose(out_.q, X_WP);
+  out_.q.tail(nj) = s.q;
+  out_.v.head<3>() = omega_W;
+  out_.v.segment<3>(3) = v_ - omega_W.cross(p_);  // twist linear part: velocity at the world origin
+  out_.v.tail(nj) = s.qd;
+  out_.V_WP << omega_W, v_;
+  model::CalcCentroidalMomentumMatrix(model_, d_, out_.q, out_.v);
+  out_.com = d_.com;
+  out_.com_velocity = d_.com_velocity;
+  out_.h_c = d_.h_c;
+  double support_z = 0, support_w = 0;
+  for (int f = 0; f < 2; ++f) {
+    out_.feet[f] = model::FramePose(model_, d_, hl.sole_frame[f]);
+    double fz = 0;
+    for (int c = 0; c < 4; ++c) {
+      fz += s.contact_normal_force[f][c];
+      if (loaded_[f][c]) {
+        support_z += s.contact_normal_force[f][c] * anchor_[f][c].z();
+        support_w += s.contact_normal_force[f][c];
+      }
+    }
+    out_.foot_normal_force[f] = fz;
+    out_.foot_in_contact[f] = out_.foot_in_contact[f] ? fz > cfg_.contact_off : fz > cfg_.contact_on;
+  }
+  if (support_w > 0) {
+    support_z /= support_w;
+  } else {
+    support_z = std::min(out_.feet[0].p.z(), out_.feet[1].p.z());
+  }
+  out_.omega0 = NominalOmega0(out_.com.z() - support_z, -g.z());
+  out_.icp = out_.com + out_.com_velocity / out_.omega0;  // eq. (13)
+  out_.icp.z() = 0;
+  out_.valid = true;
+  why_.clear();
+  return true;
+}
+
+}  // namespace toehold::estimator
