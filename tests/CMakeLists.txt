@@ -72,3 +72,9 @@ target_link_libraries(recorder-bench PRIVATE toehold_service_common toehold_test
 target_compile_definitions(recorder-bench PRIVATE TOEHOLD_BIN_DIR_DEFAULT="${TOEHOLD_BIN_DIR}")
 toehold_warnings(recorder-bench)
 set_target_properties(recorder-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
+
+add_executable(stack_test integration/stack_test.cpp)
+target_link_libraries(stack_test PRIVATE toehold_service_common toehold_test_fixtures GTest::gtest_main)
+toehold_warnings(stack_test)
+set_target_properties(stack_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
+toehold_mp_gtest(stack_test Stack.StandsAndSettlesFromInitialErrors Stack.SurvivesPushesAtThePelvis)

@@ -81,7 +81,16 @@ bool Estimator::Update(const SensorInput& s) {
       return false;
     }
     p_ = Vector3d(cfg_.initial_pelvis_xy.x(), cfg_.initial_pelvis_xy.y(), -lowest);
+    // Velocity: from the loaded points' kinematics (they are taken as still).
     v_.setZero();
+    double w0 = 0;
+    for (int f = 0; f < 2; ++f)
+      for (int c = 0; c < 4; ++c)
+        if (s.contact_normal_force[f][c] > cfg_.point_loaded) {
+          v_ -= s.contact_normal_force[f][c] * u[f][c];
+          w0 += s.contact_normal_force[f][c];
+        }
+    v_ /= w0;
     for (auto& f : loaded_) f.fill(false);
     initialized_ = true;
   } else {
