@@ -78,3 +78,9 @@ target_link_libraries(stack_test PRIVATE toehold_service_common toehold_test_fix
 toehold_warnings(stack_test)
 set_target_properties(stack_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
 toehold_mp_gtest(stack_test Stack.StandsAndSettlesFromInitialErrors Stack.SurvivesPushesAtThePelvis)
+
+add_executable(controller-bench bench/controller_bench.cpp)
+target_link_libraries(controller-bench PRIVATE toehold_controller toehold_estimator toehold_plant toehold_test_fixtures
+                      nlohmann_json::nlohmann_json CLI11::CLI11)
+toehold_warnings(controller-bench)
+set_target_properties(controller-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})

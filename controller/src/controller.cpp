@@ -1,6 +1,6 @@
 #include "toehold/controller/controller.hpp"
 
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
@@ -59,18 +59,24 @@ bool MomentumController::Fail(const char* reason) {
 }
 
 void MomentumController::DampedInverse(const Matrix6d& J, Matrix6d& J_pinv, double& sigma_min, Vector6d& v_min) {
-  // Damped least squares: J+ = V diag(s / (s^2 + lambda^2)) U^T, with lambda
-  // growing from 0 as the smallest singular value falls below epsilon.
-  const Eigen::JacobiSVD<Matrix6d> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Vector6d s = svd.singularValues();
-  sigma_min = s(5);
-  v_min = svd.matrixV().col(5);
+  // Damped least squares: J+ = (J^T J + lambda^2 1)^-1 J^T, with lambda
+  // growing from 0 as the smallest singular value falls below epsilon. The
+  // singular values come from the eigen-decomposition of J^T J (cheaper than
+  // an SVD at 6 x 6; sigma_i^2 = its eigenvalues, V = its eigenvectors).
+  Matrix6d JtJ;
+  JtJ.noalias() = J.transpose() * J;
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eig(JtJ);
+  const Vector6d s2 = eig.eigenvalues().cwiseMax(0.0);  // ascending
+  sigma_min = std::sqrt(s2(0));
+  v_min = eig.eigenvectors().col(0);
   const double eps = gains_.dls_epsilon;
   const double lambda2 =
       sigma_min >= eps ? 0.0 : gains_.dls_lambda_max * gains_.dls_lambda_max * (1.0 - (sigma_min / eps) * (sigma_min / eps));
   Vector6d inv;
-  for (int i = 0; i < 6; ++i) inv(i) = s(i) / (s(i) * s(i) + lambda2);
-  J_pinv.noalias() = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
+  for (int i = 0; i < 6; ++i) inv(i) = 1.0 / (s2(i) + lambda2);
+  Matrix6d VinvVt;
+  VinvVt.noalias() = eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
+  J_pinv.noalias() = VinvVt * J.transpose();
 }
 
 Vector6d MomentumController::FootAcceleration(int foot, const FootReference& r) {

@@ -46,11 +46,15 @@ TEST(Scenario, MinimalFileGetsDefaults) {
 }
 
 TEST(Scenario, StandsOnTheGroundWithAutoHeight) {
-  const Scenario s = LoadScenario(ScenarioPath("stand"), Robot());
-  model::Data d(Robot());
-  model::CalcForwardKinematics(Robot(), d, s.plant.initial_q);
-  const double z = model::FramePose(Robot(), d, Robot().humanoid().contact_frame[0][0]).p.z();
-  EXPECT_NEAR(z, -Robot().total_mass() * 9.81 / (8 * s.plant.contact.stiffness), 1e-9);
+  for (const char* name : {"stand", "quiet_stand"}) {
+    const Scenario s = LoadScenario(ScenarioPath(name), Robot());
+    model::Data d(Robot());
+    model::CalcForwardKinematics(Robot(), d, s.plant.initial_q);
+    double z = INFINITY;
+    for (const auto& foot : Robot().humanoid().contact_frame)
+      for (int c : foot) z = std::min(z, model::FramePose(Robot(), d, c).p.z());
+    EXPECT_NEAR(z, -Robot().total_mass() * 9.81 / (8 * s.plant.contact.stiffness), 1e-9) << name;
+  }
 }
 
 TEST(Scenario, RefusesUnknownKey) {

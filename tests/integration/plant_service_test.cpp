@@ -76,7 +76,7 @@ nlohmann::json RunLockstep(double duration, std::vector<std::string> controller_
   std::vector<std::string> cargs = {BinaryPath("toehold-test-controller"), "--summary", summary};
   cargs.insert(cargs.end(), controller_args.begin(), controller_args.end());
   ChildProcess controller(cargs, {}, TempPath(tag + "-controller.log"));
-  ChildProcess plant({BinaryPath("toehold-plant"), "--scenario", "stand", "--duration", std::to_string(duration)}, {},
+  ChildProcess plant({BinaryPath("toehold-plant"), "--scenario", "quiet_stand", "--duration", std::to_string(duration)}, {},
                      TempPath(tag + "-plant.log"));
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   std::optional<int> st;
@@ -149,7 +149,7 @@ TEST(PlantService, RealtimeWatchdogGoesSafeWhenCommandsStop) {
   StatusWatcher watcher;
   ChildProcess controller({BinaryPath("toehold-test-controller"), "--realtime", "--stop-after", "300"}, {},
                           TempPath("rt-controller.log"));
-  ChildProcess plant({BinaryPath("toehold-plant"), "--realtime", "--scenario", "stand", "--duration", "30"}, {},
+  ChildProcess plant({BinaryPath("toehold-plant"), "--realtime", "--scenario", "quiet_stand", "--duration", "30"}, {},
                      TempPath("rt-plant.log"));
   // Wait until the plant runs on commands, then until it reports safe after they stop.
   bool was_running = false, went_safe = false;

@@ -1,0 +1,124 @@
+// The estimator against the ODE plant's ground truth: noise-free sensors
+// give the CoM within 1 mm while standing and swaying; with sensor noise the
+// error is reported; untrustworthy readings are refused.
+#include "standing_controller.hpp"
+#include "toehold/estimator/estimator.hpp"
+#include "toehold/plant/ode_plant.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+namespace toehold::estimator {
+namespace {
+
+using model::Model;
+
+const Model& Robot() {
+  static const Model m = Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  return m;
+}
+
+SensorInput ToInput(const plant::SensorReading& s) {
+  SensorInput in;
+  in.q = s.q;
+  in.qd = s.qd;
+  in.imu_orientation = s.imu.orientation;
+  in.imu_angular_velocity = s.imu.angular_velocity;
+  in.imu_linear_acceleration = s.imu.linear_acceleration;
+  for (int f = 0; f < 2; ++f)
+    for (int c = 0; c < 4; ++c) in.contact_normal_force[f][c] = s.feet[f].contact_normal_force[c];
+  return in;
+}
+
+struct Errors {
+  double com_max = 0, com_rms = 0, com_vel_max = 0, icp_max = 0;
+};
+
+// 2 s standing, swaying after a 30 N sideways push at 0.5 s (both feet stay
+// flat: a harder push makes the joint-PD stand-in rock on its foot edges,
+// which is not standing): estimate vs truth after 0.2 s.
+Errors RunStanding(const plant::SensorNoiseConfig& noise) {
+  const Model& m = Robot();
+  plant::PlantConfig cfg;
+  Eigen::VectorXd q = m.NeutralConfiguration();
+  for (const char* s : {"l_", "r_"}) {
+    q(Model::PositionIndex(m.FindJoint(std::string(s) + "hip_pitch"))) = -0.2;
+    q(Model::PositionIndex(m.FindJoint(std::string(s) + "knee"))) = 0.4;
+    q(Model::PositionIndex(m.FindJoint(std::string(s) + "ankle_pitch"))) = -0.2;
+  }
+  model::Data d(m);
+  model::CalcForwardKinematics(m, d, q);
+  q(2) = -model::FramePose(m, d, m.humanoid().sole_frame[0]).p.z() - m.total_mass() * 9.81 / 8e6;
+  cfg.initial_q = q;
+  cfg.noise = noise;
+  cfg.perturbations.push_back({"pelvis", 0.5, 0.1, (model::Vector6d() << 0, 0, 0, 0, 30, 0).finished()});  // sways, feet stay flat
+  plant::OdePlant sim(m, cfg);
+  const testkit::StandingController standing(m, q);
+  Estimator est(m);
+  plant::SensorReading s;
+  Errors e;
+  int n = 0;
+  for (int k = 0; k < 2000; ++k) {
+    sim.ReadSensors(s);
+    est.Update(ToInput(s));
+    const auto& g = sim.ground_truth();
+    if (k >= 200 && est.output().valid) {
+      const double err = (est.output().com - g.com).norm();
+      e.com_max = std::max(e.com_max, err);
+      e.com_rms += err * err;
+      e.com_vel_max = std::max(e.com_vel_max, (est.output().com_velocity - g.com_velocity).norm());
+      const model::Vector3d icp_true = g.com + g.com_velocity / est.output().omega0;
+      e.icp_max = std::max(e.icp_max, (est.output().icp - icp_true).head<2>().norm());
+      ++n;
+    }
+    sim.WriteCommand({plant::CommandMode::kTorque, standing.Torque(g.q.tail(m.nj()), g.v.tail(m.nj())), 0});
+    sim.Step();
+  }
+  e.com_rms = std::sqrt(e.com_rms / n);
+  return e;
+}
+
+TEST(Estimator, NoiseFreeCoMWithinOneMillimetre) {
+  const Errors e = RunStanding({});
+  std::printf("noise-free: CoM error max %.3f mm rms %.3f mm, CoM velocity %.2f mm/s, ICP %.3f mm\n", e.com_max * 1e3,
+              e.com_rms * 1e3, e.com_vel_max * 1e3, e.icp_max * 1e3);
+  EXPECT_LT(e.com_max, 1e-3);
+}
+
+TEST(Estimator, ReportsErrorsUnderSensorNoise) {
+  plant::SensorNoiseConfig n;
+  n.seed = 3;
+  n.joint_position.stddev = 2e-4;         // rad (a 16-bit absolute encoder, roughly)
+  n.joint_velocity.stddev = 0.02;         // rad/s
+  n.imu_orientation.stddev = 1e-3;        // rad
+  n.imu_angular_velocity.stddev = 5e-3;   // rad/s
+  n.imu_linear_acceleration.stddev = 0.05;  // m/s^2
+  n.foot_force.stddev = 2.0;              // N
+  const Errors e = RunStanding(n);
+  std::printf("with noise: CoM error max %.2f mm rms %.2f mm, CoM velocity %.1f mm/s, ICP %.2f mm\n", e.com_max * 1e3,
+              e.com_rms * 1e3, e.com_vel_max * 1e3, e.icp_max * 1e3);
+  EXPECT_LT(e.com_max, 0.02) << "still usable for balance";
+}
+
+TEST(Estimator, RefusesUntrustworthyReadings) {
+  const Model& m = Robot();
+  Estimator est(m);
+  SensorInput in;
+  in.q = Eigen::VectorXd::Zero(m.nj());
+  in.qd = Eigen::VectorXd::Zero(m.nj());
+  in.contact_normal_force[0].fill(200);
+  in.q(3) = std::nan("");
+  EXPECT_FALSE(est.Update(in));
+  EXPECT_NE(est.why().find("non-finite"), std::string::npos);
+  in.q = Eigen::VectorXd::Zero(12);
+  EXPECT_FALSE(est.Update(in));
+  EXPECT_NE(est.why().find("expected 26, got 12"), std::string::npos);
+  in.q = Eigen::VectorXd::Zero(m.nj());
+  in.imu_orientation.coeffs().setZero();
+  EXPECT_FALSE(est.Update(in));
+  EXPECT_NE(est.why().find("unit quaternion"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace toehold::estimator
