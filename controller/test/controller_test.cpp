@@ -3,6 +3,7 @@
 // accelerations are compatible (zero inverse-dynamics residual), the ICP
 // closed form matches integration, safe mode, and no allocation per tick.
 #include "allocation_counter.hpp"
+#include "robot_fixtures.hpp"
 #include "toehold/controller/controller.hpp"
 #include "toehold/controller/icp.hpp"
 
@@ -15,23 +16,11 @@ namespace {
 
 using model::Model;
 
-const Model& Robot() {
-  static const Model m = Model::FromUrdfFile(TOEHOLD_URDF_PATH);
-  return m;
-}
+using testkit::Robot;
 
-// Standing pose: knees bent, feet flat on z = 0.
+// Standing pose: knees bent, feet flat on z = 0, pelvis at x.
 Eigen::VectorXd Standing(double knee = 0.4, double x = 0.0) {
-  const Model& m = Robot();
-  Eigen::VectorXd q = m.NeutralConfiguration();
-  for (const char* s : {"l_", "r_"}) {
-    q(Model::PositionIndex(m.FindJoint(std::string(s) + "hip_pitch"))) = -knee / 2;
-    q(Model::PositionIndex(m.FindJoint(std::string(s) + "knee"))) = knee;
-    q(Model::PositionIndex(m.FindJoint(std::string(s) + "ankle_pitch"))) = -knee / 2;
-  }
-  model::Data d(m);
-  model::CalcForwardKinematics(m, d, q);
-  q(2) = -model::FramePose(m, d, m.humanoid().sole_frame[0]).p.z();
+  Eigen::VectorXd q = testkit::StandingPose(Robot(), knee);
   q(0) = x;
   return q;
 }

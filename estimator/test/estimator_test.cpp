@@ -1,6 +1,7 @@
 // The estimator against the ODE plant's ground truth: noise-free sensors
 // give the CoM within 1 mm while standing and swaying; with sensor noise the
 // error is reported; untrustworthy readings are refused.
+#include "robot_fixtures.hpp"
 #include "standing_controller.hpp"
 #include "toehold/estimator/estimator.hpp"
 #include "toehold/plant/ode_plant.hpp"
@@ -14,22 +15,7 @@ namespace {
 
 using model::Model;
 
-const Model& Robot() {
-  static const Model m = Model::FromUrdfFile(TOEHOLD_URDF_PATH);
-  return m;
-}
-
-SensorInput ToInput(const plant::SensorReading& s) {
-  SensorInput in;
-  in.q = s.q;
-  in.qd = s.qd;
-  in.imu_orientation = s.imu.orientation;
-  in.imu_angular_velocity = s.imu.angular_velocity;
-  in.imu_linear_acceleration = s.imu.linear_acceleration;
-  for (int f = 0; f < 2; ++f)
-    for (int c = 0; c < 4; ++c) in.contact_normal_force[f][c] = s.feet[f].contact_normal_force[c];
-  return in;
-}
+using testkit::Robot;
 
 struct Errors {
   double com_max = 0, com_rms = 0, com_vel_max = 0, icp_max = 0;
@@ -41,15 +27,7 @@ struct Errors {
 Errors RunStanding(const plant::SensorNoiseConfig& noise) {
   const Model& m = Robot();
   plant::PlantConfig cfg;
-  Eigen::VectorXd q = m.NeutralConfiguration();
-  for (const char* s : {"l_", "r_"}) {
-    q(Model::PositionIndex(m.FindJoint(std::string(s) + "hip_pitch"))) = -0.2;
-    q(Model::PositionIndex(m.FindJoint(std::string(s) + "knee"))) = 0.4;
-    q(Model::PositionIndex(m.FindJoint(std::string(s) + "ankle_pitch"))) = -0.2;
-  }
-  model::Data d(m);
-  model::CalcForwardKinematics(m, d, q);
-  q(2) = -model::FramePose(m, d, m.humanoid().sole_frame[0]).p.z() - m.total_mass() * 9.81 / 8e6;
+  const Eigen::VectorXd q = testkit::StandingPose(m, 0.4, testkit::StaticPenetration(m));
   cfg.initial_q = q;
   cfg.noise = noise;
   cfg.perturbations.push_back({"pelvis", 0.5, 0.1, (model::Vector6d() << 0, 0, 0, 0, 30, 0).finished()});  // sways, feet stay flat
@@ -61,7 +39,7 @@ Errors RunStanding(const plant::SensorNoiseConfig& noise) {
   int n = 0;
   for (int k = 0; k < 2000; ++k) {
     sim.ReadSensors(s);
-    est.Update(ToInput(s));
+    est.Update(testkit::ToSensorInput(s));
     const auto& g = sim.ground_truth();
     if (k >= 200 && est.output().valid) {
       const double err = (est.output().com - g.com).norm();

@@ -2,6 +2,7 @@
 // paper's stairs, and the plant alone's sim-seconds per wall-second.
 //   build/bin/plant-bench --benchmark_format=json
 #include "toehold/plant/ode_plant.hpp"
+#include "robot_fixtures.hpp"
 #include "standing_controller.hpp"
 
 #include <benchmark/benchmark.h>
@@ -14,16 +15,7 @@ plant::PlantConfig StandingOnStairs(const model::Model& m, int iterations) {
   plant::PlantConfig cfg;
   cfg.stairs = true;
   cfg.solver.quickstep_iterations = iterations;
-  Eigen::VectorXd q = m.NeutralConfiguration();
-  for (const char* s : {"l_", "r_"}) {
-    q(model::Model::PositionIndex(m.FindJoint(std::string(s) + "hip_pitch"))) = -0.2;
-    q(model::Model::PositionIndex(m.FindJoint(std::string(s) + "knee"))) = 0.4;
-    q(model::Model::PositionIndex(m.FindJoint(std::string(s) + "ankle_pitch"))) = -0.2;
-  }
-  model::Data d(m);
-  model::CalcForwardKinematics(m, d, q);
-  q(2) = -model::FramePose(m, d, m.humanoid().sole_frame[0]).p.z();
-  cfg.initial_q = q;
+  cfg.initial_q = testkit::StandingPose(m, 0.4);
   return cfg;
 }
 

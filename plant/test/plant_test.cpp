@@ -3,6 +3,7 @@
 // gravity compensation, a passive fall, momentum in free flight, determinism.
 #include "toehold/plant/mock_robot.hpp"
 #include "toehold/plant/ode_plant.hpp"
+#include "robot_fixtures.hpp"
 #include "standing_controller.hpp"
 
 #include <gtest/gtest.h>
@@ -17,25 +18,11 @@ using model::Model;
 using model::Vector3d;
 using model::Vector6d;
 
-const Model& Robot() {
-  static const Model m = Model::FromUrdfFile(TOEHOLD_URDF_PATH);
-  return m;
-}
+using testkit::Robot;
 
-// Standing on slightly bent knees, feet flat, soles at z = sink (m).
 Eigen::VectorXd StandingPose(const Model& m, double knee = 0.4, double sink = 0.0) {
-  Eigen::VectorXd q = m.NeutralConfiguration();
-  for (const char* side : {"l_", "r_"}) {
-    const std::string s(side);
-    q(Model::PositionIndex(m.FindJoint(s + "hip_pitch"))) = -knee / 2;
-    q(Model::PositionIndex(m.FindJoint(s + "knee"))) = knee;
-    q(Model::PositionIndex(m.FindJoint(s + "ankle_pitch"))) = -knee / 2;
-    q(Model::PositionIndex(m.FindJoint(s + "elbow"))) = -0.3;
-  }
-  model::Data d(m);
-  model::CalcForwardKinematics(m, d, q);
-  const double sole_z = model::FramePose(m, d, m.humanoid().sole_frame[0]).p.z();
-  q(2) = -sole_z - sink;
+  Eigen::VectorXd q = testkit::StandingPose(m, knee, sink);
+  for (const char* side : {"l_elbow", "r_elbow"}) q(Model::PositionIndex(m.FindJoint(side))) = -0.3;
   return q;
 }
 

@@ -3,6 +3,7 @@
 // swaying under the standing test controller. Each tick is timed on its own;
 // prints JSON with p50 / p99 / max in microseconds:
 //   build/bin/controller-bench [--ticks 20000]
+#include "robot_fixtures.hpp"
 #include "standing_controller.hpp"
 #include "toehold/controller/controller.hpp"
 #include "toehold/estimator/estimator.hpp"
@@ -35,15 +36,8 @@ int main(int argc, char** argv) {
   const model::Model m = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
   // States: the plant standing, pushed sideways, with sensors.
   plant::PlantConfig cfg;
-  Eigen::VectorXd q = m.NeutralConfiguration();
-  for (const char* s : {"l_", "r_"}) {
-    q(model::Model::PositionIndex(m.FindJoint(std::string(s) + "hip_pitch"))) = -0.2;
-    q(model::Model::PositionIndex(m.FindJoint(std::string(s) + "knee"))) = 0.4;
-    q(model::Model::PositionIndex(m.FindJoint(std::string(s) + "ankle_pitch"))) = -0.2;
-  }
+  const Eigen::VectorXd q = testkit::StandingPose(m, 0.4, testkit::StaticPenetration(m));
   model::Data d(m);
-  model::CalcForwardKinematics(m, d, q);
-  q(2) = -model::FramePose(m, d, m.humanoid().sole_frame[0]).p.z() - m.total_mass() * 9.81 / 8e6;
   cfg.initial_q = q;
   cfg.perturbations.push_back({"pelvis", 0.2, 0.1, (model::Vector6d() << 0, 0, 0, 0, 30, 0).finished()});
   plant::OdePlant sim(m, cfg);
@@ -57,15 +51,7 @@ int main(int argc, char** argv) {
     qs.push_back(g.q);
     vs.push_back(g.v);
     sim.ReadSensors(s);
-    estimator::SensorInput in;
-    in.q = s.q;
-    in.qd = s.qd;
-    in.imu_orientation = s.imu.orientation;
-    in.imu_angular_velocity = s.imu.angular_velocity;
-    in.imu_linear_acceleration = s.imu.linear_acceleration;
-    for (int f = 0; f < 2; ++f)
-      for (int c = 0; c < 4; ++c) in.contact_normal_force[f][c] = s.feet[f].contact_normal_force[c];
-    inputs.push_back(in);
+    inputs.push_back(testkit::ToSensorInput(s));
     sim.WriteCommand({plant::CommandMode::kTorque, standing.Torque(g.q.tail(m.nj()), g.v.tail(m.nj())), 0});
     sim.Step();
   }
