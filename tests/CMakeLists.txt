@@ -77,7 +77,8 @@ add_executable(stack_test integration/stack_test.cpp)
 target_link_libraries(stack_test PRIVATE toehold_service_common toehold_test_fixtures GTest::gtest_main)
 toehold_warnings(stack_test)
 set_target_properties(stack_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
-toehold_mp_gtest(stack_test Stack.StandsAndSettlesFromInitialErrors Stack.SurvivesPushesAtThePelvis)
+toehold_mp_gtest(stack_test Stack.StandsAndSettlesFromInitialErrors Stack.SurvivesPushesAtThePelvis
+  Stack.FaultySensorsMakeTheControllerDamp)
 
 add_executable(controller-bench bench/controller_bench.cpp)
 target_link_libraries(controller-bench PRIVATE toehold_controller toehold_estimator toehold_plant toehold_test_fixtures

@@ -11,6 +11,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <cstring>
 
 using namespace toehold;
@@ -62,9 +63,15 @@ int main(int argc, char** argv) {
           why = "joint-name hash: expected " + std::to_string(model.joint_name_hash()) + ", got " +
                 std::to_string(s.joint_name_hash) + " (the robot's joint list differs from the URDF)";
         }
-        if (why.empty() && have_tick && std::memcmp(s.q, last_accepted.q, sizeof s.q) == 0 &&
-            std::memcmp(&s.imu, &last_accepted.imu, sizeof s.imu) == 0) {
-          if (++identical >= frozen_limit) why = "sensor values unchanged for " + std::to_string(identical) + " ticks (frozen)";
+        // Frozen sensor: positions that do not change while the velocities say
+        // they should (a robot truly at rest reports zero velocity).
+        double speed = 0;
+        for (double x : s.qd) speed = std::max(speed, std::abs(x));
+        if (why.empty() && have_tick && speed > 1e-6 && std::memcmp(s.q, last_accepted.q, sizeof s.q) == 0) {
+          if (++identical >= frozen_limit) {
+            why = "joint positions unchanged for " + std::to_string(identical) + " ticks while velocities reach " +
+                  std::to_string(speed) + " rad/s (frozen sensor)";
+          }
         } else {
           identical = 0;
         }
@@ -75,7 +82,6 @@ int main(int argc, char** argv) {
         std::memset(&out, 0, sizeof out);
         if (why.empty()) {
           ToMessage(est.output(), out);
-          last_accepted = s;
         } else {
           node.CountRejected();
           refused.Report(why);
@@ -86,6 +92,7 @@ int main(int argc, char** argv) {
         writer.Write(out);
         have_tick = true;
         last_tick = s.header.tick;
+        last_accepted = s;
         node.NoteTick(last_tick);
       }
     });

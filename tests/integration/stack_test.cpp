@@ -141,4 +141,60 @@ TEST(Stack, SurvivesPushesAtThePelvis) {
   EXPECT_LT(final_err, 0.01);
 }
 
+// Faulty sensors from the mock bridge: every NaN sample and the frozen
+// stretch are refused by the estimator, and the controller answers those
+// ticks with joint damping, never with torques computed from them. (The
+// mock's joints are free rotors without gravity, not a robot the balance
+// controller can hold: after a while the controller finds the state
+// infeasible and damps; the test is about refusals, not balance.)
+TEST(Stack, FaultySensorsMakeTheControllerDamp) {
+  dds::Participant participant(dds::ResolveDomainConfig(std::nullopt));
+  auto topic = services::MakeTopic<toehold_msg_JointCommand>(participant, services::TimeMode::kLockstep);
+  dds::Reader<toehold_msg_JointCommand> reader(participant, topic, dds::Qos::LosslessReader(dds::QosProfile::kLockstep));
+  auto st_topic = services::MakeTopic<toehold_msg_ServiceStatus>(participant, services::TimeMode::kLockstep);
+  dds::Reader<toehold_msg_ServiceStatus> status(participant, st_topic);
+  const std::string tmp = "/tmp/toehold-faults-" + std::to_string(getpid()) + "-";
+  ChildProcess est({BinaryPath("toehold-estimator"), "--frozen-ticks", "20"}, {}, tmp + "estimator.log");
+  ChildProcess plan({BinaryPath("toehold-planner")}, {}, tmp + "planner.log");
+  ChildProcess ctrl({BinaryPath("toehold-controller")}, {}, tmp + "controller.log");
+  ChildProcess bridge({BinaryPath("toehold-bridge-mock"), "--duration", "1.0", "--nan-every", "50", "--freeze-after", "800"},
+                      {}, tmp + "bridge.log");
+  std::map<uint64_t, toehold_msg_CommandMode> modes;
+  uint64_t est_rejected = 0;
+  auto drain = [&] {
+    toehold_msg_JointCommand c;
+    while (reader.Take(c)) {
+      bool finite = true;
+      for (double t : c.tau) finite &= std::isfinite(t);
+      EXPECT_TRUE(finite) << "tick " << c.header.tick;
+      modes[c.header.tick] = c.mode;
+    }
+    toehold_msg_ServiceStatus s;
+    while (status.Take(s))
+      if (std::string(s.service) == "estimator") est_rejected = std::max(est_rejected, s.rejected_inputs);
+  };
+  std::optional<int> st;
+  while (!(st = bridge.Wait(std::chrono::milliseconds(20)))) drain();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  for (ChildProcess* p : {&est, &plan, &ctrl}) {
+    p->Signal(SIGINT);
+    EXPECT_TRUE(ExitedCleanly(p->Wait(std::chrono::seconds(10)))) << p->ReadLog();
+  }
+  drain();
+  EXPECT_TRUE(ExitedCleanly(st)) << bridge.ReadLog();
+  int nan_ticks_damped = 0, frozen_damped = 0, torque = 0;
+  for (const auto& [k, mode] : modes) {
+    torque += mode == toehold_msg_COMMAND_TORQUE;
+    if (k % 50 == 49 && k < 800) nan_ticks_damped += mode == toehold_msg_COMMAND_DAMPING;  // sample k + 1 carried the NaN
+    if (k > 830) frozen_damped += mode == toehold_msg_COMMAND_DAMPING;
+  }
+  std::printf("faults: %d torque ticks, %d NaN ticks damped, %d frozen ticks damped, estimator refused %llu\n", torque,
+              nan_ticks_damped, frozen_damped, static_cast<unsigned long long>(est_rejected));
+  EXPECT_GT(torque, 100) << "the controller did control on the valid samples";
+  EXPECT_GE(nan_ticks_damped, 15);
+  EXPECT_GT(frozen_damped, 150);
+  EXPECT_GE(est_rejected, 15u + 50u) << "NaN samples and frozen ones refused";
+  for (const char* n : {"estimator", "planner", "controller", "bridge"}) std::remove((tmp + n + ".log").c_str());
+}
+
 }  // namespace

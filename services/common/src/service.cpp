@@ -70,6 +70,8 @@ ServiceNode::~ServiceNode() {
   dds::UnregisterShutdownGuard(&shutdown_guard_);
   try {
     SetState(toehold_msg_SERVICE_STOPPING, "shutting down");
+    // Let the last status (with the final counters) reach its readers.
+    dds_wait_for_acks(status_writer_.handle(), DDS_MSECS(200));
   } catch (const std::exception& e) {
     spdlog::warn("{}: last status not sent: {}", name_, e.what());
   }
