@@ -18,7 +18,7 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/toehold_idl_text.hpp
   "// Generated from idl/toehold.idl by CMake.\n#pragma once\ninline constexpr const char* kToeholdIdlText = R\"TOEHOLDIDL(${TOEHOLD_IDL_TEXT})TOEHOLDIDL\";\n")
 
 # What every service main shares: topic table, ServiceNode, logging.
-add_library(toehold_service_common STATIC common/src/service.cpp common/src/plumbing.cpp common/src/scenario.cpp
+add_library(toehold_service_common STATIC common/src/service.cpp common/src/scenario.cpp
             common/src/robot_messages.cpp common/src/robot_service.cpp common/src/idl_schema.cpp
             common/src/stack_messages.cpp recorder/recorder.cpp)
 target_include_directories(toehold_service_common PUBLIC common/include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
