@@ -1,0 +1,149 @@
+#include "toehold/planner/trajectories.hpp"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace toehold::planner {
+
+Quintic Quintic::Fit(double x0, double x1, double f0, double df0, double ddf0, double f1, double df1, double ddf1) {
+  if (!(x1 > x0)) throw std::invalid_argument("Quintic::Fit: expected x1 > x0");
+  Quintic q;
+  q.x0 = x0;
+  q.x1 = x1;
+  const double L = x1 - x0;
+  // In u = x - x0: a0..a2 from the start conditions, a3..a5 from the end.
+  q.a[0] = f0;
+  q.a[1] = df0;
+  q.a[2] = ddf0 / 2;
+  Eigen::Matrix3d A;
+  A << L * L * L, L * L * L * L, L * L * L * L * L, 3 * L * L, 4 * L * L * L, 5 * L * L * L * L, 6 * L, 12 * L * L,
+      20 * L * L * L;
+  const Eigen::Vector3d b(f1 - (q.a[0] + q.a[1] * L + q.a[2] * L * L), df1 - (q.a[1] + 2 * q.a[2] * L), ddf1 - 2 * q.a[2]);
+  const Eigen::Vector3d c = A.partialPivLu().solve(b);
+  q.a[3] = c(0);
+  q.a[4] = c(1);
+  q.a[5] = c(2);
+  return q;
+}
+
+double Quintic::F(double x) const {
+  const double u = x - x0;
+  double v = 0;
+  for (int i = 5; i >= 0; --i) v = v * u + a[static_cast<size_t>(i)];
+  return v;
+}
+
+double Quintic::dF(double x) const {
+  const double u = x - x0;
+  double v = 0;
+  for (int i = 5; i >= 1; --i) v = v * u + i * a[static_cast<size_t>(i)];
+  return v;
+}
+
+double Quintic::ddF(double x) const {
+  const double u = x - x0;
+  double v = 0;
+  for (int i = 5; i >= 2; --i) v = v * u + i * (i - 1) * a[static_cast<size_t>(i)];
+  return v;
+}
+
+void HeightTrajectory::Add(double start, double end, double z) {
+  if (!(end >= start)) throw std::invalid_argument("HeightTrajectory::Add: expected end >= start");
+  if (!parts_.empty()) {
+    const Part& prev = parts_.back();
+    if (!(start > prev.end)) throw std::invalid_argument("HeightTrajectory::Add: parts must be increasing and apart");
+    // The paper: initial and final heights match the constant parts, slopes and second derivatives are zero.
+    joins_.push_back(Quintic::Fit(prev.end, start, prev.z, 0, 0, z, 0, 0));
+  }
+  parts_.push_back({start, end, z});
+}
+
+const Quintic* HeightTrajectory::QuinticAt(double x, double* constant) const {
+  if (parts_.empty()) throw std::logic_error("HeightTrajectory: empty");
+  if (x < parts_.front().end) {
+    *constant = parts_.front().z;
+    return nullptr;
+  }
+  for (size_t j = 0; j + 1 < parts_.size(); ++j) {
+    if (x < parts_[j + 1].start) return &joins_[j];
+    if (x < parts_[j + 1].end) {
+      *constant = parts_[j + 1].z;
+      return nullptr;
+    }
+  }
+  *constant = parts_.back().z;
+  return nullptr;
+}
+
+double HeightTrajectory::F(double x) const {
+  double c = 0;
+  const Quintic* q = QuinticAt(x, &c);
+  return q ? q->F(x) : c;
+}
+
+double HeightTrajectory::dF(double x) const {
+  double c = 0;
+  const Quintic* q = QuinticAt(x, &c);
+  return q ? q->dF(x) : 0.0;
+}
+
+double HeightTrajectory::ddF(double x) const {
+  double c = 0;
+  const Quintic* q = QuinticAt(x, &c);
+  return q ? q->ddF(x) : 0.0;
+}
+
+std::array<double, 6> ShiftPolynomial(const std::array<double, 6>& p, double shift) {
+  // q(y) = p(y + shift): binomial expansion.
+  std::array<double, 6> q{};
+  for (int i = 0; i < 6; ++i) {
+    double binom = 1, power = 1;  // C(i, k) shift^(i-k), k from i down
+    for (int k = i; k >= 0; --k) {
+      q[static_cast<size_t>(k)] += p[static_cast<size_t>(i)] * binom * power;
+      // next k-1: C(i, k-1) = C(i, k) * k / (i - k + 1)
+      binom = binom * k / (i - k + 1);
+      power *= shift;
+    }
+  }
+  return q;
+}
+
+double OrbitalEnergy(const std::array<double, 6>& p, double s, double sdot, double g) {
+  double f = 0, df = 0, integral = 0, s_i = 1;  // s_i = s^i
+  for (int i = 0; i < 6; ++i) {
+    const double a = p[static_cast<size_t>(i)];
+    f += a * s_i;
+    if (i + 1 < 6) df += (i + 1) * p[static_cast<size_t>(i + 1)] * s_i;
+    integral += a * s_i * s * s / (i + 2);  // int_0^s a xi^i xi dxi = a s^(i+2) / (i+2)
+    s_i *= s;
+  }
+  const double h = f - df * s;
+  return 0.5 * sdot * sdot * h * h + g * s * s * f - 3 * g * integral;  // eq. (31)
+}
+
+IcpPingPong IcpPingPong::Make(const Eigen::Vector2d& r_j, const Eigen::Vector2d& r_j1, const Eigen::Vector2d& pcmp,
+                              double omega0) {
+  IcpPingPong p;
+  p.r_j = r_j;
+  p.r_j1 = r_j1;
+  p.omega0 = omega0;
+  const double d0 = (r_j - pcmp).norm(), d1 = (r_j1 - pcmp).norm();
+  if (!(d0 > 0) || !(d1 > d0)) throw std::invalid_argument("IcpPingPong: the next waypoint must be farther from the pseudo-CMP");
+  p.t_f = std::log(d1 / d0) / omega0;
+  return p;
+}
+
+Eigen::Vector2d IcpPingPong::Position(double t) const {
+  t = std::clamp(t, 0.0, t_f);
+  return (std::exp(omega0 * t) - 1) / (std::exp(omega0 * t_f) - 1) * (r_j1 - r_j) + r_j;  // eq. (32)
+}
+
+Eigen::Vector2d IcpPingPong::Velocity(double t) const {
+  if (t < 0 || t > t_f) return Eigen::Vector2d::Zero();
+  return omega0 * std::exp(omega0 * t) / (std::exp(omega0 * t_f) - 1) * (r_j1 - r_j);
+}
+
+}  // namespace toehold::planner

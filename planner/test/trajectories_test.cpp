@@ -1,0 +1,119 @@
+// The planner's trajectory pieces against independent computations:
+// quintic joins continuous in f, f', f''; the orbital energy's closed form
+// against quadrature and against its conservation along the
+// variable-height inverted pendulum; the ICP ping-pong reaching its
+// waypoint at t_f, consistent with (15).
+#include "toehold/planner/trajectories.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace toehold::planner {
+namespace {
+
+TEST(Quintic, MatchesValueSlopeAndCurvatureAtBothEnds) {
+  const Quintic q = Quintic::Fit(0.2, 0.5, 1.0, 0.3, -2.0, 1.35, -0.1, 4.0);
+  EXPECT_NEAR(q.F(0.2), 1.0, 1e-12);
+  EXPECT_NEAR(q.dF(0.2), 0.3, 1e-12);
+  EXPECT_NEAR(q.ddF(0.2), -2.0, 1e-12);
+  EXPECT_NEAR(q.F(0.5), 1.35, 1e-12);
+  EXPECT_NEAR(q.dF(0.5), -0.1, 1e-10);
+  EXPECT_NEAR(q.ddF(0.5), 4.0, 1e-9);
+  // Derivatives agree with finite differences.
+  const double h = 1e-6, x = 0.37;
+  EXPECT_NEAR(q.dF(x), (q.F(x + h) - q.F(x - h)) / (2 * h), 1e-8);
+  EXPECT_NEAR(q.ddF(x), (q.dF(x + h) - q.dF(x - h)) / (2 * h), 1e-6);
+}
+
+TEST(HeightTrajectory, JoinsAreContinuousInValueSlopeAndCurvature) {
+  // The stair climb's shape: constant, rise by 35 cm, constant, rise again.
+  HeightTrajectory z;
+  z.Add(0.0, 0.10, 1.05);
+  z.Add(0.25, 0.30, 1.40);
+  z.Add(0.45, 0.60, 1.75);
+  for (double knot : {0.10, 0.25, 0.30, 0.45}) {
+    const double e = 1e-9;
+    EXPECT_NEAR(z.F(knot - e), z.F(knot + e), 1e-8) << knot;
+    EXPECT_NEAR(z.dF(knot - e), z.dF(knot + e), 1e-6) << knot;
+    EXPECT_NEAR(z.ddF(knot - e), z.ddF(knot + e), 1e-4) << knot;
+  }
+  EXPECT_DOUBLE_EQ(z.F(0.05), 1.05);
+  EXPECT_DOUBLE_EQ(z.F(0.27), 1.40);
+  EXPECT_DOUBLE_EQ(z.F(2.0), 1.75);
+  EXPECT_NEAR(z.F(0.175), 1.225, 1e-12) << "symmetric quintic: half way at the middle";
+}
+
+// f as a polynomial in s = x - x_toe for the quintic that joins two heights.
+std::array<double, 6> Example(double x_toe) {
+  const Quintic q = Quintic::Fit(0.0, 0.15, 1.00, 0, 0, 1.35, 0, 0);
+  return ShiftPolynomial(q.a, q.x0 - x_toe);  // f(x) = q(x - x0) = q(s + x_toe - x0)
+}
+
+double Eval(const std::array<double, 6>& p, double s) {
+  double v = 0;
+  for (int i = 5; i >= 0; --i) v = v * s + p[static_cast<size_t>(i)];
+  return v;
+}
+
+TEST(OrbitalEnergy, ClosedFormMatchesQuadratureOfEq31) {
+  const auto p = Example(0.05);
+  const double g = 9.81;
+  for (double s : {-0.04, 0.01, 0.07, 0.1}) {
+    const double sdot = 0.4;
+    // Simpson's rule for int_0^s f(xi) xi dxi; f' by central differences.
+    const int n = 2000;
+    double integral = 0;
+    for (int k = 0; k <= n; ++k) {
+      const double xi = s * k / n, w = (k == 0 || k == n) ? 1 : (k % 2 ? 4 : 2);
+      integral += w * Eval(p, xi) * xi;
+    }
+    integral *= s / n / 3;
+    const double f = Eval(p, s), df = (Eval(p, s + 1e-6) - Eval(p, s - 1e-6)) / 2e-6;
+    const double h = f - df * s;
+    const double numeric = 0.5 * sdot * sdot * h * h + g * s * s * f - 3 * g * integral;
+    EXPECT_NEAR(OrbitalEnergy(p, s, sdot, g), numeric, 1e-8 * std::max(1.0, std::abs(numeric))) << s;
+  }
+}
+
+TEST(OrbitalEnergy, IsConservedAlongTheVariableHeightPendulum) {
+  // CoM on z = f(s) over a point foot: sddot (f - s f') = s (g + f'' sdot^2).
+  const auto p = Example(0.05);
+  auto f = [&](double s) { return Eval(p, s); };
+  auto df = [&](double s) { return (f(s + 1e-5) - f(s - 1e-5)) / 2e-5; };
+  auto ddf = [&](double s) { return (f(s + 1e-4) - 2 * f(s) + f(s - 1e-4)) / 1e-8; };
+  const double g = 9.81;
+  auto acc = [&](double s, double v) { return s * (g + ddf(s) * v * v) / (f(s) - s * df(s)); };
+  double s = -0.05, v = 0.6;
+  const double e0 = OrbitalEnergy(p, s, v, g);
+  const double dt = 1e-4;
+  for (int k = 0; k < 1500; ++k) {
+    const double k1s = v, k1v = acc(s, v);
+    const double k2s = v + dt / 2 * k1v, k2v = acc(s + dt / 2 * k1s, v + dt / 2 * k1v);
+    const double k3s = v + dt / 2 * k2v, k3v = acc(s + dt / 2 * k2s, v + dt / 2 * k2v);
+    const double k4s = v + dt * k3v, k4v = acc(s + dt * k3s, v + dt * k3v);
+    s += dt / 6 * (k1s + 2 * k2s + 2 * k3s + k4s);
+    v += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+  }
+  EXPECT_GT(s, 0.0) << "it should have passed over the toe";
+  EXPECT_NEAR(OrbitalEnergy(p, s, v, g), e0, 1e-5 * std::abs(e0));
+}
+
+TEST(IcpPingPong, ReachesTheNextWaypointAtTf) {
+  const Eigen::Vector2d r_j(0.10, 0.10), r_j1(0.25, -0.10);
+  // A nominal pseudo-CMP on the line through both waypoints, behind r_j.
+  const Eigen::Vector2d pcmp = r_j - 0.3 * (r_j1 - r_j);
+  const IcpPingPong icp = IcpPingPong::Make(r_j, r_j1, pcmp, 3.2);
+  EXPECT_LT((icp.Position(0) - r_j).norm(), 1e-12);
+  EXPECT_LT((icp.Position(icp.t_f) - r_j1).norm(), 1e-12);
+  // (15) with that constant pseudo-CMP lands on r_j1 at the same t_f.
+  const Eigen::Vector2d via15 = (r_j - pcmp) * std::exp(icp.omega0 * icp.t_f) + pcmp;
+  EXPECT_LT((via15 - r_j1).norm(), 1e-12);
+  // Velocity is the derivative of position.
+  const double t = 0.4 * icp.t_f, h = 1e-6;
+  EXPECT_LT((icp.Velocity(t) - (icp.Position(t + h) - icp.Position(t - h)) / (2 * h)).norm(), 1e-7);
+  EXPECT_THROW(IcpPingPong::Make(r_j1, r_j, pcmp, 3.2), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace toehold::planner
