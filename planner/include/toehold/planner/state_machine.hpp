@@ -1,0 +1,43 @@
+// The paper's Fig. 4 state machine, as logic only: halt <-> transfer by the
+// operator's start / stop; transfer -> single support once the orbital
+// energy of the height trajectory's polynomial part exceeds a limit;
+// single support -> transfer when the swing trajectory has finished or the
+// swing foot touched down early. After the last planned step the robot
+// goes back to halt from transfer.
+#pragma once
+
+#include "toehold/planner/planner.hpp"
+
+namespace toehold::planner {
+
+struct TickInput {
+  bool start = false, stop = false;      // operator commands this tick
+  double orbital_energy = 0;             // of the upcoming polynomial part (31)
+  double swing_elapsed = 0;              // s since lift-off
+  bool swing_touchdown = false;          // swing foot contact detected
+};
+
+class WalkingStateMachine {
+ public:
+  WalkingStateMachine(int steps_planned, double swing_time, double orbital_energy_limit)
+      : steps_planned_(steps_planned), swing_time_(swing_time), energy_limit_(orbital_energy_limit) {}
+
+  // Advances one tick; returns true when the state changed.
+  bool Step(const TickInput& in);
+  WalkingState state() const { return state_; }
+  // Foot that swings next (in transfer) or swings now (single support): 0 left, 1 right.
+  int swing_foot() const { return swing_foot_; }
+  int steps_completed() const { return steps_completed_; }
+  int steps_planned() const { return steps_planned_; }
+  bool stop_requested() const { return stop_requested_; }
+
+ private:
+  WalkingState state_ = WalkingState::kHalt;
+  int steps_planned_;
+  double swing_time_, energy_limit_;
+  int swing_foot_ = 1;  // the right foot steps first
+  int steps_completed_ = 0;
+  bool stop_requested_ = false;
+};
+
+}  // namespace toehold::planner

@@ -1,0 +1,36 @@
+#include "toehold/planner/state_machine.hpp"
+
+namespace toehold::planner {
+
+bool WalkingStateMachine::Step(const TickInput& in) {
+  const WalkingState before = state_;
+  if (in.stop) stop_requested_ = true;
+  switch (state_) {
+    case WalkingState::kHalt:
+      if (in.start && steps_completed_ < steps_planned_) {
+        stop_requested_ = false;
+        state_ = WalkingState::kTransfer;
+      }
+      break;
+    case WalkingState::kTransfer:
+      // Stop (or nothing left to step): back to halt, both feet down.
+      if (stop_requested_ || steps_completed_ >= steps_planned_) {
+        state_ = WalkingState::kHalt;
+        stop_requested_ = false;
+      } else if (in.orbital_energy > energy_limit_) {
+        state_ = WalkingState::kSingleSupport;  // enough momentum to pass over the stance toe
+      }
+      break;
+    case WalkingState::kSingleSupport:
+      // A step in progress always finishes; a stop takes effect in the next transfer.
+      if (in.swing_touchdown || in.swing_elapsed >= swing_time_) {
+        ++steps_completed_;
+        swing_foot_ = 1 - swing_foot_;
+        state_ = WalkingState::kTransfer;
+      }
+      break;
+  }
+  return state_ != before;
+}
+
+}  // namespace toehold::planner
