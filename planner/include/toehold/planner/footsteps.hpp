@@ -1,0 +1,49 @@
+// Footsteps and swing-foot trajectories (paper section V-A): footsteps from
+// the stairs' geometry (constant step width, tread and rise; the toes just
+// past each step's nosing, so only they touch it) or for flat ground, and a
+// swing position trajectory from the lift-off position through a waypoint to
+// the target.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <array>
+#include <vector>
+
+namespace toehold::planner {
+
+struct Footstep {
+  int foot = 0;                                      // 0 left, 1 right
+  Eigen::Vector3d sole = Eigen::Vector3d::Zero();    // sole frame origin, world
+  Eigen::Vector3d toe = Eigen::Vector3d::Zero();     // centre of the toe line, world
+};
+
+struct StairsGeometry {
+  double tread = 0.15, rise = 0.35, start_x = 0.2;
+  int count = 10;
+};
+
+// One footstep per step, alternating feet (the right foot first), toes
+// `toe_margin` past step j's nosing at x = start_x + (j - 1) tread.
+// `toe_ahead` is how far the toe line lies ahead of the sole origin.
+std::vector<Footstep> StairFootsteps(const StairsGeometry& stairs, int steps, double step_width, double toe_ahead,
+                                     double toe_margin = 0.02);
+// Flat ground: steps of `length`, alternating feet from the right.
+std::vector<Footstep> FlatFootsteps(int steps, double length, double step_width, double toe_ahead, double start_x = 0.0);
+
+// Degree-6 polynomial per axis: from p0 at rest (zero velocity and
+// acceleration) through the waypoint at t = T/2 to p1 at rest.
+class SwingTrajectory {
+ public:
+  SwingTrajectory(const Eigen::Vector3d& p0, const Eigen::Vector3d& waypoint, const Eigen::Vector3d& p1, double T);
+  double duration() const { return T_; }
+  Eigen::Vector3d Position(double t) const;
+  Eigen::Vector3d Velocity(double t) const;
+  Eigen::Vector3d Acceleration(double t) const;
+
+ private:
+  double T_;
+  std::array<Eigen::Matrix<double, 7, 1>, 3> c_;  // coefficients in tau = t / T
+};
+
+}  // namespace toehold::planner

@@ -1,0 +1,55 @@
+// Footsteps from the stairs geometry and the swing trajectory through its waypoint.
+#include "toehold/planner/footsteps.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace toehold::planner {
+namespace {
+
+TEST(Footsteps, OneStepPerStairWithTheToesJustPastEachNosing) {
+  const StairsGeometry stairs{0.15, 0.35, 0.20, 10};
+  const auto steps = StairFootsteps(stairs, 10, 0.20, 0.15);
+  ASSERT_EQ(steps.size(), 10u);
+  for (size_t j = 0; j < steps.size(); ++j) {
+    const Footstep& f = steps[j];
+    EXPECT_EQ(f.foot, j % 2 == 0 ? 1 : 0) << "right foot first, then alternating";
+    EXPECT_NEAR(f.toe.z(), 0.35 * static_cast<double>(j + 1), 1e-12);
+    // The toes stand on step j + 1, inside its tread; the heel hangs over the step below.
+    const double nosing = 0.20 + 0.15 * static_cast<double>(j);
+    EXPECT_GT(f.toe.x(), nosing);
+    EXPECT_LT(f.toe.x(), nosing + 0.15);
+    EXPECT_NEAR(f.sole.x(), f.toe.x() - 0.15, 1e-12);
+    EXPECT_NEAR(std::abs(f.sole.y()), 0.10, 1e-12);
+  }
+  EXPECT_THROW(StairFootsteps(stairs, 11, 0.2, 0.15), std::invalid_argument);
+}
+
+TEST(Footsteps, FlatGroundStepsAlternate) {
+  const auto steps = FlatFootsteps(4, 0.25, 0.2, 0.15);
+  ASSERT_EQ(steps.size(), 4u);
+  EXPECT_NEAR(steps[3].sole.x(), 1.0, 1e-12);
+  EXPECT_LT(steps[0].sole.y(), 0);
+  EXPECT_GT(steps[1].sole.y(), 0);
+}
+
+TEST(SwingTrajectory, StartsAndEndsAtRestAndPassesTheWaypoint) {
+  const Eigen::Vector3d p0(0.0, -0.1, 0.0), w(0.2, -0.1, 0.5), p1(0.3, -0.1, 0.35);
+  const SwingTrajectory s(p0, w, p1, 0.45);
+  EXPECT_LT((s.Position(0) - p0).norm(), 1e-12);
+  EXPECT_LT((s.Position(0.45) - p1).norm(), 1e-12);
+  EXPECT_LT((s.Position(0.225) - w).norm(), 1e-12);
+  const double e = 1e-7;
+  EXPECT_LT(s.Velocity(e).norm(), 1e-4);
+  EXPECT_LT(s.Velocity(0.45 - e).norm(), 1e-4);
+  // Velocity and acceleration are the derivatives of position.
+  for (double t : {0.05, 0.2, 0.4}) {
+    const double h = 1e-6;
+    EXPECT_LT((s.Velocity(t) - (s.Position(t + h) - s.Position(t - h)) / (2 * h)).norm(), 1e-6);
+    EXPECT_LT((s.Acceleration(t) - (s.Velocity(t + h) - s.Velocity(t - h)) / (2 * h)).norm(), 1e-4);
+  }
+}
+
+}  // namespace
+}  // namespace toehold::planner
