@@ -1,5 +1,7 @@
 #include "toehold/services/robot_messages.hpp"
 
+#include "toehold/services/wire_conversions.hpp"
+
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -8,12 +10,8 @@
 namespace toehold::services {
 
 namespace {
-void Put(const Eigen::Vector3d& v, toehold_msg_Vector3& out) { out = {v.x(), v.y(), v.z()}; }
-void Put(const Eigen::Quaterniond& q, toehold_msg_Quaternion& out) { out = {q.w(), q.x(), q.y(), q.z()}; }
-void Put(const Eigen::Matrix<double, 6, 1>& w, toehold_msg_Wrench& out) {
-  Put(Eigen::Vector3d(w.head<3>()), out.torque);
-  Put(Eigen::Vector3d(w.tail<3>()), out.force);
-}
+using wire::Put;
+
 std::string Hex(uint64_t x) {
   std::ostringstream os;
   os << "0x" << std::hex << x;
@@ -40,10 +38,8 @@ void ToMessage(const plant::SensorReading& in, uint64_t joint_name_hash, toehold
 
 void ToMessage(const plant::GroundTruthState& in, toehold_msg_GroundTruth& out) {
   out.header.stamp_ns = in.stamp_ns;
-  Put(in.X_WP.p, out.pelvis.position);
-  Put(Eigen::Quaterniond(in.X_WP.R).normalized(), out.pelvis.orientation);
-  Put(Eigen::Vector3d(in.V_WP.head<3>()), out.pelvis_twist.angular);
-  Put(Eigen::Vector3d(in.V_WP.tail<3>()), out.pelvis_twist.linear);
+  Put(in.X_WP, out.pelvis);
+  Put(in.V_WP, out.pelvis_twist);
   Put(in.com, out.com);
   Put(in.com_velocity, out.com_velocity);
   for (int c = 0; c < 8; ++c) {

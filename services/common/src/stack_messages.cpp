@@ -1,6 +1,7 @@
 #include "toehold/services/stack_messages.hpp"
 
 #include "toehold/services/robot_messages.hpp"
+#include "toehold/services/wire_conversions.hpp"
 
 #include <cmath>
 
@@ -12,33 +13,8 @@ using model::Transform;
 using model::Vector3d;
 using model::Vector6d;
 
-Vector3d Get(const toehold_msg_Vector3& v) { return {v.x, v.y, v.z}; }
-void Put(const Vector3d& v, toehold_msg_Vector3& out) { out = {v.x(), v.y(), v.z()}; }
-Eigen::Quaterniond Get(const toehold_msg_Quaternion& q) { return {q.w, q.x, q.y, q.z}; }
-void Put(const Eigen::Quaterniond& q, toehold_msg_Quaternion& out) { out = {q.w(), q.x(), q.y(), q.z()}; }
-Transform Get(const toehold_msg_Pose& p) {
-  Transform X;
-  X.p = Get(p.position);
-  X.R = Get(p.orientation).normalized().toRotationMatrix();
-  return X;
-}
-void Put(const Transform& X, toehold_msg_Pose& out) {
-  Put(X.p, out.position);
-  Put(Eigen::Quaterniond(X.R).normalized(), out.orientation);
-}
-Vector6d Get(const toehold_msg_Twist& t) {
-  Vector6d v;
-  v << Get(t.angular), Get(t.linear);
-  return v;
-}
-void Put(const Vector6d& v, toehold_msg_Twist& out) {
-  Put(Vector3d(v.head<3>()), out.angular);
-  Put(Vector3d(v.tail<3>()), out.linear);
-}
-void Put(const Vector6d& w, toehold_msg_Wrench& out) {
-  Put(Vector3d(w.head<3>()), out.torque);
-  Put(Vector3d(w.tail<3>()), out.force);
-}
+using wire::Get;
+using wire::Put;
 
 bool Finite(const double* p, size_t n) {
   for (size_t i = 0; i < n; ++i)
