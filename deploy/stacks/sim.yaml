@@ -12,6 +12,8 @@ services:
   - name: estimator
     command: [toehold-estimator, "{mode}"]
   - name: planner
-    command: [toehold-planner, "{mode}"]
+    command: [toehold-planner, --scenario, "{scenario}", "{mode}"]
+  - name: operator
+    command: [toehold-operator, --scenario, "{scenario}", --stay, "{mode}"]
   - name: controller
     command: [toehold-controller, "{mode}"]

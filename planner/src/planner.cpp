@@ -1,49 +1,294 @@
 #include "toehold/planner/planner.hpp"
 
+#include "toehold/model/spatial.hpp"
+
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace toehold::planner {
 
-Planner::Planner(const model::Model& model, PlannerConfig config) : model_(model), cfg_(config) {
+namespace {
+
+constexpr double kFar = 1e6;  // m: the open ends of the height trajectory
+
+// Quintic smoothstep on u in [0, 1] and its first two derivatives in u.
+struct Blend {
+  double s, ds, dds;
+};
+Blend Smooth(double u) {
+  if (u <= 0) return {0, 0, 0};
+  if (u >= 1) return {1, 0, 0};
+  const double u2 = u * u, u3 = u2 * u;
+  return {u3 * (10 - 15 * u + 6 * u2), 30 * u2 * (1 - 2 * u + u2), 60 * u * (1 - 3 * u + 2 * u2)};
+}
+
+double Yaw(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
+Eigen::Matrix3d YawPitch(double yaw, double pitch) {
+  return (Eigen::AngleAxisd(yaw, Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Vector3d::UnitY())).toRotationMatrix();
+}
+
+Vector3d Flat(const Vector3d& v) { return Vector3d(v.x(), v.y(), 0); }
+
+}  // namespace
+
+Planner::Planner(const model::Model& model, PlannerConfig config) : model_(model), cfg_(std::move(config)) {
   const auto& hl = model.humanoid();
   for (int f = 0; f < 2; ++f) {
     const Transform X_bs = model.frames()[hl.sole_frame[f]].X_body_frame;
     for (int c = 0; c < 4; ++c) {
       contact_in_sole_[f][c] = X_bs.Inverse().Apply(model.frames()[hl.contact_frame[f][c]].X_body_frame.p);
     }
+    toe_in_sole_[f] = 0.5 * (contact_in_sole_[f][0] + contact_in_sole_[f][1]);  // contacts 0, 1 are the toes
   }
   ref_.q_u_d = Eigen::VectorXd::Zero(static_cast<int>(hl.upper_body_joints.size()));
   ref_.v_u_d = ref_.q_u_d;
+  const WalkingConfig& w = cfg_.walking;
+  if (!(w.swing_time > 0) || !(w.transfer_time > 0) || !(w.com_height > 0.3) || w.steps < 0) {
+    throw std::invalid_argument("Planner: expected swing_time > 0, transfer_time > 0, com_height > 0.3 m, steps >= 0");
+  }
+  ref_.steps_planned = static_cast<uint32_t>(w.steps);
+}
+
+Vector3d Planner::ToeCentre(int foot, const Transform& sole) const { return sole.Apply(toe_in_sole_[foot]); }
+
+double Planner::Omega() const { return std::sqrt(-model_.gravity().z() / cfg_.walking.com_height); }
+
+std::string Planner::Start() {
+  if (ref_.state != WalkingState::kHalt) return "start: already walking";
+  if (steps_.empty() && cfg_.walking.steps == 0) return "start: no footsteps planned (walking.steps is 0 and no plan was sent); staying in halt";
+  start_pending_ = true;
+  return "start: walking";
+}
+
+std::string Planner::Stop() {
+  if (ref_.state == WalkingState::kHalt) return "stop: already in halt";
+  stop_pending_ = true;
+  return ref_.state == WalkingState::kTransfer ? "stop: back to halt" : "stop: after this step";
+}
+
+std::string Planner::SetFootsteps(std::vector<Footstep> plan, double swing_time) {
+  if (ref_.state != WalkingState::kHalt) return "footstep plan refused: expected halt, got walking (stop first)";
+  for (size_t i = 1; i < plan.size(); ++i) {
+    if (plan[i].foot == plan[i - 1].foot) return "footstep plan refused: expected alternating feet, got two in a row at " + std::to_string(i);
+  }
+  for (Footstep& f : plan) {
+    f.toe = f.sole + Vector3d(toe_in_sole_[f.foot].x(), 0, 0);
+    f.toes_only = false;
+  }
+  if (swing_time > 0) cfg_.walking.swing_time = swing_time;
+  steps_ = std::move(plan);
+  custom_plan_ = !steps_.empty();
+  return "footstep plan of " + std::to_string(steps_.size()) + " steps accepted";
+}
+
+void Planner::Latch(const PlannerInput& in) {
+  for (int f = 0; f < 2; ++f) {
+    const double pitch = toes_only_[f] ? cfg_.walking.trailing_pitch : 0.0;
+    stance_[f].R = YawPitch(Yaw(in.feet[f].R), pitch);
+    stance_[f].p = in.feet[f].p;
+    StanceFoot(f, pitch);
+  }
+}
+
+void Planner::StanceFoot(int foot, double pitch) {
+  FootReference& r = ref_.feet[foot];
+  r.constraint = toes_only_[foot] ? FootConstraint::kToeLine : FootConstraint::kFlat;
+  stance_[foot].R = YawPitch(Yaw(stance_[foot].R), toes_only_[foot] ? pitch : 0.0);
+  r.X_d = stance_[foot];
+  r.V_d.setZero();
+  r.A_ff.setZero();
+}
+
+void Planner::PlanWalk(const PlannerInput& in) {
+  const WalkingConfig& w = cfg_.walking;
+  const Vector3d mid = 0.5 * (in.feet[0].p + in.feet[1].p);
+  const double width = w.step_width > 0 ? w.step_width : std::abs(in.feet[0].p.y() - in.feet[1].p.y());
+  const double toe_ahead = toe_in_sole_[0].x();
+  if (!custom_plan_) {
+    if (w.stairs) {
+      steps_ = StairFootsteps(w.stairs_geometry, std::min(w.steps, w.stairs_geometry.count), width, toe_ahead, w.toe_margin);
+      // Only the steps still ahead of the feet (a second start continues the climb).
+      const double front = std::max(ToeCentre(0, in.feet[0]).x(), ToeCentre(1, in.feet[1]).x());
+      std::erase_if(steps_, [&](const Footstep& f) { return f.toe.x() < front + 0.02; });
+      for (Footstep& f : steps_) f.toes_only = w.toes_only_on_stairs;
+    } else {
+      steps_ = FlatFootsteps(w.steps, w.step_length, width, toe_ahead, mid.x());
+      for (Footstep& f : steps_) f.sole.z() = f.toe.z() = mid.z();
+    }
+    for (Footstep& f : steps_) {
+      f.sole.y() += mid.y();
+      f.toe.y() += mid.y();
+    }
+  }
+  // z_d = f(x): part j is constant above the toe of transfer j's stance foot
+  // from x_initial,j (planned: the CoM behind that toe at touchdown) to
+  // x_final,j (between it and the next toe); the quintics join them.
+  height_ = HeightTrajectory();
+  if (steps_.empty()) return;
+  const int first_stance = 1 - steps_.front().foot;
+  Vector3d toe = ToeCentre(first_stance, in.feet[first_stance]);
+  double start = -kFar, z = ref_.z_d;
+  for (size_t j = 0; j <= steps_.size(); ++j) {
+    double end = kFar;
+    if (j < steps_.size()) end = std::max(start, toe.x() + w.height_start_fraction * (steps_[j].toe.x() - toe.x()));
+    height_.Add(start, end, z);
+    if (j == steps_.size()) break;
+    toe = steps_[j].toe;
+    z = toe.z() + w.com_height;
+    start = std::max(toe.x() - w.com_behind_toe, end + 0.01);
+  }
+}
+
+Vector3d Planner::SingleSupportWaypoint(int stance, const Vector3d& next_toe, Vector3d* pcmp) const {
+  // The nominal pseudo-CMP on the stance foot, `pcmp_back` behind the centre
+  // of its front edge; the waypoint on the line from it to the next toe such
+  // that (32) reaches the next toe after one swing time: t_f = T_swing in
+  // t_f = ln(|r_j+1 - P r_PCMP| / |r_j - P r_PCMP|) / omega0.
+  const Transform& X = stance_[stance];
+  const Vector3d forward = Flat(X.R.col(0)).normalized();
+  *pcmp = Flat(ToeCentre(stance, X)) - cfg_.walking.pcmp_back * forward;
+  return *pcmp + std::exp(-Omega() * cfg_.walking.swing_time) * (Flat(next_toe) - *pcmp);
+}
+
+void Planner::EnterHalt(const PlannerInput& in) {
+  Latch(in);
+  // ICP to the centre of the support polygon (its contact points).
+  Vector3d centre = Vector3d::Zero();
+  int n = 0;
+  for (int f = 0; f < 2; ++f) {
+    for (int c = 0; c < (toes_only_[f] ? 2 : 4); ++c, ++n) centre += ref_.feet[f].X_d.Apply(contact_in_sole_[f][c]);
+  }
+  icp_from_ = ref_.icp_d;
+  icp_to_ = Flat(centre / n);
+  ref_.pcmp_nominal = icp_to_;
+  icp_move_time_ = cfg_.walking.transfer_time;
+  phase_start_ = in.time;
+}
+
+void Planner::EnterTransfer(const PlannerInput& in) {
+  const int swing = sm_->swing_foot(), stance = 1 - swing;
+  const int j = sm_->steps_completed();
+  if (j > 0) {
+    // The foot that just landed: its target pose is kept as the reference
+    // (position unused by the stance constraints; the touchdown error is measured against it).
+    const Footstep& landed = steps_[static_cast<size_t>(j - 1)];
+    toes_only_[stance] = landed.toes_only;
+    stance_[stance].p = landed.sole;
+    stance_[stance].R = YawPitch(Yaw(in.feet[stance].R), 0);
+  }
+  StanceFoot(stance, cfg_.walking.leading_pitch);
+  StanceFoot(swing, cfg_.walking.trailing_pitch);
+  icp_from_ = ref_.icp_d;
+  icp_move_time_ = cfg_.walking.transfer_time;
+  if (static_cast<size_t>(j) < steps_.size()) icp_to_ = SingleSupportWaypoint(stance, steps_[static_cast<size_t>(j)].toe, &ref_.pcmp_nominal);
+  phase_start_ = in.time;
+}
+
+void Planner::EnterSingleSupport(const PlannerInput& in) {
+  const WalkingConfig& w = cfg_.walking;
+  const int swing = sm_->swing_foot(), stance = 1 - swing;
+  const Footstep& target = steps_.at(static_cast<size_t>(sm_->steps_completed()));
+  const Vector3d p0 = in.feet[swing].p;
+  Vector3d way = 0.5 * (p0 + target.sole);
+  way.z() = std::max(p0.z(), target.sole.z()) + w.swing_clearance;
+  if (w.swing_waypoint_back > 0) way.x() = std::max(p0.x(), target.sole.x() - w.swing_waypoint_back);
+  swing_.emplace(p0, way, target.sole, w.swing_time);
+  swing_R0_ = in.feet[swing].R;
+  swing_rotation_ = model::LogSO3(YawPitch(0, w.swing_pitch) * swing_R0_.transpose());
+  StanceFoot(stance, w.leading_pitch);
+  // Ping-pong (32) from the ICP reference now to the centre of the target's front edge.
+  Vector3d pcmp;
+  SingleSupportWaypoint(stance, target.toe, &pcmp);
+  Eigen::Vector2d r_j = ref_.icp_d.head<2>();
+  const Eigen::Vector2d r_j1 = target.toe.head<2>(), c = pcmp.head<2>();
+  if ((r_j - c).norm() < 0.01) r_j = c + 0.01 * (r_j1 - c).normalized();  // t_f stays finite
+  if ((r_j1 - c).norm() <= (r_j - c).norm() + 1e-3) r_j = c + 0.5 * (r_j1 - c);
+  ping_pong_ = IcpPingPong::Make(r_j, r_j1, c, Omega());
+  ref_.pcmp_nominal = pcmp;
+  phase_start_ = in.time;
+}
+
+void Planner::BlendIcp(double t) {
+  const double T = icp_move_time_;
+  const Blend b = Smooth(t / T);
+  ref_.icp_d = icp_from_ + b.s * (icp_to_ - icp_from_);
+  ref_.icp_velocity_d = b.ds / T * (icp_to_ - icp_from_);
+}
+
+void Planner::UpdateHeight(const PlannerInput& in) {
+  if (height_.constant_parts() == 0) return;  // standing before any walk: z_d stays
+  const double x = in.com.x();
+  ref_.z_d = height_.F(x);
+  ref_.dz_dx = height_.dF(x);
+  ref_.d2z_dx2 = height_.ddF(x);
 }
 
 const Reference& Planner::Update(const PlannerInput& in) {
+  const WalkingConfig& w = cfg_.walking;
   if (!latched_) {
-    // Halt: hold both feet flat where they are (roll and pitch zero, yaw kept).
-    for (int f = 0; f < 2; ++f) {
-      const Transform& X = in.feet[f];
-      const double yaw = std::atan2(X.R(1, 0), X.R(0, 0));
-      FootReference& r = ref_.feet[f];
-      r.constraint = FootConstraint::kFlat;
-      r.X_d.R = Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix();
-      r.X_d.p = X.p;
-    }
-    // ICP at the centre of the support polygon (the mean of the 8 contact points).
-    Vector3d centre = Vector3d::Zero();
-    double ground = 0;
-    for (int f = 0; f < 2; ++f) {
-      for (int c = 0; c < 4; ++c) centre += ref_.feet[f].X_d.Apply(contact_in_sole_[f][c]) / 8.0;
-      ground += ref_.feet[f].X_d.p.z() / 2.0;
-    }
-    ref_.icp_d = Vector3d(centre.x(), centre.y(), 0);
-    ref_.pcmp_nominal = ref_.icp_d;
-    ref_.z_d = ground + cfg_.com_height;
+    Latch(in);
+    ref_.z_d = 0.5 * (in.feet[0].p.z() + in.feet[1].p.z()) + cfg_.com_height;
+    ref_.icp_d = Vector3d::Zero();
+    EnterHalt(in);
+    ref_.icp_d = icp_to_;  // start at the centre
+    icp_from_ = icp_to_;
     latched_ = true;
   }
-  ref_.state = WalkingState::kHalt;
+  TickInput tick;
+  if (start_pending_ && ref_.state == WalkingState::kHalt) {
+    PlanWalk(in);
+    if (!steps_.empty()) {
+      sm_.emplace(static_cast<int>(steps_.size()), w.swing_time, w.orbital_energy_limit, steps_.front().foot);
+      tick.start = true;
+    }
+  }
+  start_pending_ = false;
+  tick.stop = stop_pending_;
+  stop_pending_ = false;
+  const double t = in.time - phase_start_;
+  energy_ = 0;
+  if (sm_) {
+    const int swing = sm_->swing_foot(), stance = 1 - swing;
+    const int j = sm_->steps_completed();
+    if (ref_.state == WalkingState::kTransfer && static_cast<size_t>(j) < steps_.size()) {
+      // Orbital energy (31) of the polynomial part ahead, about the stance toe.
+      const double x_toe = ToeCentre(stance, stance_[stance]).x();
+      energy_ = height_.OrbitalEnergy(x_toe, in.com.x(), in.com_velocity.x(), -model_.gravity().z());
+      tick.orbital_energy = energy_;
+    }
+    if (ref_.state == WalkingState::kSingleSupport) {
+      tick.swing_elapsed = t;
+      tick.swing_touchdown = in.foot_in_contact[swing] && t >= w.touchdown_min_fraction * w.swing_time;
+    }
+    if (sm_->Step(tick)) {
+      ref_.state = sm_->state();
+      if (ref_.state == WalkingState::kHalt) EnterHalt(in);
+      else if (ref_.state == WalkingState::kTransfer) EnterTransfer(in);
+      else EnterSingleSupport(in);
+    }
+    ref_.steps_planned = static_cast<uint32_t>(steps_.size());
+    ref_.steps_completed = static_cast<uint32_t>(sm_->steps_completed());
+  }
+  const double tau = in.time - phase_start_;
+  if (ref_.state == WalkingState::kSingleSupport) {
+    const int swing = sm_->swing_foot();
+    FootReference& r = ref_.feet[swing];
+    r.constraint = FootConstraint::kFree;
+    const Blend b = Smooth(tau / w.swing_time);
+    r.X_d.p = swing_->Position(tau);
+    r.X_d.R = model::ExpSO3(b.s * swing_rotation_) * swing_R0_;
+    r.V_d << b.ds / w.swing_time * swing_rotation_, swing_->Velocity(tau);
+    r.A_ff << b.dds / (w.swing_time * w.swing_time) * swing_rotation_, swing_->Acceleration(tau);
+    const Eigen::Vector2d p = ping_pong_.Position(tau), v = ping_pong_.Velocity(tau);
+    ref_.icp_d = Vector3d(p.x(), p.y(), 0);
+    ref_.icp_velocity_d = Vector3d(v.x(), v.y(), 0);
+  } else {
+    BlendIcp(tau);
+  }
+  UpdateHeight(in);
   return ref_;
 }
-
-std::string Planner::Start() { return "start: walking (transfer / single support) is not implemented yet; staying in halt"; }
-std::string Planner::Stop() { return "stop: already in halt"; }
 
 }  // namespace toehold::planner

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <stdexcept>
 
@@ -109,6 +110,38 @@ std::array<double, 6> ShiftPolynomial(const std::array<double, 6>& p, double shi
     }
   }
   return q;
+}
+
+double MomentIntegral(const std::array<double, 6>& p, double s) {
+  double integral = 0, s_i2 = s * s;  // s^(i+2)
+  for (int i = 0; i < 6; ++i) {
+    integral += p[static_cast<size_t>(i)] * s_i2 / (i + 2);  // int_0^s a xi^i xi dxi = a s^(i+2) / (i+2)
+    s_i2 *= s;
+  }
+  return integral;
+}
+
+double HeightTrajectory::OrbitalEnergy(double x_toe, double x, double xdot, double g) const {
+  if (parts_.empty()) throw std::logic_error("HeightTrajectory: empty");
+  // Pieces in x: constants [.., end_0), quintic [end_0, start_1), constant
+  // [start_1, end_1), ... ; each contributes int f(x') (x' - x_toe) dx' over
+  // its overlap with [x_toe, x] (signed when x < x_toe).
+  const double lo = std::min(x_toe, x), hi = std::max(x_toe, x);
+  double integral = 0;
+  auto piece = [&](double a, double b, const std::array<double, 6>& p_in_s) {
+    a = std::max(a, lo);
+    b = std::min(b, hi);
+    if (b > a) integral += MomentIntegral(p_in_s, b - x_toe) - MomentIntegral(p_in_s, a - x_toe);
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  for (size_t j = 0; j < parts_.size(); ++j) {
+    const std::array<double, 6> c{parts_[j].z, 0, 0, 0, 0, 0};
+    piece(j == 0 ? -inf : parts_[j].start, j + 1 == parts_.size() ? inf : parts_[j].end, c);
+    if (j + 1 < parts_.size()) piece(joins_[j].x0, joins_[j].x1, ShiftPolynomial(joins_[j].a, x_toe - joins_[j].x0));
+  }
+  if (x < x_toe) integral = -integral;
+  const double s = x - x_toe, f = F(x), h = f - dF(x) * s;
+  return 0.5 * xdot * xdot * h * h + g * s * s * f - 3 * g * integral;  // eq. (31)
 }
 
 double OrbitalEnergy(const std::array<double, 6>& p, double s, double sdot, double g) {

@@ -483,6 +483,13 @@ void OdePlant::UpdateTruth() {
   }
   g.com = com / m;
   g.com_velocity = comv / m;
+  for (int f = 0; f < 2; ++f) {
+    const int b = model_.humanoid().foot_body[f];
+    model::Transform X_WB;
+    X_WB.R = ToEigen(dBodyGetRotation(w.bodies[b]));
+    X_WB.p = V3(dBodyGetPosition(w.bodies[b])) - X_WB.R * model_.bodies()[b].com_B;
+    g.soles[f] = X_WB * model_.frames()[model_.humanoid().sole_frame[f]].X_body_frame;
+  }
   for (int c = 0; c < 8; ++c) {
     if (!w.spheres[c]) continue;
     dVector3 pos;

@@ -47,6 +47,9 @@ void ToMessage(const plant::GroundTruthState& in, toehold_msg_GroundTruth& out) 
     Put(in.contacts[c].force, out.contacts[c].force);
     out.contacts[c].in_contact = in.contacts[c].in_contact;
   }
+  for (int f = 0; f < 2; ++f) {
+    Put(in.soles[f], out.feet[f]);
+  }
   out.non_foot_contact_count = in.non_foot_contact_count;
   out.non_foot_contact_links = in.non_foot_contact_links;
 }

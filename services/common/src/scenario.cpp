@@ -316,7 +316,43 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       pc.mass_scale.push_back(s);
     }
   }
-  top.Done("name, description, duration, world, contact, solver, robot, sensors, perturbations, model_mismatch");
+  {
+    Section w = top.Child("walking");
+    planner::WalkingConfig& wc = sc.walking;
+    wc.stairs = pc.stairs;
+    wc.stairs_geometry = {pc.stairs_config.tread, pc.stairs_config.rise, pc.stairs_config.start_x, pc.stairs_config.count};
+    if (w.node().IsDefined()) {
+      wc.steps = w.Integer("steps", std::nullopt, 0, 1000);
+      if (pc.stairs && wc.steps > pc.stairs_config.count) {
+        w.Fail(w.KeyPath("steps"), "at most world.stairs.count (" + std::to_string(pc.stairs_config.count) + ")",
+               std::to_string(wc.steps));
+      }
+      sc.start_time = w.Number("start_time", std::nullopt, 0, 3600);
+      if (sc.start_time >= sc.duration) w.Fail(w.KeyPath("start_time"), "less than duration", std::to_string(sc.start_time));
+      wc.swing_time = w.Number("swing_time", wc.swing_time, 0.1, 5);
+      wc.transfer_time = w.Number("transfer_time", wc.transfer_time, 0.05, 5);
+      wc.step_length = w.Number("step_length", wc.step_length, -0.6, 0.6);
+      if (pc.stairs && w.Has("step_length")) w.Fail(w.KeyPath("step_length"), "no step_length on stairs (tread sets it)");
+      wc.step_width = w.Number("step_width", wc.step_width, 0, 0.6);
+      wc.com_height = w.Number("com_height", wc.com_height, 0.5, 1.3);
+      wc.height_start_fraction = w.Number("height_start_fraction", wc.height_start_fraction, 0, 1);
+      wc.com_behind_toe = w.Number("com_behind_toe", wc.com_behind_toe, -0.3, 0.3);
+      wc.orbital_energy_limit = w.Number("orbital_energy_limit", wc.orbital_energy_limit, 0, 10);
+      wc.pcmp_back = w.Number("pcmp_back", wc.pcmp_back, 0, 0.2);
+      wc.swing_clearance = w.Number("swing_clearance", wc.swing_clearance, 0, 0.5);
+      wc.swing_waypoint_back = w.Number("swing_waypoint_back", wc.swing_waypoint_back, 0, 0.5);
+      wc.swing_pitch = w.Number("swing_pitch", wc.swing_pitch, -0.8, 0.8);
+      wc.leading_pitch = w.Number("leading_pitch", wc.leading_pitch, -0.8, 0.8);
+      wc.trailing_pitch = w.Number("trailing_pitch", wc.trailing_pitch, -0.8, 1.2);
+      wc.toe_margin = w.Number("toe_margin", wc.toe_margin, 0, 0.1);
+      wc.touchdown_min_fraction = w.Number("touchdown_min_fraction", wc.touchdown_min_fraction, 0, 1);
+      wc.toes_only_on_stairs = w.Bool("toes_only_on_stairs", wc.toes_only_on_stairs);
+      w.Done("steps, start_time, swing_time, transfer_time, step_length, step_width, com_height, height_start_fraction, "
+             "com_behind_toe, orbital_energy_limit, pcmp_back, swing_clearance, swing_waypoint_back, swing_pitch, "
+             "leading_pitch, trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs");
+    }
+  }
+  top.Done("name, description, duration, world, contact, solver, robot, sensors, perturbations, model_mismatch, walking");
   return sc;
 }
 

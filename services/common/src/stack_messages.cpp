@@ -72,6 +72,8 @@ void FromMessage(const toehold_msg_EstimatorState& in, planner::PlannerInput& ou
     out.foot_in_contact[f] = in.foot_in_contact[f];
   }
   out.com = Get(in.com);
+  out.com_velocity = Get(in.com_velocity);
+  out.time = static_cast<double>(in.header.stamp_ns) * 1e-9;
 }
 
 void ToMessage(const planner::Reference& in, toehold_msg_PlannerReference& out) {

@@ -16,6 +16,7 @@ struct Footstep {
   int foot = 0;                                      // 0 left, 1 right
   Eigen::Vector3d sole = Eigen::Vector3d::Zero();    // sole frame origin, world
   Eigen::Vector3d toe = Eigen::Vector3d::Zero();     // centre of the toe line, world
+  bool toes_only = false;                            // stance on the toes (a stair's nosing)
 };
 
 struct StairsGeometry {

@@ -1,14 +1,31 @@
-// The walking planner (paper section V, Fig. 4). So far its halt state:
-// both feet flat where they stand, constant CoM height above them, the ICP
-// at the centre of the support polygon, upper body at zero. The operator's
-// start/stop arrive here; the transfer and single-support states come with
-// the walking issue. No DDS.
+// The walking planner (paper section V, Fig. 4): halt, transfer (double
+// support) and single support, and per tick the references the momentum
+// controller tracks:
+//  - per foot a constraint (free swing, flat stance, toes-only stance about
+//    the front edge), a desired pose, twist and feed-forward acceleration
+//    (V-A): the swing position follows a spline from the actual lift-off
+//    position through a waypoint to the footstep, the swing orientation
+//    blends to a constant pitch with zero roll and yaw, a stance foot only
+//    gets a pitch (leading or trailing);
+//  - the CoM height z_d = f(x), constant parts above the stance toe joined
+//    by fifth-order polynomials (V-B); transfer -> single support once the
+//    orbital energy (31) of the polynomial part exceeds a limit;
+//  - the desired ICP (V-C): in single support the "ping-pong" (32) from a
+//    waypoint to the centre of the next foothold's front edge, t_f from the
+//    nominal pseudo-CMP on the stance foot; in transfer a smooth move from
+//    there to the next single-support waypoint.
+// No DDS.
 #pragma once
 
 #include "toehold/model/model.hpp"
+#include "toehold/planner/footsteps.hpp"
+#include "toehold/planner/state_machine.hpp"
+#include "toehold/planner/trajectories.hpp"
 
 #include <array>
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace toehold::planner {
 
@@ -16,14 +33,11 @@ using model::Transform;
 using model::Vector3d;
 using Vector6d = model::Vector6d;
 
-enum class WalkingState { kHalt, kTransfer, kSingleSupport };
-enum class FootConstraint { kFree, kFlat, kToeLine };
-
 struct FootReference {
   FootConstraint constraint = FootConstraint::kFlat;
   Transform X_d;
-  Vector6d V_d = Vector6d::Zero();
-  Vector6d A_ff = Vector6d::Zero();
+  Vector6d V_d = Vector6d::Zero();   // (omega; pdot of the sole origin), world
+  Vector6d A_ff = Vector6d::Zero();  // (alpha; pddot of the sole origin), world
 };
 
 struct Reference {
@@ -37,30 +51,89 @@ struct Reference {
 
 // What the planner reads of the estimated state.
 struct PlannerInput {
+  double time = 0;                // s (the tick's stamp)
   std::array<Transform, 2> feet;  // sole poses
   std::array<bool, 2> foot_in_contact{};
-  Vector3d com = Vector3d::Zero();
+  Vector3d com = Vector3d::Zero(), com_velocity = Vector3d::Zero();
+};
+
+// How the robot walks; the defaults walk on flat ground.
+struct WalkingConfig {
+  bool stairs = false;             // footsteps from the stairs geometry, else flat ground
+  StairsGeometry stairs_geometry;
+  int steps = 0;                   // footsteps planned at start (0: the robot only stands)
+  double step_length = 0.25;       // flat ground, m
+  double step_width = 0;           // m between the soles; 0 keeps the initial distance
+  double swing_time = 0.45;        // s (paper)
+  double transfer_time = 0.3;      // s, nominal ICP move in transfer
+  double com_height = 1.05;        // m above the stance toe: the constant parts z_j (flat: = halt height)
+  double height_start_fraction = 0.5;  // x_final,j between the stance toe and the next toe (paper: halfway)
+  double com_behind_toe = 0.05;    // m, planned CoM x behind the landing toe at touchdown (x_initial,j+1)
+  double orbital_energy_limit = 0.005;  // m^4/s^2, eq. (31)
+  double pcmp_back = 0.04;         // m, nominal pseudo-CMP behind the stance toe line (0 on the toes)
+  double swing_clearance = 0.06;   // m, waypoint above the higher of lift-off and target
+  double swing_waypoint_back = 0;  // m, waypoint behind the target (stairs: keeps the toes off the nosing)
+  double swing_pitch = 0;          // rad, swing foot pitch (toes down +)
+  double leading_pitch = 0, trailing_pitch = 0;  // rad, stance foot pitch on the toes
+  double toe_margin = 0.02;        // m, toes past the nosing
+  double touchdown_min_fraction = 0.5;  // of the swing time before contact counts as touchdown
+  bool toes_only_on_stairs = true; // stance on a stair footstep is on the toes (FOOT_TOE_LINE)
 };
 
 struct PlannerConfig {
-  double com_height = 1.05;  // m above the soles in halt
+  double com_height = 1.05;  // m above the soles in halt before walking
+  WalkingConfig walking;
 };
 
 class Planner {
  public:
   Planner(const model::Model& model, PlannerConfig config = {});
   const Reference& Update(const PlannerInput& in);
-  // Operator commands; returns a note for the log (walking is not implemented yet).
+  // Operator commands, applied at the next Update; return a note for the log.
   std::string Start();
   std::string Stop();
+  // Replaces the plan (sole poses, alternating feet) and, if > 0, the swing
+  // time; only in halt.
+  std::string SetFootsteps(std::vector<Footstep> plan, double swing_time = 0);
   WalkingState state() const { return ref_.state; }
+  const std::vector<Footstep>& footsteps() const { return steps_; }
+  const HeightTrajectory& height() const { return height_; }
+  double orbital_energy() const { return energy_; }
 
  private:
+  void Latch(const PlannerInput& in);
+  void PlanWalk(const PlannerInput& in);
+  void EnterTransfer(const PlannerInput& in);
+  void EnterSingleSupport(const PlannerInput& in);
+  void EnterHalt(const PlannerInput& in);
+  void StanceFoot(int foot, double pitch);
+  Vector3d ToeCentre(int foot, const Transform& sole) const;
+  Vector3d SingleSupportWaypoint(int stance, const Vector3d& next_toe, Vector3d* pcmp) const;
+  void BlendIcp(double t);
+  void UpdateHeight(const PlannerInput& in);
+  double Omega() const;
+
   const model::Model& model_;
   PlannerConfig cfg_;
   Reference ref_;
-  bool latched_ = false;
+  bool latched_ = false, start_pending_ = false, stop_pending_ = false;
   std::array<std::array<Vector3d, 4>, 2> contact_in_sole_{};
+  Vector3d toe_in_sole_[2];
+  std::vector<Footstep> steps_;
+  bool custom_plan_ = false;
+  std::optional<WalkingStateMachine> sm_;
+  HeightTrajectory height_;
+  std::array<bool, 2> toes_only_{};  // stance on the toes (the foot stands on a stair footstep)
+  std::array<Transform, 2> stance_;  // latched stance poses
+  double phase_start_ = 0, energy_ = 0;
+  // ICP: a smooth move (transfer, halt) or the ping-pong (single support).
+  Vector3d icp_from_ = Vector3d::Zero(), icp_to_ = Vector3d::Zero();
+  double icp_move_time_ = 0.3;
+  IcpPingPong ping_pong_;
+  // Swing.
+  std::optional<SwingTrajectory> swing_;
+  Eigen::Matrix3d swing_R0_ = Eigen::Matrix3d::Identity();
+  Vector3d swing_rotation_ = Vector3d::Zero();  // log(R_target R0^T), world
 };
 
 }  // namespace toehold::planner

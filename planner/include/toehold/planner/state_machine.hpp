@@ -6,9 +6,10 @@
 // goes back to halt from transfer.
 #pragma once
 
-#include "toehold/planner/planner.hpp"
-
 namespace toehold::planner {
+
+enum class WalkingState { kHalt, kTransfer, kSingleSupport };
+enum class FootConstraint { kFree, kFlat, kToeLine };
 
 struct TickInput {
   bool start = false, stop = false;      // operator commands this tick
@@ -19,8 +20,9 @@ struct TickInput {
 
 class WalkingStateMachine {
  public:
-  WalkingStateMachine(int steps_planned, double swing_time, double orbital_energy_limit)
-      : steps_planned_(steps_planned), swing_time_(swing_time), energy_limit_(orbital_energy_limit) {}
+  WalkingStateMachine(int steps_planned, double swing_time, double orbital_energy_limit, int first_swing_foot = 1)
+      : steps_planned_(steps_planned), swing_time_(swing_time), energy_limit_(orbital_energy_limit),
+        swing_foot_(first_swing_foot) {}
 
   // Advances one tick; returns true when the state changed.
   bool Step(const TickInput& in);
@@ -35,7 +37,7 @@ class WalkingStateMachine {
   WalkingState state_ = WalkingState::kHalt;
   int steps_planned_;
   double swing_time_, energy_limit_;
-  int swing_foot_ = 1;  // the right foot steps first
+  int swing_foot_;  // the right foot steps first by default
   int steps_completed_ = 0;
   bool stop_requested_ = false;
 };

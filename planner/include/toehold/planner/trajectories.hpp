@@ -35,6 +35,12 @@ class HeightTrajectory {
   size_t constant_parts() const { return parts_.size(); }
   // The quintic that starts where constant part j ends (j + 1 must exist).
   const Quintic& Join(size_t j) const { return joins_.at(j); }
+  // eq. (31) for this piecewise f about the pivot x_toe (s = x - x_toe), at
+  // the CoM's x and xdot: the integral runs over the constant and quintic
+  // pieces between the pivot and x, each in closed form. It is the quantity
+  // the variable-height pendulum on f conserves; > 0 means enough momentum
+  // to carry the CoM past the pivot.
+  double OrbitalEnergy(double x_toe, double x, double xdot, double g = 9.81) const;
 
  private:
   struct Part {
@@ -50,6 +56,8 @@ class HeightTrajectory {
 // - 3 g int_0^s f(xi) xi dxi, h(s) = f(s) - f'(s) s. `p` holds f's
 // coefficients in s (f(s) = sum p_i s^i), so the integral is closed form.
 double OrbitalEnergy(const std::array<double, 6>& p, double s, double sdot, double g = 9.81);
+// int_0^s f(xi) xi dxi for f(s) = sum p_i s^i.
+double MomentIntegral(const std::array<double, 6>& p, double s);
 // The same polynomial re-expanded about another origin: f(x) = q(x - shift).
 std::array<double, 6> ShiftPolynomial(const std::array<double, 6>& p, double shift);
 

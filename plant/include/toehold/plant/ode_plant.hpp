@@ -91,6 +91,7 @@ struct GroundTruthState {
   Eigen::VectorXd q, v;                     // model configuration and velocity (v_p in the paper's convention)
   Eigen::Vector3d com = Eigen::Vector3d::Zero(), com_velocity = Eigen::Vector3d::Zero();
   std::array<ContactTruth, 8> contacts;     // left 0..3, right 4..7
+  std::array<model::Transform, 2> soles;    // sole frame poses, left 0, right 1
   uint32_t non_foot_contact_count = 0;      // non-foot geoms touching the world this tick
   uint64_t non_foot_contact_links = 0;      // bit b: model body b touched the world
 };

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "toehold/model/model.hpp"
+#include "toehold/planner/planner.hpp"
 #include "toehold/plant/ode_plant.hpp"
 
 #include <stdexcept>
@@ -24,6 +25,10 @@ struct Scenario {
   std::string path;
   double duration = 5.0;  // s of simulated time
   plant::PlantConfig plant;
+  // The `walking` section: the planner's footsteps and timing (stairs from
+  // world.stairs) and when the operator's start command comes (< 0: never).
+  planner::WalkingConfig walking;
+  double start_time = -1;  // s of simulated time
 };
 
 // Parses and validates; `model` resolves joint names and the initial height.

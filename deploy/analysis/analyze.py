@@ -1,0 +1,343 @@
+#!/usr/bin/python3
+"""Metrics and plots of a run, from its recording alone.
+
+    deploy/analyze <run dir | recording.mcap> [--out DIR] [--no-plots] [--quiet]
+
+Reads the recording with `toehold-bag export` (the schemas stored in the
+file decode it), computes the metrics CONTROL-NOTES.md defines (true state
+from ground_truth against planner_reference) and writes metrics.json,
+plots/fig6_tracking.png and plots/fig7_overhead.png next to the recording
+(or into --out), then prints a short table. Exit status 0, or 2 on a
+missing or unreadable recording.
+
+Wall-clock fields (wall_seconds, realtime_factor, controller_tick_us_*) vary
+from run to run; every other value depends on the simulated run only.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+TOPICS = ["ground_truth", "planner_reference", "controller_diagnostics", "joint_command"]
+STATES = {"WALKING_HALT": 0, "WALKING_TRANSFER": 1, "WALKING_SINGLE_SUPPORT": 2}
+CONSTRAINTS = {"FOOT_FREE": 0, "FOOT_FLAT": 1, "FOOT_TOE_LINE": 2}
+WALL_CLOCK_KEYS = ("wall_seconds", "realtime_factor", "controller_tick_us_p50", "controller_tick_us_p99")
+KEYS = ["scenario", "fell", "steps_planned", "steps_completed", "seconds_per_10_steps", "com_height_error_max_m",
+        "com_height_error_rms_m", "touchdown_error_mm_mean", "touchdown_error_mm_max",
+        "icp_error_at_single_support_mm_mean", "icp_error_at_single_support_mm_max", "toe_only_stance_fraction",
+        "non_foot_contacts", "sim_seconds", "wall_seconds", "realtime_factor", "controller_tick_us_p50",
+        "controller_tick_us_p99", "ticks", "missed_ticks"]
+FELL_HEIGHT_ERROR = 0.25  # m: the CoM this far from z_d counts as a fall
+
+
+class AnalysisError(Exception):
+    pass
+
+
+def bag_binary():
+    return os.environ.get("TOEHOLD_BAG", os.path.join(ROOT, "build", "bin", "toehold-bag"))
+
+
+def load_topic(recording, topic, tmp):
+    """One topic as {column: numpy array}; enum columns map through STATES/CONSTRAINTS."""
+    path = os.path.join(tmp, topic + ".csv")
+    r = subprocess.run([bag_binary(), "export", recording, "--topic", "toehold/" + topic, "-o", path],
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        raise AnalysisError(f"toehold-bag export {topic}: {r.stderr.strip() or r.stdout.strip()}")
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader, None)
+        rows = list(reader)
+    if header is None or not rows:
+        raise AnalysisError(f"{recording}: expected samples on toehold/{topic}, got none")
+    cols = {}
+    for i, name in enumerate(header):
+        raw = [row[i] for row in rows]
+        try:
+            cols[name] = np.array([float(v) for v in raw])
+        except ValueError:
+            table = {**STATES, **CONSTRAINTS, "true": 1, "false": 0}
+            if all(v in table for v in raw):
+                cols[name] = np.array([table[v] for v in raw], dtype=float)
+            else:
+                cols[name] = np.array(raw, dtype=object)
+    return cols
+
+
+def by_tick(cols):
+    """Keeps the first sample of each tick (lockstep re-sends repeat a tick), sorted by tick."""
+    ticks = cols["header.tick"].astype(np.int64)
+    _, first = np.unique(ticks, return_index=True)
+    return {k: v[first] for k, v in cols.items()}
+
+
+def vec(cols, prefix):
+    return np.stack([cols[prefix + ".x"], cols[prefix + ".y"], cols[prefix + ".z"]], axis=1)
+
+
+def align(ref_ticks, cols):
+    """Rows of `cols` at the ticks `ref_ticks` (which must all be present)."""
+    idx = np.searchsorted(cols["header.tick"], ref_ticks)
+    idx = np.clip(idx, 0, len(cols["header.tick"]) - 1)
+    ok = cols["header.tick"][idx] == ref_ticks
+    return idx, ok
+
+
+def mean_or_none(a):
+    return float(np.mean(a)) if len(a) else None
+
+
+def max_or_none(a):
+    return float(np.max(a)) if len(a) else None
+
+
+def rounded(v, digits=6):
+    if v is None:
+        return None
+    if isinstance(v, bool):
+        return v
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    v = float(v)
+    if not math.isfinite(v):
+        return None
+    return float(f"{v:.{digits}g}")
+
+
+def analyze(recording, scenario):
+    with tempfile.TemporaryDirectory(prefix="toehold-analyze-") as tmp:
+        data = {t: by_tick(load_topic(recording, t, tmp)) for t in TOPICS}
+    gt, ref, diag, cmd = (data[t] for t in TOPICS)
+    # Everything on the planner's ticks (ground truth of the same tick is the
+    # state the planner's reference was computed for).
+    ticks = ref["header.tick"]
+    gi, gok = align(ticks, gt)
+    di, dok = align(ticks, diag)
+    if not gok.all() or not dok.all():
+        raise AnalysisError("ground_truth or controller_diagnostics lack ticks the planner published")
+    t = ref["header.stamp_ns"] * 1e-9
+    state = ref["state"].astype(int)
+    com = vec(gt, "com")[gi]
+    com_v = vec(gt, "com_velocity")[gi]
+    z_d = ref["com_height"]
+    completed = ref["steps_completed"].astype(int)
+    planned = int(ref["steps_planned"][-1])
+    walking = np.nonzero(state != 0)[0]
+    start = int(walking[0]) if len(walking) else None
+    touchdowns = np.nonzero(np.diff(completed) > 0)[0] + 1
+    end = int(touchdowns[-1]) if len(touchdowns) else len(t) - 1
+
+    # CoM height error, start command to the last touchdown.
+    window = slice(start, end + 1) if start is not None else slice(0, 0)
+    height_err = np.abs(com[window, 2] - z_d[window])
+    fell = bool(np.any(np.abs(com[:, 2] - z_d) > FELL_HEIGHT_ERROR))
+
+    # Touchdown: the landing foot's true sole vs its final desired position
+    # (the planner keeps the footstep target as the landed foot's reference).
+    constraint = np.stack([ref["feet[0].constraint"], ref["feet[1].constraint"]], axis=1).astype(int)
+    soles = np.stack([vec(gt, "feet[0].position")[gi], vec(gt, "feet[1].position")[gi]], axis=1)
+    sole_ref = np.stack([vec(ref, "feet[0].pose.position"), vec(ref, "feet[1].pose.position")], axis=1)
+    td_err = []
+    td_feet = []
+    for k in touchdowns:
+        landed = [f for f in (0, 1) if constraint[k - 1, f] == 0 and constraint[k, f] != 0]
+        for f in landed:
+            td_err.append(1e3 * np.linalg.norm(soles[k, f] - sole_ref[k, f]))
+            td_feet.append((k, f))
+    td_err = np.array(td_err)
+
+    # ICP at the transfer -> single support switch, from the true CoM and the controller's omega0.
+    omega0 = diag["omega0"][di]
+    icp = com[:, :2] + com_v[:, :2] / np.where(omega0 > 0, omega0, np.nan)[:, None]
+    icp_d = np.stack([ref["icp.x"], ref["icp.y"]], axis=1)
+    icp_err = 1e3 * np.linalg.norm(icp - icp_d, axis=1)
+    switches = np.nonzero((state[1:] == 2) & (state[:-1] == 1))[0] + 1
+    icp_ss = icp_err[switches]
+
+    # Toes-only stance: toe-line stance feet with both heel points off the ground.
+    in_contact = np.stack([gt[f"contacts[{c}].in_contact"][gi] for c in range(8)], axis=1).astype(bool)
+    toe_samples = toe_only = 0
+    for f in (0, 1):
+        sel = np.zeros(len(t), bool)
+        sel[window] = True
+        sel &= constraint[:, f] == 2
+        heels = in_contact[:, 4 * f + 2] | in_contact[:, 4 * f + 3]
+        toe_samples += int(sel.sum())
+        toe_only += int((sel & ~heels).sum())
+    toe_fraction = toe_only / toe_samples if toe_samples else None
+
+    nf = gt["non_foot_contact_count"] > 0
+    non_foot = int(np.sum(nf[1:] & ~nf[:-1]) + (1 if len(nf) and nf[0] else 0))
+
+    t_start = t[start] if start is not None else None
+    if len(touchdowns) and t_start is not None:
+        k10 = touchdowns[min(10, len(touchdowns)) - 1]
+        per10 = (t[k10] - t_start) * 10 / min(10, len(touchdowns))
+    else:
+        per10 = None
+    sim_seconds = gt["header.stamp_ns"][-1] * 1e-9
+    wall = (gt["log_time_ns"][-1] - gt["log_time_ns"][0]) * 1e-9
+    tick_us = diag["compute_time_us"]
+    missed = int(np.sum(~np.isin(gt["header.tick"], cmd["header.tick"])))
+
+    metrics = {
+        "scenario": scenario,
+        "fell": fell,
+        "steps_planned": planned,
+        "steps_completed": int(completed[-1]),
+        "seconds_per_10_steps": rounded(per10),
+        "com_height_error_max_m": rounded(max_or_none(height_err)),
+        "com_height_error_rms_m": rounded(math.sqrt(np.mean(height_err ** 2)) if len(height_err) else None),
+        "touchdown_error_mm_mean": rounded(mean_or_none(td_err)),
+        "touchdown_error_mm_max": rounded(max_or_none(td_err)),
+        "icp_error_at_single_support_mm_mean": rounded(mean_or_none(icp_ss)),
+        "icp_error_at_single_support_mm_max": rounded(max_or_none(icp_ss)),
+        "toe_only_stance_fraction": rounded(toe_fraction),
+        "non_foot_contacts": non_foot,
+        "sim_seconds": rounded(sim_seconds),
+        "wall_seconds": rounded(wall, 4),
+        "realtime_factor": rounded(sim_seconds / wall if wall > 0 else None, 4),
+        "controller_tick_us_p50": rounded(float(np.percentile(tick_us, 50)), 4),
+        "controller_tick_us_p99": rounded(float(np.percentile(tick_us, 99)), 4),
+        "ticks": int(len(gt["header.tick"])),
+        "missed_ticks": missed,
+    }
+    assert list(metrics) == KEYS
+    series = dict(t=t, state=state, com=com, z_d=z_d, constraint=constraint, soles=soles, sole_ref=sole_ref,
+                  icp=icp, icp_d=icp_d, icp_err=icp_err, start=start, end=end, td_feet=td_feet,
+                  contacts=np.stack([vec(gt, f"contacts[{c}].position")[gi] for c in range(8)], axis=1),
+                  switches=switches)
+    return metrics, series
+
+
+def plot(series, metrics, out_dir):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    os.makedirs(out_dir, exist_ok=True)
+    t = series["t"]
+    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    ax[0].step(t, series["state"], where="post", color="k")
+    ax[0].set_yticks([0, 1, 2], ["halt", "transfer", "single\nsupport"])
+    ax[0].set_ylabel("state")
+    ax[1].plot(t, series["z_d"], label="desired $z_d = f(x)$")
+    ax[1].plot(t, series["com"][:, 2], "--", label="actual (true)")
+    ax[1].set_ylabel("CoM height [m]")
+    ax[1].legend(loc="upper left")
+    swing_err = np.full(len(t), np.nan)
+    for f in (0, 1):
+        free = series["constraint"][:, f] == 0
+        e = 1e3 * np.linalg.norm(series["soles"][:, f] - series["sole_ref"][:, f], axis=1)
+        swing_err[free] = e[free]
+    ax[2].plot(t, swing_err, color="tab:green")
+    ax[2].set_ylabel("swing foot\nposition error [mm]")
+    ax[3].plot(t, series["icp_err"], color="tab:red")
+    ax[3].set_ylabel("ICP error [mm]")
+    ax[3].set_xlabel("time [s]")
+    top = np.nanpercentile(series["icp_err"], 99) if np.isfinite(series["icp_err"]).any() else 1
+    ax[3].set_ylim(0, max(5, 1.2 * top))
+    if series["start"] is not None:
+        for a in ax:
+            a.axvline(t[series["start"]], color="0.6", lw=0.8, ls=":")
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.suptitle(f"{metrics['scenario']}: states and tracking (cf. the paper's Fig. 6)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, "fig6_tracking.png"), dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(9, 6))
+    contacts = series["contacts"]
+    for k, f in series["td_feet"]:
+        pts = contacts[k, 4 * f:4 * f + 4, :2][[0, 1, 3, 2, 0]]  # toe l, toe r, heel r, heel l
+        ax.plot(pts[:, 0], pts[:, 1], color="tab:blue" if f == 0 else "tab:orange", lw=1)
+    for f in (0, 1):
+        pts = contacts[0, 4 * f:4 * f + 4, :2][[0, 1, 3, 2, 0]]
+        ax.plot(pts[:, 0], pts[:, 1], color="0.5", lw=1)
+    ax.plot(series["com"][:, 0], series["com"][:, 1], color="k", label="CoM")
+    ax.plot(series["icp"][:, 0], series["icp"][:, 1], color="tab:red", lw=0.8, label="ICP (true)")
+    ax.plot(series["icp_d"][:, 0], series["icp_d"][:, 1], "--", color="tab:purple", lw=0.8, label="ICP desired")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best")
+    ax.set_title(f"{metrics['scenario']}: CoM and ICP paths with the footholds (cf. Fig. 7)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, "fig7_overhead.png"), dpi=110)
+    plt.close(fig)
+
+
+def table(m):
+    def fmt(v, unit="", digits=3):
+        if v is None:
+            return "n/a"
+        if isinstance(v, bool):
+            return "yes" if v else "no"
+        return f"{v:.{digits}g}{unit}" if isinstance(v, float) else f"{v}{unit}"
+    rows = [
+        ("scenario", m["scenario"]),
+        ("fell", fmt(m["fell"])),
+        ("steps", f"{m['steps_completed']}/{m['steps_planned']}"),
+        ("s per 10 steps", fmt(m["seconds_per_10_steps"], " s")),
+        ("CoM height error max / rms", f"{fmt(m['com_height_error_max_m'], ' m')} / {fmt(m['com_height_error_rms_m'], ' m')}"),
+        ("touchdown error mean / max", f"{fmt(m['touchdown_error_mm_mean'], ' mm')} / {fmt(m['touchdown_error_mm_max'], ' mm')}"),
+        ("ICP error at single support mean / max", f"{fmt(m['icp_error_at_single_support_mm_mean'], ' mm')} / "
+                                                   f"{fmt(m['icp_error_at_single_support_mm_max'], ' mm')}"),
+        ("toes-only stance fraction", fmt(m["toe_only_stance_fraction"])),
+        ("non-foot contacts", fmt(m["non_foot_contacts"])),
+        ("sim / wall", f"{fmt(m['sim_seconds'], ' s')} / {fmt(m['wall_seconds'], ' s')} "
+                       f"(realtime factor {fmt(m['realtime_factor'])})"),
+        ("controller tick p50 / p99", f"{fmt(m['controller_tick_us_p50'], ' us')} / {fmt(m['controller_tick_us_p99'], ' us')}"),
+        ("ticks / missed", f"{m['ticks']} / {m['missed_ticks']}"),
+    ]
+    w = max(len(r[0]) for r in rows)
+    return "\n".join(f"  {k.ljust(w)}  {v}" for k, v in rows)
+
+
+def main(argv):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("run", help="run directory (with recording.mcap) or a recording")
+    p.add_argument("--out", help="directory for metrics.json and plots/ (default: beside the recording)")
+    p.add_argument("--scenario", help="scenario name for metrics.json (default: from the run directory name)")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no table on stdout")
+    a = p.parse_args(argv)
+    recording = os.path.join(a.run, "recording.mcap") if os.path.isdir(a.run) else a.run
+    if not os.path.isfile(recording):
+        print(f"deploy/analyze: expected a recording at {recording}, found none", file=sys.stderr)
+        return 2
+    out = a.out or os.path.dirname(os.path.abspath(recording))
+    scenario = a.scenario
+    if not scenario:
+        base = os.path.basename(os.path.dirname(os.path.abspath(recording)))
+        parts = base.split("-", 2)
+        scenario = parts[2] if len(parts) == 3 and parts[0].isdigit() else base
+    try:
+        metrics, series = analyze(recording, scenario)
+    except AnalysisError as e:
+        print(f"deploy/analyze: {e}", file=sys.stderr)
+        return 2
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "metrics.json"), "w") as f:
+        json.dump(metrics, f, indent=2)
+        f.write("\n")
+    if not a.no_plots:
+        plot(series, metrics, os.path.join(out, "plots"))
+    if not a.quiet:
+        print(table(metrics))
+        print(f"  wrote {os.path.join(out, 'metrics.json')}" + ("" if a.no_plots else f" and {os.path.join(out, 'plots')}/*.png"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,73 @@
+// toehold-operator: sends operator commands (start, stop) to the planner.
+// Each command carries the simulated time it takes effect at
+// (header.stamp_ns; 0 = at once), so lockstep runs stay deterministic: the
+// planner holds it until that tick. `--scenario` sends the scenario's
+// start command (walking.start_time). The commands are transient-local:
+// with --stay the operator keeps serving them to late joiners until a signal.
+#include "toehold/services/scenario.hpp"
+#include "toehold/services/service.hpp"
+#include "toehold/services/topics.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+using namespace toehold;
+using namespace toehold::services;
+
+int main(int argc, char** argv) {
+  dds::InstallShutdownSignals();
+  CLI::App app{"toehold-operator: start / stop commands for the walking planner"};
+  CommonOptions common;
+  AddCommonOptions(app, common);
+  std::string urdf = TOEHOLD_URDF_PATH, scenario_name;
+  double start_at = -1, stop_at = -1, wait_s = 20;
+  bool stay = false;
+  app.add_option("--urdf", urdf, "robot description (to read the scenario)");
+  app.add_option("--scenario", scenario_name, "send the scenario's start command (walking.start_time)");
+  app.add_option("--start-at", start_at, "start walking at this simulated time, s (0: now)")->check(CLI::Range(0.0, 1e6));
+  app.add_option("--stop-at", stop_at, "stop walking at this simulated time, s (0: now)")->check(CLI::Range(0.0, 1e6));
+  app.add_option("--wait", wait_s, "s to wait for a planner to match")->check(CLI::Range(0.1, 600.0));
+  app.add_flag("--stay", stay, "keep running (serving the commands to late joiners) until a signal");
+  CLI11_PARSE(app, argc, argv);
+  SetUpLogging("operator", common.log_level);
+  return GuardedMain("operator", [&] {
+    if (!scenario_name.empty()) {
+      const model::Model model = model::Model::FromUrdfFile(urdf);
+      const Scenario sc = LoadScenario(ScenarioPath(scenario_name), model);
+      if (sc.start_time >= 0 && start_at < 0) start_at = sc.start_time;
+    }
+    ServiceNode node("operator", common);
+    auto topic = MakeTopic<toehold_msg_OperatorCommand>(node.participant(), node.mode());
+    dds::Writer<toehold_msg_OperatorCommand> writer(node.participant(), topic);
+    std::vector<toehold_msg_OperatorCommand> commands;
+    auto add = [&](toehold_msg_OperatorAction action, double at) {
+      if (at < 0) return;
+      toehold_msg_OperatorCommand c{};
+      c.action = action;
+      c.header.stamp_ns = static_cast<int64_t>(std::llround(at * 1e9));
+      c.header.seq = commands.size() + 1;
+      commands.push_back(c);
+    };
+    add(toehold_msg_OPERATOR_START, start_at);
+    add(toehold_msg_OPERATOR_STOP, stop_at);
+    if (commands.empty()) spdlog::info("no command to send (give --start-at, --stop-at or a scenario with walking.start_time)");
+    if (!commands.empty()) {
+      if (!writer.WaitForSubscribers(1, std::chrono::milliseconds(static_cast<int64_t>(wait_s * 1e3)))) {
+        spdlog::error("no reader of operator_command on this domain after {:.1f} s: is the planner running?", wait_s);
+        return 4;
+      }
+      for (const auto& c : commands) {
+        writer.Write(c);
+        spdlog::info("sent {} effective at t = {:.3f} s", c.action == toehold_msg_OPERATOR_START ? "start" : "stop",
+                     1e-9 * static_cast<double>(c.header.stamp_ns));
+      }
+      dds::Check(dds_wait_for_acks(writer.handle(), DDS_SECS(5)), "dds_wait_for_acks", "operator_command");
+    }
+    node.SetState(toehold_msg_SERVICE_RUNNING, std::to_string(commands.size()) + " commands sent");
+    if (stay) node.Run([](dds_attach_t) {});
+    return 0;
+  });
+}
