@@ -85,3 +85,10 @@ target_link_libraries(controller-bench PRIVATE toehold_controller toehold_estima
                       nlohmann_json::nlohmann_json CLI11::CLI11)
 toehold_warnings(controller-bench)
 set_target_properties(controller-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
+
+# The stack walking, end to end (launch -> recording -> deploy/analyze): one
+# stack at a time (each is a chain of six processes on these two cores).
+foreach(case WalkFlat StairsPaper Determinism)
+  toehold_mp_test(walking_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_walking.py ${case})
+  set_tests_properties(walking_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
+endforeach()

@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
     pending.reserve(16);
     bool have_tick = false, have_plan = false;
     uint64_t last_tick = 0, seq = 0, last_op_seq = 0;
-    int64_t now_ns = 0;
+    int64_t now_ns = 0, next_progress_ns = 0;
     auto apply = [&](const toehold_msg_OperatorCommand& c) {
       if (c.header.stamp_ns > 0 && c.header.stamp_ns < now_ns) {
         spdlog::warn("operator command {} applied {:.3f} s late (stamped {:.3f} s)", static_cast<int>(c.action),
@@ -146,11 +146,14 @@ int main(int argc, char** argv) {
           FromMessage(s, input);
           const planner::WalkingState before = planner.state();
           ToMessage(planner.Update(input), out);
-          if (planner.state() != before) {
+          // Progress (deploy/run shows it as one line): at every state change and every 0.5 s.
+          if (planner.state() != before || now_ns >= next_progress_ns) {
             static constexpr const char* kNames[] = {"halt", "transfer", "single support"};
-            node.SetState(toehold_msg_SERVICE_RUNNING, std::string(kNames[static_cast<int>(planner.state())]) + ", " +
-                                                           std::to_string(out.steps_completed) + "/" +
-                                                           std::to_string(out.steps_planned) + " steps");
+            const std::string what = std::string(kNames[static_cast<int>(planner.state())]) + ", " +
+                                     std::to_string(out.steps_completed) + "/" + std::to_string(out.steps_planned) + " steps";
+            if (planner.state() != before) node.SetState(toehold_msg_SERVICE_RUNNING, what);
+            spdlog::info("progress t = {:.3f} s: {}", 1e-9 * static_cast<double>(now_ns), what);
+            next_progress_ns = (now_ns / 500'000'000 + 1) * 500'000'000;
           }
           have_plan = true;
         }

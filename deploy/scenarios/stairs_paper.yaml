@@ -1,0 +1,55 @@
+# The paper's stair climb (section VI): 10 steps up stairs with a 15 cm
+# tread and a 35 cm rise, swing time 0.45 s. The robot starts 20 cm before
+# the first riser with errors in CoM height, ICP and pelvis orientation
+# (as `stand`), settles, and gets the start command at t = 1.72 s. Stance on
+# a stair is on the toes only (FOOT_TOE_LINE), the toes 2 cm past the nosing.
+name: stairs_paper
+description: Climb 10 stairs (tread 15 cm, rise 35 cm, swing 0.45 s); start command at 1.72 s.
+duration: 12.0
+world:
+  ground: stairs
+  stairs:
+    tread: 0.15
+    rise: 0.35
+    count: 10
+    start_x: 0.20
+    width: 1.5
+contact:
+  stiffness: 1.0e6
+  damping: 7.1e3
+  friction: 1.0
+solver:
+  quickstep_iterations: 20
+  substep: 1.0e-4
+robot:
+  pelvis_position: [0.0, 0.0, auto]
+  pelvis_rpy: [0.02, 0.04, 0.0]
+  pelvis_velocity: [0.03, 0.02, 0.0]
+  joints:
+    spine_pitch: 0.15
+    l_hip_pitch: -0.2
+    l_knee: 0.4
+    l_ankle_pitch: -0.24
+    l_ankle_roll: -0.02
+    r_hip_pitch: -0.2
+    r_knee: 0.4
+    r_ankle_pitch: -0.24
+    r_ankle_roll: -0.02
+    l_elbow: -0.3
+    r_elbow: -0.3
+walking:
+  steps: 10
+  start_time: 1.72            # s: the operator's start command (paper)
+  swing_time: 0.45            # s (paper)
+  transfer_time: 0.25         # s, nominal ICP move in transfer
+  com_height: 0.72            # m above the stance toe (trailing knee almost stretched at the end of transfer)
+  height_start_fraction: 0.0  # the climb starts as the CoM passes the stance toe
+  com_behind_toe: 0.05        # m, planned CoM behind the landing toe at touchdown
+  orbital_energy_limit: 0.002
+  pcmp_back: 0.0              # toes only: the base of support is the toe line
+  swing_clearance: 0.05       # m above the target step
+  swing_waypoint_back: 0.12   # m: the waypoint keeps the toes behind the target's nosing
+  swing_pitch: 0.0
+  leading_pitch: 0.0
+  trailing_pitch: 0.5         # rad, toes down: the heel rises as the trailing leg stretches
+  toe_margin: 0.02            # m past the nosing

@@ -1,0 +1,92 @@
+#!/usr/bin/python3
+"""The whole stack walking, over DDS in lockstep on this test's domain:
+deploy/launch starts plant, estimator, planner, controller, operator and
+recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
+the plots from the recording alone, and the metrics are checked.
+
+    test_walking.py WalkFlat | StairsPaper | Determinism
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+ROOT = os.environ["TOEHOLD_SOURCE_DIR"]
+BIN = os.environ["TOEHOLD_BIN_DIR"]
+sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
+import analyze  # noqa: E402  (for KEYS and WALL_CLOCK_KEYS)
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def run_scenario(test, scenario, plots=True):
+    """Launches the stack for `scenario`, analyses its recording, returns (metrics, run dir)."""
+    run = tempfile.mkdtemp(prefix=f"toehold-{scenario}-")
+    recording = os.path.join(run, "recording.mcap")
+    launch = subprocess.run(
+        [os.path.join(ROOT, "deploy", "launch"), os.path.join(ROOT, "deploy", "stacks", "sim.yaml"), "--bin-dir", BIN,
+         "--log", os.path.join(run, "launch.log"), "--set", f"scenario={scenario}", "--set", "mode=",
+         "--set", f"recording={recording}"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=240)
+    test.assertEqual(launch.returncode, 0, launch.stdout[-4000:])
+    env = dict(os.environ, TOEHOLD_BAG=os.path.join(BIN, "toehold-bag"))
+    args = [os.path.join(ROOT, "deploy", "analyze"), run, "--scenario", scenario, "--quiet"]
+    if not plots:
+        args.append("--no-plots")
+    a = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, timeout=240)
+    test.assertEqual(a.returncode, 0, a.stdout)
+    with open(os.path.join(run, "metrics.json")) as f:
+        metrics = json.load(f)
+    test.assertEqual(list(metrics), analyze.KEYS, "metrics.json must have exactly the issue's keys, in order")
+    print(f"{scenario}: {json.dumps(metrics)}", flush=True)
+    return metrics, run
+
+
+class Walking(unittest.TestCase):
+    def check_walked(self, m, scenario, steps):
+        self.assertEqual(m["scenario"], scenario)
+        self.assertFalse(m["fell"], m)
+        self.assertEqual(m["steps_planned"], steps)
+        self.assertEqual(m["steps_completed"], steps, m)
+        self.assertEqual(m["non_foot_contacts"], 0, m)
+        self.assertEqual(m["missed_ticks"], 0, m)
+        self.assertEqual(m["ticks"], round(m["sim_seconds"] * 1000) + 1)
+
+    def test_walk_flat(self):
+        m, run = run_scenario(self, "walk_flat")
+        self.check_walked(m, "walk_flat", 10)
+        self.assertLessEqual(m["com_height_error_max_m"], 0.01, m)
+        self.assertIsNone(m["toe_only_stance_fraction"], "no toes-only stance on flat ground")
+        for png in ("fig6_tracking.png", "fig7_overhead.png"):
+            with open(os.path.join(run, "plots", png), "rb") as f:
+                self.assertEqual(f.read(8), PNG, png)
+
+    def test_stairs_paper(self):
+        # The paper's figures (section VI) as bounds; see issue 7.
+        m, _ = run_scenario(self, "stairs_paper", plots=False)
+        self.check_walked(m, "stairs_paper", 10)
+        self.assertLessEqual(m["seconds_per_10_steps"], 7.9, m)
+        self.assertLessEqual(m["com_height_error_max_m"], 0.01, m)
+        self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, m)
+        self.assertLessEqual(m["icp_error_at_single_support_mm_mean"], 2.5, m)
+        self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
+
+    def test_determinism(self):
+        # Lockstep: two runs give the same metrics apart from wall-clock fields.
+        a, _ = run_scenario(self, "stairs_paper", plots=False)
+        b, _ = run_scenario(self, "stairs_paper", plots=False)
+        for k in analyze.WALL_CLOCK_KEYS:
+            a.pop(k)
+            b.pop(k)
+        self.assertEqual(json.dumps(a, indent=2), json.dumps(b, indent=2))
+
+
+if __name__ == "__main__":
+    which = {"WalkFlat": "test_walk_flat", "StairsPaper": "test_stairs_paper", "Determinism": "test_determinism"}
+    if len(sys.argv) != 2 or sys.argv[1] not in which:
+        print(f"usage: {sys.argv[0]} {' | '.join(which)}", file=sys.stderr)
+        sys.exit(2)
+    suite = unittest.TestSuite([Walking(which[sys.argv[1]])])
+    sys.exit(0 if unittest.TextTestRunner(verbosity=2).run(suite).wasSuccessful() else 1)
