@@ -186,7 +186,9 @@ def analyze(recording, scenario):
     sim_seconds = gt["header.stamp_ns"][-1] * 1e-9
     wall = (gt["log_time_ns"][-1] - gt["log_time_ns"][0]) * 1e-9
     tick_us = diag["compute_time_us"]
-    missed = int(np.sum(~np.isin(gt["header.tick"], cmd["header.tick"])))
+    # Ticks the plant stepped without the controller's command for them (the
+    # last published state is never stepped from).
+    missed = int(np.sum(~np.isin(gt["header.tick"][:-1], cmd["header.tick"])))
 
     metrics = {
         "scenario": scenario,

@@ -3,6 +3,10 @@
 # the first riser with errors in CoM height, ICP and pelvis orientation
 # (as `stand`), settles, and gets the start command at t = 1.72 s. Stance on
 # a stair is on the toes only (FOOT_TOE_LINE), the toes 2 cm past the nosing.
+# Non-foot links collide with the stairs (contact.non_foot: collide, the
+# default); with this URDF's proportions the leading shin meets the next
+# riser in double support (see issue 7's note and
+# deploy/analysis/stair_clearance.py).
 name: stairs_paper
 description: Climb 10 stairs (tread 15 cm, rise 35 cm, swing 0.45 s); start command at 1.72 s.
 duration: 12.0
@@ -47,8 +51,9 @@ walking:
   com_behind_toe: 0.05        # m, planned CoM behind the landing toe at touchdown
   orbital_energy_limit: 0.002
   pcmp_back: 0.0              # toes only: the base of support is the toe line
-  swing_clearance: 0.05       # m above the target step
-  swing_waypoint_back: 0.12   # m: the waypoint keeps the toes behind the target's nosing
+  pcmp_back_flat: 0.04        # the first step's stance foot stands flat on the ground
+  swing_clearance: 0.04       # m above the target step
+  swing_waypoint_back: 0.06   # m: the waypoint keeps the toes behind the target's nosing
   swing_pitch: 0.0
   leading_pitch: 0.0
   trailing_pitch: 0.5         # rad, toes down: the heel rises as the trailing leg stretches

@@ -36,5 +36,5 @@ walking:
   swing_time: 0.45        # s
   transfer_time: 0.3      # s
   com_height: 1.05        # m above the stance toe (flat: the halt height)
-  pcmp_back: 0.04         # m behind the stance toe line
+  pcmp_back_flat: 0.04    # m: nominal pseudo-CMP behind the stance toe line
   swing_clearance: 0.06   # m

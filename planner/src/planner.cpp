@@ -148,7 +148,8 @@ Vector3d Planner::SingleSupportWaypoint(int stance, const Vector3d& next_toe, Ve
   // t_f = ln(|r_j+1 - P r_PCMP| / |r_j - P r_PCMP|) / omega0.
   const Transform& X = stance_[stance];
   const Vector3d forward = Flat(X.R.col(0)).normalized();
-  *pcmp = Flat(ToeCentre(stance, X)) - cfg_.walking.pcmp_back * forward;
+  const double back = toes_only_[stance] ? cfg_.walking.pcmp_back : cfg_.walking.pcmp_back_flat;
+  *pcmp = Flat(ToeCentre(stance, X)) - back * forward;
   return *pcmp + std::exp(-Omega() * cfg_.walking.swing_time) * (Flat(next_toe) - *pcmp);
 }
 
@@ -201,12 +202,16 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   // Ping-pong (32) from the ICP reference now to the centre of the target's front edge.
   Vector3d pcmp;
   SingleSupportWaypoint(stance, target.toe, &pcmp);
-  Eigen::Vector2d r_j = ref_.icp_d.head<2>();
-  const Eigen::Vector2d r_j1 = target.toe.head<2>(), c = pcmp.head<2>();
-  if ((r_j - c).norm() < 0.01) r_j = c + 0.01 * (r_j1 - c).normalized();  // t_f stays finite
-  if ((r_j1 - c).norm() <= (r_j - c).norm() + 1e-3) r_j = c + 0.5 * (r_j1 - c);
+  // The ICP reference stays continuous; when it sits (almost) on the nominal
+  // pseudo-CMP or not between it and the target, the pseudo-CMP moves 1 cm
+  // behind it along the path, so t_f stays finite.
+  const Eigen::Vector2d r_j = ref_.icp_d.head<2>(), r_j1 = target.toe.head<2>();
+  Eigen::Vector2d c = pcmp.head<2>();
+  if ((r_j - c).norm() < 0.01 || (r_j1 - c).norm() <= (r_j - c).norm() + 1e-3) {
+    c = r_j - 0.01 * (r_j1 - r_j).normalized();
+  }
   ping_pong_ = IcpPingPong::Make(r_j, r_j1, c, Omega());
-  ref_.pcmp_nominal = pcmp;
+  ref_.pcmp_nominal = Vector3d(c.x(), c.y(), 0);
   phase_start_ = in.time;
 }
 
@@ -253,10 +258,14 @@ const Reference& Planner::Update(const PlannerInput& in) {
     const int swing = sm_->swing_foot(), stance = 1 - swing;
     const int j = sm_->steps_completed();
     if (ref_.state == WalkingState::kTransfer && static_cast<size_t>(j) < steps_.size()) {
-      // Orbital energy (31) of the polynomial part ahead, about the stance toe.
-      const double x_toe = ToeCentre(stance, stance_[stance]).x();
-      energy_ = height_.OrbitalEnergy(x_toe, in.com.x(), in.com_velocity.x(), -model_.gravity().z());
+      // Orbital energy (31) of the height trajectory ahead, about the pendulum's
+      // pivot: the nominal pseudo-CMP on the stance foot (on a toes-only
+      // stance the centre of the toe line, the paper's x_toe).
+      const double x_toe = ref_.pcmp_nominal.x();
+      const double z_toe = ToeCentre(stance, stance_[stance]).z();
+      energy_ = height_.OrbitalEnergy(x_toe, z_toe, in.com.x(), in.com_velocity.x(), -model_.gravity().z());
       tick.orbital_energy = energy_;
+      tick.stance_loaded = in.foot_in_contact[stance];
     }
     if (ref_.state == WalkingState::kSingleSupport) {
       tick.swing_elapsed = t;

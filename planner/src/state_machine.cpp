@@ -17,8 +17,9 @@ bool WalkingStateMachine::Step(const TickInput& in) {
       if (stop_requested_ || steps_completed_ >= steps_planned_) {
         state_ = WalkingState::kHalt;
         stop_requested_ = false;
-      } else if (in.orbital_energy > energy_limit_) {
-        state_ = WalkingState::kSingleSupport;  // enough momentum to pass over the stance toe
+      } else if (in.orbital_energy > energy_limit_ && in.stance_loaded) {
+        // Enough momentum to pass over the stance toe, and that foot carries load.
+        state_ = WalkingState::kSingleSupport;
       }
       break;
     case WalkingState::kSingleSupport:

@@ -121,7 +121,7 @@ double MomentIntegral(const std::array<double, 6>& p, double s) {
   return integral;
 }
 
-double HeightTrajectory::OrbitalEnergy(double x_toe, double x, double xdot, double g) const {
+double HeightTrajectory::OrbitalEnergy(double x_toe, double z_toe, double x, double xdot, double g) const {
   if (parts_.empty()) throw std::logic_error("HeightTrajectory: empty");
   // Pieces in x: constants [.., end_0), quintic [end_0, start_1), constant
   // [start_1, end_1), ... ; each contributes int f(x') (x' - x_toe) dx' over
@@ -135,12 +135,16 @@ double HeightTrajectory::OrbitalEnergy(double x_toe, double x, double xdot, doub
   };
   const double inf = std::numeric_limits<double>::infinity();
   for (size_t j = 0; j < parts_.size(); ++j) {
-    const std::array<double, 6> c{parts_[j].z, 0, 0, 0, 0, 0};
+    const std::array<double, 6> c{parts_[j].z - z_toe, 0, 0, 0, 0, 0};
     piece(j == 0 ? -inf : parts_[j].start, j + 1 == parts_.size() ? inf : parts_[j].end, c);
-    if (j + 1 < parts_.size()) piece(joins_[j].x0, joins_[j].x1, ShiftPolynomial(joins_[j].a, x_toe - joins_[j].x0));
+    if (j + 1 < parts_.size()) {
+      std::array<double, 6> q = ShiftPolynomial(joins_[j].a, x_toe - joins_[j].x0);
+      q[0] -= z_toe;
+      piece(joins_[j].x0, joins_[j].x1, q);
+    }
   }
   if (x < x_toe) integral = -integral;
-  const double s = x - x_toe, f = F(x), h = f - dF(x) * s;
+  const double s = x - x_toe, f = F(x) - z_toe, h = f - dF(x) * s;
   return 0.5 * xdot * xdot * h * h + g * s * s * f - 3 * g * integral;  // eq. (31)
 }
 

@@ -133,19 +133,19 @@ toehold::planner::HeightTrajectory StairHeight() {
 
 TEST(OrbitalEnergy, PiecewiseClosedFormMatchesQuadratureAcrossThePieces) {
   const auto h = StairHeight();
-  const double g = 9.81, x_toe = 0.05;
+  const double g = 9.81, x_toe = 0.05, z_toe = 0.35;  // heights count above the pivot
   for (double x : {-0.1, 0.02, 0.09, 0.1, 0.2, 0.25, 0.3}) {
     const double xdot = 0.3, s = x - x_toe;
     const int n = 20000;  // Simpson on the C2 piecewise f
     double integral = 0;
     for (int k = 0; k <= n; ++k) {
       const double xi = s * k / n, w = (k == 0 || k == n) ? 1 : (k % 2 ? 4 : 2);
-      integral += w * h.F(x_toe + xi) * xi;
+      integral += w * (h.F(x_toe + xi) - z_toe) * xi;
     }
     integral *= s / n / 3;
-    const double hh = h.F(x) - h.dF(x) * s;
-    const double numeric = 0.5 * xdot * xdot * hh * hh + g * s * s * h.F(x) - 3 * g * integral;
-    EXPECT_NEAR(h.OrbitalEnergy(x_toe, x, xdot, g), numeric, 1e-7 * std::max(1.0, std::abs(numeric))) << x;
+    const double f = h.F(x) - z_toe, hh = f - h.dF(x) * s;
+    const double numeric = 0.5 * xdot * xdot * hh * hh + g * s * s * f - 3 * g * integral;
+    EXPECT_NEAR(h.OrbitalEnergy(x_toe, z_toe, x, xdot, g), numeric, 1e-7 * std::max(1.0, std::abs(numeric))) << x;
   }
 }
 
@@ -157,13 +157,13 @@ TEST(OrbitalEnergy, PiecewiseIsConservedAlongThePendulumOverTheClimb) {
   h.Add(-1e6, 0.0, 1.0);
   h.Add(0.2, 0.3, 1.1);
   h.Add(0.4, 1e6, 1.15);
-  const double g = 9.81, x_toe = 0.05;
+  const double g = 9.81, x_toe = 0.05, z_toe = 0.1;
   auto acc = [&](double x, double v) {
     const double s = x - x_toe;
-    return s * (g + h.ddF(x) * v * v) / (h.F(x) - s * h.dF(x));
+    return s * (g + h.ddF(x) * v * v) / (h.F(x) - z_toe - s * h.dF(x));
   };
   double x = -0.1, v = 1.0;
-  const double e0 = h.OrbitalEnergy(x_toe, x, v, g);
+  const double e0 = h.OrbitalEnergy(x_toe, z_toe, x, v, g);
   const double dt = 1e-5;
   double worst = 0;
   while (x < 0.45) {
@@ -174,7 +174,7 @@ TEST(OrbitalEnergy, PiecewiseIsConservedAlongThePendulumOverTheClimb) {
     x += dt / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
     v += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
     ASSERT_GT(v, 0) << "the test's initial speed must carry it over the climb";
-    worst = std::max(worst, std::abs(h.OrbitalEnergy(x_toe, x, v, g) - e0));
+    worst = std::max(worst, std::abs(h.OrbitalEnergy(x_toe, z_toe, x, v, g) - e0));
   }
   EXPECT_LT(worst, 1e-5 * std::max(1.0, std::abs(e0)));
 }

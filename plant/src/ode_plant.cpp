@@ -80,6 +80,7 @@ struct OdePlant::Impl {
   std::vector<int> feedback_body = std::vector<int>(kMaxContactJoints);
   int num_feedback = 0;
   double mu = 1, soft_erp = 0, soft_cfm = 0;
+  bool non_foot_collide = true;
 
   // Per tick accumulators.
   std::array<Vector3d, 8> force_sum{};
@@ -122,6 +123,11 @@ struct OdePlant::Impl {
     dContactGeom cg[kMaxContactsPerPair];
     const int n = dCollide(a, b, kMaxContactsPerPair, cg, sizeof(dContactGeom));
     if (n <= 0) return;
+    if (ta->kind != GeomTag::kFootSphere && !non_foot_collide) {
+      non_foot_links |= 1ull << ta->index;  // reported, no force
+      ++non_foot_geoms;
+      return;
+    }
     const dBodyID body = dGeomGetBody(a);
     for (int i = 0; i < n && num_feedback < kMaxContactJoints; ++i) {
       dContact c{};
@@ -163,6 +169,7 @@ OdePlant::OdePlant(const model::Model& model, PlantConfig config)
   w.soft_erp = soft_erp_;
   w.soft_cfm = soft_cfm_;
   w.mu = cc.friction;
+  w.non_foot_collide = cc.non_foot_collide;
   w.noise_rng.seed(config_.noise.seed);
   w.tau_sum = Eigen::VectorXd::Zero(model_.nj());
   w.tau_applied = Eigen::VectorXd::Zero(model_.nj());

@@ -59,7 +59,7 @@ TEST(Scenario, StandsOnTheGroundWithAutoHeight) {
 
 TEST(Scenario, RefusesUnknownKey) {
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "contact: {stifness: 1e6}\n"),
-            "test.yaml: contact.stifness: expected no such key (known here: stiffness, damping, friction), got unknown "
+            "test.yaml: contact.stifness: expected no such key (known here: stiffness, damping, friction, non_foot), got unknown "
             "key 'stifness'");
   EXPECT_NE(ErrorOf(std::string(kMinimal) + "extra: 1\n").find("unknown key 'extra'"), std::string::npos);
 }
@@ -100,6 +100,38 @@ TEST(Scenario, MissingFileIsAClearError) {
   } catch (const ScenarioError& e) {
     EXPECT_EQ(std::string(e.what()), "/nonexistent/x.yaml: cannot read the scenario file");
   }
+}
+
+}  // namespace
+}  // namespace toehold::services
+
+namespace toehold::services {
+namespace {
+
+TEST(Scenario, WalkingSectionIsReadAndChecked) {
+  const std::string stairs = "name: t\nduration: 5\nworld: {ground: stairs, stairs: {tread: 0.15, rise: 0.35, count: 4}}\n";
+  const Scenario s = ParseScenario(stairs + "walking: {steps: 4, start_time: 1.5, swing_time: 0.5}\n", "t.yaml", Robot());
+  EXPECT_TRUE(s.walking.stairs);
+  EXPECT_EQ(s.walking.steps, 4);
+  EXPECT_DOUBLE_EQ(s.walking.swing_time, 0.5);
+  EXPECT_DOUBLE_EQ(s.start_time, 1.5);
+  EXPECT_DOUBLE_EQ(s.walking.stairs_geometry.rise, 0.35);
+  EXPECT_LT(ParseScenario(kMinimal, "t.yaml", Robot()).start_time, 0) << "no walking section: no start command";
+  // Each refusal names the key and what was expected.
+  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 5, start_time: 1}\n").find("walking.steps: expected at most world.stairs.count (4), got 5"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2, start_time: 6}\n").find("walking.start_time: expected less than duration"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2}\n").find("walking.start_time: expected a number (required field is missing)"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2, start_time: 1, step_length: 0.2}\n").find("walking.step_length: expected no step_length on stairs"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2, start_time: 1, swing: 0.4}\n").find("walking.swing: expected no such key"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "walking: {steps: 2, start_time: 0.5, swing_time: -1}\n").find("walking.swing_time: expected a finite number in [0.1, 5]"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "contact: {non_foot: ghost}\n").find("contact.non_foot: expected 'collide' or 'detect', got 'ghost'"),
+            std::string::npos);
 }
 
 }  // namespace

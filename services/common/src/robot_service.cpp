@@ -228,6 +228,12 @@ void RobotService::Run() {
         return std::max(std::chrono::nanoseconds(0), wait);
       });
   Flush(true);
+  if (finished_) {
+    // The scenario's end: let every reliable reader (the recorder above all)
+    // acknowledge the last samples before the writers go away with us.
+    dds_wait_for_acks(state_writer_.handle(), DDS_SECS(2));
+    if (sim_) dds_wait_for_acks(truth_writer_.handle(), DDS_SECS(2));
+  }
   spdlog::info("stopped at tick {} (t = {:.3f} s); refused {} joint_command samples", tick_,
                static_cast<double>(robot_.Now()) * 1e-9, refused_.total());
 }

@@ -203,7 +203,10 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
     pc.contact.stiffness = c.Number("stiffness", pc.contact.stiffness, 1e3, 1e9);
     pc.contact.damping = c.Number("damping", pc.contact.damping, 0, 1e7);
     pc.contact.friction = c.Number("friction", pc.contact.friction, 0, 10);
-    c.Done("stiffness, damping, friction");
+    const std::string non_foot = c.String("non_foot", "collide");
+    if (non_foot != "collide" && non_foot != "detect") c.Fail(c.KeyPath("non_foot"), "'collide' or 'detect'", "'" + non_foot + "'");
+    pc.contact.non_foot_collide = non_foot == "collide";
+    c.Done("stiffness, damping, friction, non_foot");
   }
   {
     Section s = top.Child("solver");
@@ -339,6 +342,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.com_behind_toe = w.Number("com_behind_toe", wc.com_behind_toe, -0.3, 0.3);
       wc.orbital_energy_limit = w.Number("orbital_energy_limit", wc.orbital_energy_limit, 0, 10);
       wc.pcmp_back = w.Number("pcmp_back", wc.pcmp_back, 0, 0.2);
+      wc.pcmp_back_flat = w.Number("pcmp_back_flat", wc.pcmp_back_flat, 0, 0.2);
       wc.swing_clearance = w.Number("swing_clearance", wc.swing_clearance, 0, 0.5);
       wc.swing_waypoint_back = w.Number("swing_waypoint_back", wc.swing_waypoint_back, 0, 0.5);
       wc.swing_pitch = w.Number("swing_pitch", wc.swing_pitch, -0.8, 0.8);
@@ -348,7 +352,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.touchdown_min_fraction = w.Number("touchdown_min_fraction", wc.touchdown_min_fraction, 0, 1);
       wc.toes_only_on_stairs = w.Bool("toes_only_on_stairs", wc.toes_only_on_stairs);
       w.Done("steps, start_time, swing_time, transfer_time, step_length, step_width, com_height, height_start_fraction, "
-             "com_behind_toe, orbital_energy_limit, pcmp_back, swing_clearance, swing_waypoint_back, swing_pitch, "
+             "com_behind_toe, orbital_energy_limit, pcmp_back, pcmp_back_flat, swing_clearance, swing_waypoint_back, swing_pitch, "
              "leading_pitch, trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs");
     }
   }

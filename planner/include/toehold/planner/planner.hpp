@@ -70,7 +70,8 @@ struct WalkingConfig {
   double height_start_fraction = 0.5;  // x_final,j between the stance toe and the next toe (paper: halfway)
   double com_behind_toe = 0.05;    // m, planned CoM x behind the landing toe at touchdown (x_initial,j+1)
   double orbital_energy_limit = 0.005;  // m^4/s^2, eq. (31)
-  double pcmp_back = 0.04;         // m, nominal pseudo-CMP behind the stance toe line (0 on the toes)
+  double pcmp_back = 0;            // m, nominal pseudo-CMP behind the toe line of a toes-only stance foot
+  double pcmp_back_flat = 0.04;    // m, the same for a flat stance foot
   double swing_clearance = 0.06;   // m, waypoint above the higher of lift-off and target
   double swing_waypoint_back = 0;  // m, waypoint behind the target (stairs: keeps the toes off the nosing)
   double swing_pitch = 0;          // rad, swing foot pitch (toes down +)

@@ -16,6 +16,7 @@ struct TickInput {
   double orbital_energy = 0;             // of the upcoming polynomial part (31)
   double swing_elapsed = 0;              // s since lift-off
   bool swing_touchdown = false;          // swing foot contact detected
+  bool stance_loaded = true;             // the foot that will stand alone is in contact
 };
 
 class WalkingStateMachine {

@@ -35,12 +35,12 @@ class HeightTrajectory {
   size_t constant_parts() const { return parts_.size(); }
   // The quintic that starts where constant part j ends (j + 1 must exist).
   const Quintic& Join(size_t j) const { return joins_.at(j); }
-  // eq. (31) for this piecewise f about the pivot x_toe (s = x - x_toe), at
-  // the CoM's x and xdot: the integral runs over the constant and quintic
-  // pieces between the pivot and x, each in closed form. It is the quantity
-  // the variable-height pendulum on f conserves; > 0 means enough momentum
-  // to carry the CoM past the pivot.
-  double OrbitalEnergy(double x_toe, double x, double xdot, double g = 9.81) const;
+  // eq. (31) for this piecewise f about the pivot (x_toe, z_toe), s = x - x_toe
+  // and heights above the pivot (f - z_toe), at the CoM's x and xdot: the
+  // integral runs over the constant and quintic pieces between the pivot and
+  // x, each in closed form. It is the quantity the variable-height pendulum
+  // on f conserves; > 0 means enough momentum to carry the CoM past the pivot.
+  double OrbitalEnergy(double x_toe, double z_toe, double x, double xdot, double g = 9.81) const;
 
  private:
   struct Part {

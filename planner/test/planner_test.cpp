@@ -1,0 +1,112 @@
+// The planner through a whole walk on scripted state: the feet follow their
+// references exactly and the CoM follows the desired ICP as the ICP
+// definition asks (xdot = omega0 (r_ic - x)); touchdown is reported when the
+// swing foot reaches its target. Checks the Fig. 4 sequence, the footstep
+// targets, and that the references stay continuous from tick to tick.
+#include "toehold/planner/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace toehold::planner {
+namespace {
+
+struct WalkLog {
+  std::vector<WalkingState> states;
+  std::vector<uint32_t> completed;
+  double max_icp_jump = 0, max_z_jump = 0, max_touchdown_error = 0;
+  int touchdowns = 0;
+};
+
+WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1) {
+  Planner planner(model, cfg);
+  PlannerInput in;
+  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
+  in.foot_in_contact = {true, true};
+  in.com = Vector3d(0.02, 0, 1.05);
+  const double dt = 1e-3, omega = std::sqrt(9.81 / cfg.walking.com_height);
+  WalkLog run;
+  Reference prev;
+  bool have_prev = false;
+  for (int k = 0; k < 12000; ++k) {
+    in.time = k * dt;
+    if (k == 500) planner.Start();
+    if (stop_at >= 0 && std::abs(in.time - stop_at) < 0.5 * dt) planner.Stop();
+    const Reference& r = planner.Update(in);
+    if (have_prev) {
+      run.max_icp_jump = std::max(run.max_icp_jump, (r.icp_d - prev.icp_d).norm());
+      run.max_z_jump = std::max(run.max_z_jump, std::abs(r.z_d - prev.z_d));
+      if (r.steps_completed > prev.steps_completed) {
+        ++run.touchdowns;
+        const Footstep& target = planner.footsteps().at(r.steps_completed - 1);
+        run.max_touchdown_error = std::max(run.max_touchdown_error, (r.feet[target.foot].X_d.p - target.sole).norm());
+      }
+    }
+    if (run.states.empty() || run.states.back() != r.state) {
+      run.states.push_back(r.state);
+      run.completed.push_back(r.steps_completed);
+    }
+    prev = r;
+    have_prev = true;
+    // The "robot": feet on their references, CoM converging on the desired ICP.
+    for (int f = 0; f < 2; ++f) {
+      in.feet[f] = r.feet[f].X_d;
+      in.foot_in_contact[f] = r.feet[f].constraint != FootConstraint::kFree;
+    }
+    const Vector3d v(omega * (r.icp_d.x() - in.com.x()), omega * (r.icp_d.y() - in.com.y()), 0);
+    in.com += v * dt;
+    in.com_velocity = v;
+    in.com.z() = r.z_d;
+  }
+  return run;
+}
+
+TEST(Planner, WalksFourStepsThroughTheFig4StatesAndHalts) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg;
+  cfg.walking.steps = 4;
+  const WalkLog run = Walk(model, cfg);
+  using S = WalkingState;
+  const std::vector<S> expected = {S::kHalt, S::kTransfer, S::kSingleSupport, S::kTransfer, S::kSingleSupport,
+                                   S::kTransfer, S::kSingleSupport, S::kTransfer, S::kSingleSupport, S::kTransfer,
+                                   S::kHalt};  // after the last touchdown: transfer, then halt (nothing left)
+  EXPECT_EQ(run.states, expected);
+  EXPECT_EQ(run.completed.back(), 4u);
+  EXPECT_EQ(run.touchdowns, 4);
+  // The landed foot's reference is its footstep target.
+  EXPECT_LT(run.max_touchdown_error, 1e-9);
+  // No jumps in the ICP (beyond 1 ms of its fastest motion) or the height.
+  EXPECT_LT(run.max_icp_jump, 2e-3);
+  EXPECT_LT(run.max_z_jump, 1e-3);
+}
+
+TEST(Planner, ClimbsTheStairsReferenceWithContinuousHeight) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg;
+  cfg.walking.stairs = true;
+  cfg.walking.steps = 4;
+  cfg.walking.com_height = 0.72;
+  cfg.walking.height_start_fraction = 0.0;
+  cfg.walking.orbital_energy_limit = 0.002;
+  cfg.walking.pcmp_back = 0;
+  const WalkLog run = Walk(model, cfg);
+  EXPECT_EQ(run.completed.back(), 4u);
+  EXPECT_EQ(run.states.back(), WalkingState::kHalt);
+  EXPECT_LT(run.max_touchdown_error, 1e-9);
+  EXPECT_LT(run.max_icp_jump, 2e-3);
+  EXPECT_LT(run.max_z_jump, 5e-3);  // z_d = f(x) rises 35 cm per step, continuously
+}
+
+TEST(Planner, StopInTransferReturnsToHaltWithoutAnotherStep) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg;
+  cfg.walking.steps = 4;
+  const WalkLog run = Walk(model, cfg, /*stop_at=*/0.52);  // 20 ms into the first transfer
+  using S = WalkingState;
+  EXPECT_EQ(run.states, (std::vector<S>{S::kHalt, S::kTransfer, S::kHalt}));
+  EXPECT_EQ(run.completed.back(), 0u);
+}
+
+}  // namespace
+}  // namespace toehold::planner
