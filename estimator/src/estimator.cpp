@@ -92,6 +92,7 @@ bool Estimator::Update(const SensorInput& s) {
         }
     v_ /= w0;
     for (auto& f : loaded_) f.fill(false);
+    for (auto& f : has_anchor_) f.fill(false);
     initialized_ = true;
   } else {
     // Predict with the IMU: a = R f + g.
@@ -101,16 +102,42 @@ bool Estimator::Update(const SensorInput& s) {
   }
   // Kinematic measurement from the loaded contact points, each held where it
   // was when it became loaded.
+  // A newly loaded point (a foot touching down) settles first: for
+  // `settle_time` its anchor follows the estimate (the impact may still move
+  // it) and it does not count, as long as settled points carry the estimate.
   Vector3d p_kin = Vector3d::Zero(), v_kin = Vector3d::Zero();
   double wsum = 0;
+  const int settle_ticks = static_cast<int>(std::lround(cfg_.settle_time / dt));
+  bool any_settled = false;
   for (int f = 0; f < 2; ++f) {
     for (int c = 0; c < 4; ++c) {
       const double fn = s.contact_normal_force[f][c];
       const bool was = loaded_[f][c];
       const bool now = was ? fn > 0.3 * cfg_.point_loaded : fn > cfg_.point_loaded;
-      if (now && !was) anchor_[f][c] = p_ + r[f][c];
+      loaded_ticks_[f][c] = now ? (was ? loaded_ticks_[f][c] + 1 : 0) : 0;
+      if (now && !was) {
+        // A point that only flickered (reloads where it was anchored) keeps
+        // its anchor; a new foothold gets one.
+        const Vector3d here = p_ + r[f][c];
+        if (has_anchor_[f][c] && (here - anchor_[f][c]).norm() < cfg_.reanchor_distance) {
+          loaded_ticks_[f][c] = settle_ticks;
+        } else {
+          anchor_[f][c] = here;
+        }
+        has_anchor_[f][c] = true;
+      }
       loaded_[f][c] = now;
-      if (!now) continue;
+      any_settled |= now && loaded_ticks_[f][c] >= settle_ticks;
+    }
+  }
+  for (int f = 0; f < 2; ++f) {
+    for (int c = 0; c < 4; ++c) {
+      if (!loaded_[f][c]) continue;
+      if (any_settled && loaded_ticks_[f][c] < settle_ticks) {
+        anchor_[f][c] = p_ + r[f][c];
+        continue;
+      }
+      const double fn = s.contact_normal_force[f][c];
       p_kin += fn * (anchor_[f][c] - r[f][c]);
       v_kin += fn * (-u[f][c]);
       wsum += fn;

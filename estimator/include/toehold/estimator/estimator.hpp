@@ -28,6 +28,11 @@ struct EstimatorConfig {
   double contact_on = 80.0, contact_off = 40.0;
   // A contact point counts as loaded (and anchored) above this force (N).
   double point_loaded = 15.0;
+  // A newly loaded point is re-anchored to the estimate for this long (s)
+  // before it counts, so a landing foot's impact does not shift the frame.
+  double settle_time = 0.03;
+  // A point reloading within this distance (m) of its old anchor keeps it.
+  double reanchor_distance = 0.003;
   // Complementary filter: crossover frequencies (rad/s) at which the leg
   // kinematics take over from integrating the IMU acceleration.
   double position_gain = 2 * M_PI * 5.0;
@@ -71,6 +76,8 @@ class Estimator {
   bool initialized_ = false;
   model::Vector3d p_ = model::Vector3d::Zero(), v_ = model::Vector3d::Zero();  // pelvis origin, world
   std::array<std::array<bool, 4>, 2> loaded_{};
+  std::array<std::array<int, 4>, 2> loaded_ticks_{};
+  std::array<std::array<bool, 4>, 2> has_anchor_{};
   std::array<std::array<model::Vector3d, 4>, 2> anchor_{};
   Eigen::VectorXd q_rel_, v_rel_;  // pelvis at the origin with the measured orientation
 };
