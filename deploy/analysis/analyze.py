@@ -209,7 +209,7 @@ def analyze(recording, scenario):
         "realtime_factor": rounded(sim_seconds / wall if wall > 0 else None, 4),
         "controller_tick_us_p50": rounded(float(np.percentile(tick_us, 50)), 4),
         "controller_tick_us_p99": rounded(float(np.percentile(tick_us, 99)), 4),
-        "ticks": int(len(gt["header.tick"])),
+        "ticks": int(gt["header.tick"][-1]) + 1,  # states 0..last (a sample the recorder missed still counts)
         "missed_ticks": missed,
     }
     assert list(metrics) == KEYS

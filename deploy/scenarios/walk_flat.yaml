@@ -37,4 +37,5 @@ walking:
   transfer_time: 0.3      # s
   com_height: 1.05        # m above the stance toe (flat: the halt height)
   pcmp_back_flat: 0.04    # m: nominal pseudo-CMP behind the stance toe line
+  orbital_energy_limit: 0.015  # m^4/s^2: transfer -> single support
   swing_clearance: 0.06   # m

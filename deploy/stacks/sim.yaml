@@ -7,7 +7,8 @@ services:
   - name: recorder
     command: [toehold-recorder, -o, "{recording}", "{mode}"]
   - name: plant
-    command: [toehold-plant, --scenario, "{scenario}", "{mode}"]
+    # Tick 0 waits for the estimator and the recorder, so the recording starts at tick 0.
+    command: [toehold-plant, --scenario, "{scenario}", --wait-state-readers, "2", --wait-truth-readers, "1", "{mode}"]
     ends_launch: true
   - name: estimator
     command: [toehold-estimator, "{mode}"]

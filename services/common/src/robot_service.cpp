@@ -187,6 +187,16 @@ void RobotService::CheckWatchdog() {
 
 void RobotService::Run() {
   const bool lockstep = node_.mode() == TimeMode::kLockstep;
+  if (opt_.wait_state_readers > 0 || opt_.wait_truth_readers > 0) {
+    const auto timeout = std::chrono::milliseconds(static_cast<int64_t>(opt_.wait_timeout_s * 1e3));
+    const bool ok = state_writer_.WaitForSubscribers(opt_.wait_state_readers, timeout) &&
+                    (!sim_ || truth_writer_.WaitForSubscribers(opt_.wait_truth_readers, timeout));
+    if (!ok) {
+      spdlog::warn("expected {} robot_state and {} ground_truth readers within {:.0f} s, got {} and {}; starting anyway",
+                   opt_.wait_state_readers, opt_.wait_truth_readers, opt_.wait_timeout_s,
+                   state_writer_.MatchedSubscriptions(), truth_writer_.MatchedSubscriptions());
+    }
+  }
   // Until a controller speaks, the robot is held in damping.
   EnterSafe("waiting for the first joint_command");
   safe_ = true;

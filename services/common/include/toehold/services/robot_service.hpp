@@ -26,6 +26,10 @@ struct RobotServiceOptions {
   double safe_timeout_s = 0.020;   // realtime watchdog
   double safe_damping = 8.0;       // N m s/rad in safe mode
   double republish_s = 0.1;        // lockstep: re-send the pending state
+  // Before the first state: wait (up to wait_timeout_s) for this many
+  // robot_state and ground_truth readers, so a recorder hears tick 0.
+  uint32_t wait_state_readers = 0, wait_truth_readers = 0;
+  double wait_timeout_s = 20;
 };
 
 // Faults a mock bridge injects into its robot_state stream.
