@@ -45,7 +45,7 @@ toehold_service(toehold-bridge-mock mains/bridge_mock_main.cpp)
 toehold_service(toehold-bag mains/bag_main.cpp)
 
 add_executable(services_test test/scenario_test.cpp test/robot_messages_test.cpp test/mcap_test.cpp
-                             test/idl_schema_test.cpp)
+                             test/idl_schema_test.cpp test/tick_buffer_test.cpp)
 target_link_libraries(services_test PRIVATE toehold_service_common GTest::gtest_main)
 toehold_warnings(services_test)
 gtest_discover_tests(services_test DISCOVERY_TIMEOUT 60)

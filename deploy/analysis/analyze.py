@@ -116,13 +116,17 @@ def analyze(recording, scenario):
     with tempfile.TemporaryDirectory(prefix="toehold-analyze-") as tmp:
         data = {t: by_tick(load_topic(recording, t, tmp)) for t in TOPICS}
     gt, ref, diag, cmd = (data[t] for t in TOPICS)
-    # Everything on the planner's ticks (ground truth of the same tick is the
-    # state the planner's reference was computed for).
+    # Everything on the planner's ticks that ground truth and the controller's
+    # diagnostics also have (ground truth of the same tick is the state the
+    # reference was computed for). A service's first sample can precede the
+    # recorder's discovery of it; such startup ticks are left out.
+    common = np.intersect1d(np.intersect1d(ref["header.tick"], gt["header.tick"]), diag["header.tick"])
+    if len(common) == 0:
+        raise AnalysisError("no tick has ground_truth, planner_reference and controller_diagnostics together")
+    ref = {k: v[np.isin(ref["header.tick"], common)] for k, v in ref.items()}
     ticks = ref["header.tick"]
-    gi, gok = align(ticks, gt)
-    di, dok = align(ticks, diag)
-    if not gok.all() or not dok.all():
-        raise AnalysisError("ground_truth or controller_diagnostics lack ticks the planner published")
+    gi, _ = align(ticks, gt)
+    di, _ = align(ticks, diag)
     t = ref["header.stamp_ns"] * 1e-9
     state = ref["state"].astype(int)
     com = vec(gt, "com")[gi]
@@ -161,6 +165,7 @@ def analyze(recording, scenario):
     icp_err = 1e3 * np.linalg.norm(icp - icp_d, axis=1)
     switches = np.nonzero((state[1:] == 2) & (state[:-1] == 1))[0] + 1
     icp_ss = icp_err[switches]
+    icp_ss = icp_ss[np.isfinite(icp_ss)]  # a switch while the controller is in safe damping has no omega0
 
     # Toes-only stance: toe-line stance feet with both heel points off the ground.
     in_contact = np.stack([gt[f"contacts[{c}].in_contact"][gi] for c in range(8)], axis=1).astype(bool)
@@ -186,9 +191,11 @@ def analyze(recording, scenario):
     sim_seconds = gt["header.stamp_ns"][-1] * 1e-9
     wall = (gt["log_time_ns"][-1] - gt["log_time_ns"][0]) * 1e-9
     tick_us = diag["compute_time_us"]
-    # Ticks the plant stepped without the controller's command for them (the
-    # last published state is never stepped from).
-    missed = int(np.sum(~np.isin(gt["header.tick"][:-1], cmd["header.tick"])))
+    # Ticks the plant stepped without the controller's command for them, from
+    # the first recorded command on (the last published state is never stepped from).
+    stepped = gt["header.tick"][:-1]
+    stepped = stepped[stepped >= cmd["header.tick"][0]]
+    missed = int(np.sum(~np.isin(stepped, cmd["header.tick"])))
 
     metrics = {
         "scenario": scenario,

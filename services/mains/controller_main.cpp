@@ -13,7 +13,6 @@
 
 #include <chrono>
 #include <cstring>
-#include <map>
 
 using namespace toehold;
 using namespace toehold::services;
@@ -47,14 +46,15 @@ int main(int argc, char** argv) {
     node.Attach(ref_reader, 2);
     const bool lockstep = node.mode() == TimeMode::kLockstep;
     RateLimitedWarning refused("input refused"), safe_warning("safe damping");
-    std::map<uint64_t, toehold_msg_EstimatorState> states;
-    std::map<uint64_t, toehold_msg_PlannerReference> refs;
+    // Pending inputs by tick, in storage reserved once: the loop allocates nothing.
+    TickBuffer<toehold_msg_EstimatorState> states(64);
+    TickBuffer<toehold_msg_PlannerReference> refs(64);
     toehold_msg_JointCommand cmd{};
     toehold_msg_ControllerDiagnostics diag{};
     Eigen::VectorXd q = model.NeutralConfiguration(), v = Eigen::VectorXd::Zero(model.nv());
     controller::Reference ref;
-    bool have_done = false;
-    uint64_t done_tick = 0, seq = 0;
+    TickGate done;  // the last tick answered
+    uint64_t seq = 0;
     bool was_safe = true;
 
     auto send = [&](const toehold_msg_EstimatorState& s, const toehold_msg_PlannerReference* r) {
@@ -97,36 +97,34 @@ int main(int argc, char** argv) {
       diag.compute_time_us = compute_us;  // the controller's own work, not DDS
       diag.rejected_inputs = node.rejected_inputs();
       diag_writer.Write(diag);
-      have_done = true;
-      done_tick = s.header.tick;
-      node.NoteTick(done_tick);
+      done.Accept(s.header.tick);
+      node.NoteTick(s.header.tick);
     };
 
     auto process = [&] {
       // Drop what is older than the last tick handled.
-      while (!states.empty() && have_done && states.begin()->first < done_tick) states.erase(states.begin());
-      while (refs.size() > 64) refs.erase(refs.begin());
+      if (done.have()) states.EraseBefore(done.last());
       if (states.empty()) return;
       if (lockstep) {
-        for (auto it = states.begin(); it != states.end();) {
-          const uint64_t k = it->first;
-          if (have_done && k == done_tick) {  // the chain re-sent this tick: re-send our answer
+        while (!states.empty()) {
+          const toehold_msg_EstimatorState& s = states.oldest();
+          if (done.Check(s.header.tick) == TickGate::Verdict::kRepeat) {  // the chain re-sent this tick: re-send our answer
             cmd_writer.Write(cmd);
-            it = states.erase(it);
+            states.PopOldest();
             continue;
           }
-          auto r = refs.find(k);
-          if (it->second.valid && r == refs.end()) break;  // wait for the planner's tick k
-          send(it->second, r == refs.end() ? nullptr : &r->second);
-          it = states.erase(it);
+          const toehold_msg_PlannerReference* r = refs.Find(s.header.tick);
+          if (s.valid && !r) break;  // wait for the planner's tick k
+          send(s, r);
+          states.PopOldest();
         }
         return;
       }
       // Realtime: the newest state with the newest reference that is recent enough.
-      const auto& s = states.rbegin()->second;
+      const auto& s = states.newest();
       const toehold_msg_PlannerReference* r = nullptr;
-      if (!refs.empty() && refs.rbegin()->first + static_cast<uint64_t>(max_reference_age) >= s.header.tick) r = &refs.rbegin()->second;
-      if (!(have_done && s.header.tick <= done_tick)) send(s, r);
+      if (!refs.empty() && refs.newest().header.tick + static_cast<uint64_t>(max_reference_age) >= s.header.tick) r = &refs.newest();
+      if (done.Check(s.header.tick) == TickGate::Verdict::kNew) send(s, r);
       states.clear();
     };
 
@@ -134,17 +132,16 @@ int main(int argc, char** argv) {
       if (token == 1) {
         toehold_msg_EstimatorState s;
         while (est_reader.Take(s)) {
-          if (have_done && s.header.tick < done_tick) {
+          if (done.Check(s.header.tick) == TickGate::Verdict::kStale) {
             node.CountRejected();
-            refused.Report("estimator_state tick " + std::to_string(s.header.tick) + " is older than " +
-                           std::to_string(done_tick) + " (stale or out of order)");
+            refused.Report("estimator_state " + done.StaleReason(s.header.tick));
             continue;
           }
-          states[s.header.tick] = s;
+          states.Put(s);
         }
       } else {
         toehold_msg_PlannerReference r;
-        while (ref_reader.Take(r)) refs[r.header.tick] = r;
+        while (ref_reader.Take(r)) refs.Put(r);
       }
       process();
     });

@@ -42,20 +42,20 @@ int main(int argc, char** argv) {
     estimator::SensorInput input;
     toehold_msg_RobotState s, last_accepted{};
     toehold_msg_EstimatorState out{};
-    bool have_tick = false;
-    uint64_t last_tick = 0, seq = 0;
+    TickGate gate;
+    uint64_t seq = 0;
     int identical = 0;
     node.SetState(toehold_msg_SERVICE_RUNNING, "");
     node.Run([&](dds_attach_t) {
       while (reader.Take(s)) {
-        if (have_tick && s.header.tick == last_tick) {
+        const TickGate::Verdict verdict = gate.Check(s.header.tick);
+        if (verdict == TickGate::Verdict::kRepeat) {
           writer.Write(out);  // the robot re-sent this tick: so do we
           continue;
         }
-        if (have_tick && s.header.tick < last_tick) {
+        if (verdict == TickGate::Verdict::kStale) {
           node.CountRejected();
-          refused.Report("tick: expected > " + std::to_string(last_tick) + ", got " + std::to_string(s.header.tick) +
-                         " (stale or out of order)");
+          refused.Report(gate.StaleReason(s.header.tick));
           continue;
         }
         std::string why;
@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
         // they should (a robot truly at rest reports zero velocity).
         double speed = 0;
         for (double x : s.qd) speed = std::max(speed, std::abs(x));
-        if (why.empty() && have_tick && speed > 1e-6 && std::memcmp(s.q, last_accepted.q, sizeof s.q) == 0) {
+        if (why.empty() && gate.have() && speed > 1e-6 && std::memcmp(s.q, last_accepted.q, sizeof s.q) == 0) {
           if (++identical >= frozen_limit) {
             why = "joint positions unchanged for " + std::to_string(identical) + " ticks while velocities reach " +
                   std::to_string(speed) + " rad/s (frozen sensor)";
@@ -90,10 +90,9 @@ int main(int argc, char** argv) {
         out.header = s.header;
         out.header.seq = ++seq;
         writer.Write(out);
-        have_tick = true;
-        last_tick = s.header.tick;
+        gate.Accept(s.header.tick);
         last_accepted = s;
-        node.NoteTick(last_tick);
+        node.NoteTick(s.header.tick);
       }
     });
     return 0;

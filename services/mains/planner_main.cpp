@@ -81,8 +81,9 @@ int main(int argc, char** argv) {
     planner::PlannerInput input;
     std::vector<toehold_msg_OperatorCommand> pending;  // waiting for their stamp
     pending.reserve(16);
-    bool have_tick = false, have_plan = false;
-    uint64_t last_tick = 0, seq = 0, last_op_seq = 0;
+    TickGate gate;
+    bool have_plan = false;
+    uint64_t seq = 0, last_op_seq = 0;
     int64_t now_ns = 0, next_progress_ns = 0;
     auto apply = [&](const toehold_msg_OperatorCommand& c) {
       if (c.header.stamp_ns > 0 && c.header.stamp_ns < now_ns) {
@@ -122,17 +123,17 @@ int main(int argc, char** argv) {
         return;
       }
       while (est_reader.Take(s)) {
-        if (have_tick && s.header.tick == last_tick) {
-          if (have_plan) writer.Write(out);
+        const TickGate::Verdict verdict = gate.Check(s.header.tick);
+        if (verdict == TickGate::Verdict::kRepeat) {
+          if (have_plan) writer.Write(out);  // the chain re-sent this tick: so do we
           continue;
         }
-        if (have_tick && s.header.tick < last_tick) {
+        if (verdict == TickGate::Verdict::kStale) {
           node.CountRejected();
-          refused.Report("tick: expected > " + std::to_string(last_tick) + ", got " + std::to_string(s.header.tick));
+          refused.Report(gate.StaleReason(s.header.tick));
           continue;
         }
-        have_tick = true;
-        last_tick = s.header.tick;
+        gate.Accept(s.header.tick);
         const std::string bad = s.valid ? CheckFinite(s) : "estimator marked it invalid";
         if (!bad.empty()) {
           node.CountRejected();
@@ -160,7 +161,7 @@ int main(int argc, char** argv) {
         out.header = s.header;
         out.header.seq = ++seq;
         writer.Write(out);
-        node.NoteTick(last_tick);
+        node.NoteTick(s.header.tick);
       }
     });
     return 0;
