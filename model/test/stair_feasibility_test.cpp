@@ -2,6 +2,10 @@
 // feasible: at the end of a transfer on 15 cm tread / 35 cm rise stairs,
 // both feet on their toes just past the step nosings, the legs reach with
 // every joint inside its limits and the trailing knee almost stretched.
+// Reach and joint limits only: collisions are not checked, and in the
+// posture found here the leading shin is inside the next riser
+// (deploy/analysis/stair_clearance.py: with the hip within 0.15 m of the
+// leading toes no posture keeps the shin clear; issue 7).
 #include "test_util.hpp"
 
 #include <gtest/gtest.h>
