@@ -15,6 +15,7 @@ services:
   - name: planner
     command: [toehold-planner, --scenario, "{scenario}", "{mode}"]
   - name: operator
-    command: [toehold-operator, --scenario, "{scenario}", --stay, "{mode}"]
+    # Sends once the planner and the recorder both listen.
+    command: [toehold-operator, --scenario, "{scenario}", --stay, --wait-readers, "2", "{mode}"]
   - name: controller
     command: [toehold-controller, "{mode}"]

@@ -74,7 +74,7 @@ std::string Planner::SetFootsteps(std::vector<Footstep> plan, double swing_time)
     if (plan[i].foot == plan[i - 1].foot) return "footstep plan refused: expected alternating feet, got two in a row at " + std::to_string(i);
   }
   for (Footstep& f : plan) {
-    f.toe = f.sole + Vector3d(toe_in_sole_[f.foot].x(), 0, 0);
+    f.toe = f.sole + Eigen::AngleAxisd(f.yaw, Vector3d::UnitZ()) * Vector3d(toe_in_sole_[f.foot].x(), 0, 0);
     f.toes_only = false;
   }
   if (swing_time > 0) cfg_.walking.swing_time = swing_time;
@@ -177,7 +177,7 @@ void Planner::EnterTransfer(const PlannerInput& in) {
     const Footstep& landed = steps_[static_cast<size_t>(j - 1)];
     toes_only_[stance] = landed.toes_only;
     stance_[stance].p = landed.sole;
-    stance_[stance].R = YawPitch(Yaw(in.feet[stance].R), 0);
+    stance_[stance].R = YawPitch(landed.yaw, 0);
   }
   StanceFoot(stance, cfg_.walking.leading_pitch);
   StanceFoot(swing, cfg_.walking.trailing_pitch);
@@ -197,7 +197,7 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   if (w.swing_waypoint_back > 0) way.x() = std::max(p0.x(), target.sole.x() - w.swing_waypoint_back);
   swing_.emplace(p0, way, target.sole, w.swing_time);
   swing_R0_ = in.feet[swing].R;
-  swing_rotation_ = model::LogSO3(YawPitch(0, w.swing_pitch) * swing_R0_.transpose());
+  swing_rotation_ = model::LogSO3(YawPitch(target.yaw, w.swing_pitch) * swing_R0_.transpose());
   StanceFoot(stance, w.leading_pitch);
   // Ping-pong (32) from the ICP reference now to the centre of the target's front edge.
   Vector3d pcmp;

@@ -27,6 +27,10 @@ int main(int argc, char** argv) {
   int max_reference_age = 50;
   app.add_option("--urdf", urdf, "robot description");
   app.add_option("--k-ic", gains.k_ic, "ICP feedback gain, 1/s");
+  app.add_option("--max-cmp-offset", gains.max_cmp_offset, "m, largest CMP offset from the pseudo-CoP (eq. 19)")
+      ->check(CLI::Range(0.0, 0.3));
+  app.add_option("--k-tilt", gains.k_tilt, "pelvis roll/pitch stiffness through the CMP offset (low gain, paper VI-C)")
+      ->check(CLI::Range(0.0, 200.0));
   app.add_option("--max-reference-age", max_reference_age, "realtime: ticks a planner_reference stays usable");
   CLI11_PARSE(app, argc, argv);
   SetUpLogging("controller", common.log_level);

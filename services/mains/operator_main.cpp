@@ -1,4 +1,4 @@
-// toehold-operator: sends operator commands (start, stop) to the planner.
+// toehold-operator: sends operator commands (footstep plan, start, stop) to the planner.
 // Each command carries the simulated time it takes effect at
 // (header.stamp_ns; 0 = at once), so lockstep runs stay deterministic: the
 // planner holds it until that tick. `--scenario` sends the scenario's
@@ -7,6 +7,7 @@
 #include "toehold/services/scenario.hpp"
 #include "toehold/services/service.hpp"
 #include "toehold/services/topics.hpp"
+#include "toehold/services/wire_conversions.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -22,13 +23,18 @@ int main(int argc, char** argv) {
   CLI::App app{"toehold-operator: start / stop commands for the walking planner"};
   CommonOptions common;
   AddCommonOptions(app, common);
-  std::string urdf = TOEHOLD_URDF_PATH, scenario_name;
+  std::string urdf = TOEHOLD_URDF_PATH, scenario_name, plan_path;
   double start_at = -1, stop_at = -1, wait_s = 20;
+  uint32_t wait_readers = 1;
   bool stay = false;
   app.add_option("--urdf", urdf, "robot description (to read the scenario)");
   app.add_option("--scenario", scenario_name, "send the scenario's start command (walking.start_time)");
   app.add_option("--start-at", start_at, "start walking at this simulated time, s (0: now)")->check(CLI::Range(0.0, 1e6));
   app.add_option("--stop-at", stop_at, "stop walking at this simulated time, s (0: now)")->check(CLI::Range(0.0, 1e6));
+  app.add_option("--plan", plan_path, "send this footstep plan (YAML: swing_time, footsteps: [{side, position, yaw}]) first");
+  app.add_option("--wait-readers", wait_readers,
+                 "operator_command readers to wait for before sending (the planner, and a recorder if one runs)")
+      ->check(CLI::Range(1, 64));
   app.add_option("--wait", wait_s, "s to wait for a planner to match")->check(CLI::Range(0.1, 600.0));
   app.add_flag("--stay", stay, "keep running (serving the commands to late joiners) until a signal");
   CLI11_PARSE(app, argc, argv);
@@ -51,18 +57,40 @@ int main(int argc, char** argv) {
       c.header.seq = commands.size() + 1;
       commands.push_back(c);
     };
+    if (!plan_path.empty()) {
+      const FootstepPlan plan = LoadFootstepPlan(plan_path);
+      add(toehold_msg_OPERATOR_FOOTSTEP_PLAN, 0);
+      toehold_msg_OperatorCommand& c = commands.back();
+      c.footstep_count = static_cast<uint32_t>(plan.steps.size());
+      c.swing_time = plan.swing_time;
+      for (size_t i = 0; i < plan.steps.size(); ++i) {
+        const planner::Footstep& f = plan.steps[i];
+        model::Transform X;
+        X.R = Eigen::AngleAxisd(f.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        X.p = f.sole;
+        c.footsteps[i].side = f.foot == 0 ? toehold_msg_SUPPORT_LEFT : toehold_msg_SUPPORT_RIGHT;
+        wire::Put(X, c.footsteps[i].pose);
+      }
+      spdlog::info("footstep plan '{}': {} steps", plan_path, plan.steps.size());
+    }
     add(toehold_msg_OPERATOR_START, start_at);
     add(toehold_msg_OPERATOR_STOP, stop_at);
     if (commands.empty()) spdlog::info("no command to send (give --start-at, --stop-at or a scenario with walking.start_time)");
     if (!commands.empty()) {
-      if (!writer.WaitForSubscribers(1, std::chrono::milliseconds(static_cast<int64_t>(wait_s * 1e3)))) {
-        spdlog::error("no reader of operator_command on this domain after {:.1f} s: is the planner running?", wait_s);
+      // Every expected reader matched before the first write: a reader that
+      // matches between two writes may miss the earlier one despite the
+      // transient-local history (seen with a plan followed by a start).
+      if (!writer.WaitForSubscribers(wait_readers, std::chrono::milliseconds(static_cast<int64_t>(wait_s * 1e3)))) {
+        spdlog::error("operator_command: expected {} readers within {:.1f} s, got {}: is the planner running?", wait_readers,
+                      wait_s, writer.MatchedSubscriptions());
         return 4;
       }
       for (const auto& c : commands) {
         writer.Write(c);
-        spdlog::info("sent {} effective at t = {:.3f} s", c.action == toehold_msg_OPERATOR_START ? "start" : "stop",
-                     1e-9 * static_cast<double>(c.header.stamp_ns));
+        const char* what = c.action == toehold_msg_OPERATOR_START  ? "start"
+                           : c.action == toehold_msg_OPERATOR_STOP ? "stop"
+                                                                    : "footstep plan";
+        spdlog::info("sent {} effective at t = {:.3f} s", what, 1e-9 * static_cast<double>(c.header.stamp_ns));
       }
       dds::Check(dds_wait_for_acks(writer.handle(), DDS_SECS(5)), "dds_wait_for_acks", "operator_command");
     }

@@ -36,6 +36,7 @@ std::string ReadPlan(const toehold_msg_OperatorCommand& op, std::vector<planner:
     planner::Footstep step;
     step.foot = f.side == toehold_msg_SUPPORT_LEFT ? 0 : 1;
     step.sole = X.p;
+    step.yaw = std::atan2(X.R(1, 0), X.R(0, 0));
     plan.push_back(step);
   }
   if (!(op.swing_time >= 0) || op.swing_time > 5) return "swing_time: expected 0 (keep) or (0, 5] s, got " + std::to_string(op.swing_time);
@@ -83,7 +84,7 @@ int main(int argc, char** argv) {
     pending.reserve(16);
     TickGate gate;
     bool have_plan = false;
-    uint64_t seq = 0, last_op_seq = 0;
+    uint64_t seq = 0;
     int64_t now_ns = 0, next_progress_ns = 0;
     auto apply = [&](const toehold_msg_OperatorCommand& c) {
       if (c.header.stamp_ns > 0 && c.header.stamp_ns < now_ns) {
@@ -109,14 +110,16 @@ int main(int argc, char** argv) {
     node.Run([&](dds_attach_t token) {
       if (token == 2) {
         while (op_reader.Take(op)) {
-          if (op.header.seq != 0 && op.header.seq <= last_op_seq) continue;  // a re-delivered command
-          last_op_seq = op.header.seq;
+          // No de-duplication by seq: DDS delivers each sample once per reader,
+          // and a late joiner may get the writer's history after a live sample.
           if (op.action == toehold_msg_OPERATOR_NONE) continue;
           if (op.header.stamp_ns < 0) {
             node.CountRejected();
             spdlog::error("operator command refused: stamp_ns: expected >= 0 (0 = now), got {}", op.header.stamp_ns);
             continue;
           }
+          spdlog::info("operator command {} (seq {}) received, effective at t = {:.3f} s", static_cast<int>(op.action),
+                       op.header.seq, 1e-9 * static_cast<double>(op.header.stamp_ns));
           pending.push_back(op);
           std::stable_sort(pending.begin(), pending.end(), [](const auto& a, const auto& b) { return a.header.stamp_ns < b.header.stamp_ns; });
         }

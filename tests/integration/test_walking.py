@@ -4,7 +4,7 @@ deploy/launch starts plant, estimator, planner, controller, operator and
 recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
 the plots from the recording alone, and the metrics are checked.
 
-    test_walking.py WalkFlat | StairsPaper | Determinism
+    test_walking.py WalkFlat | WalkPlan | StairsPaper | Determinism
 """
 import json
 import os
@@ -21,12 +21,22 @@ import analyze  # noqa: E402  (for KEYS and WALL_CLOCK_KEYS)
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
-def run_scenario(test, scenario, plots=True):
+def run_scenario(test, scenario, plots=True, operator_args=()):
     """Launches the stack for `scenario`, analyses its recording, returns (metrics, run dir)."""
     run = tempfile.mkdtemp(prefix=f"toehold-{scenario}-")
     recording = os.path.join(run, "recording.mcap")
+    stack = os.path.join(ROOT, "deploy", "stacks", "sim.yaml")
+    if operator_args:
+        with open(stack) as f:
+            text = f.read()
+        old = 'command: [toehold-operator, --scenario, "{scenario}", --stay,'
+        test.assertIn(old, text)
+        extra = "".join(f' "{a}",' for a in operator_args)
+        stack = os.path.join(run, "stack.yaml")
+        with open(stack, "w") as f:
+            f.write(text.replace(old, old + extra))
     launch = subprocess.run(
-        [os.path.join(ROOT, "deploy", "launch"), os.path.join(ROOT, "deploy", "stacks", "sim.yaml"), "--bin-dir", BIN,
+        [os.path.join(ROOT, "deploy", "launch"), stack, "--bin-dir", BIN,
          "--log", os.path.join(run, "launch.log"), "--set", f"scenario={scenario}", "--set", "mode=",
          "--set", f"recording={recording}"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=240)
@@ -63,6 +73,22 @@ class Walking(unittest.TestCase):
             with open(os.path.join(run, "plots", png), "rb") as f:
                 self.assertEqual(f.read(8), PNG, png)
 
+    def test_walk_plan(self):
+        # An operator footstep plan instead of the scenario's: left foot
+        # first, 20 cm steps, a longer swing; sent before the start command.
+        run = tempfile.mkdtemp(prefix="toehold-plan-")
+        plan = os.path.join(run, "plan.yaml")
+        with open(plan, "w") as f:
+            f.write("swing_time: 0.5\nfootsteps:\n"
+                    "  - {side: left, position: [0.20, 0.10, 0.0]}\n"
+                    "  - {side: right, position: [0.40, -0.10, 0.0]}\n"
+                    "  - {side: left, position: [0.60, 0.10, 0.0]}\n"
+                    "  - {side: right, position: [0.80, -0.10, 0.0], yaw: 0.0}\n")
+        m, _ = run_scenario(self, "walk_flat", plots=False, operator_args=("--plan", plan))
+        self.check_walked(m, "walk_flat", 4)
+        # Touchdown error is against the plan's targets: the plan was followed.
+        self.assertLess(m["touchdown_error_mm_max"], 5.0, m)
+
     def test_stairs_paper(self):
         # The paper's figures (section VI) as bounds; see issue 7.
         m, _ = run_scenario(self, "stairs_paper", plots=False)
@@ -84,7 +110,8 @@ class Walking(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    which = {"WalkFlat": "test_walk_flat", "StairsPaper": "test_stairs_paper", "Determinism": "test_determinism"}
+    which = {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
+             "Determinism": "test_determinism"}
     if len(sys.argv) != 2 or sys.argv[1] not in which:
         print(f"usage: {sys.argv[0]} {' | '.join(which)}", file=sys.stderr)
         sys.exit(2)

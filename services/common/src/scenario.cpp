@@ -150,28 +150,64 @@ std::string ScenarioPath(const std::string& name_or_path) {
   return std::string(TOEHOLD_SCENARIO_DIR) + "/" + name_or_path + ".yaml";
 }
 
-Scenario LoadScenario(const std::string& path, const model::Model& model) {
+namespace {
+
+std::string ReadFile(const std::string& path, const std::string& what) {
   std::ifstream in(path);
   struct stat st {};
-  if (!in || (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))) {
-    throw ScenarioError(path + ": cannot read the scenario file");
-  }
+  if (!in || (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))) throw ScenarioError(path + ": cannot read the " + what);
   std::stringstream ss;
   ss << in.rdbuf();
-  Scenario s = ParseScenario(ss.str(), path, model);
-  s.path = path;
-  return s;
+  return ss.str();
 }
 
-Scenario ParseScenario(const std::string& text, const std::string& source, const model::Model& model) {
+YAML::Node ParseYaml(const std::string& text, const std::string& source, const std::string& what) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw ScenarioError(source + ": not valid YAML: " + e.what());
   }
-  if (!root || root.IsNull()) throw ScenarioError(source + ": the scenario file is empty");
-  Section top(root, source, "");
+  if (!root || root.IsNull()) throw ScenarioError(source + ": the " + what + " is empty");
+  return root;
+}
+
+}  // namespace
+
+Scenario LoadScenario(const std::string& path, const model::Model& model) {
+  Scenario s = ParseScenario(ReadFile(path, "scenario file"), path, model);
+  s.path = path;
+  return s;
+}
+
+FootstepPlan LoadFootstepPlan(const std::string& path) { return ParseFootstepPlan(ReadFile(path, "footstep plan"), path); }
+
+FootstepPlan ParseFootstepPlan(const std::string& text, const std::string& source) {
+  Section top(ParseYaml(text, source, "footstep plan"), source, "");
+  FootstepPlan plan;
+  plan.swing_time = top.Number("swing_time", 0.0, 0.0, 5.0);
+  YAML::Node list = top.Raw("footsteps");
+  if (!Section::Present(list) || !list.IsSequence() || list.size() == 0 || list.size() > 32) {
+    top.Fail("footsteps", "a list of 1 to 32 footsteps");
+  }
+  for (size_t i = 0; i < list.size(); ++i) {
+    Section f(list[i], source, "footsteps[" + std::to_string(i) + "]");
+    planner::Footstep step;
+    const std::string side = f.String("side", std::nullopt);
+    if (side != "left" && side != "right") f.Fail(f.KeyPath("side"), "'left' or 'right'", "'" + side + "'");
+    step.foot = side == "left" ? 0 : 1;
+    if (!plan.steps.empty() && plan.steps.back().foot == step.foot) f.Fail(f.KeyPath("side"), "the other foot than the step before", "'" + side + "'");
+    step.sole = f.Vector("position", std::nullopt);
+    step.yaw = f.Number("yaw", 0.0, -M_PI, M_PI);
+    f.Done("side, position, yaw");
+    plan.steps.push_back(step);
+  }
+  top.Done("swing_time, footsteps");
+  return plan;
+}
+
+Scenario ParseScenario(const std::string& text, const std::string& source, const model::Model& model) {
+  Section top(ParseYaml(text, source, "scenario file"), source, "");
   Scenario sc;
   sc.name = top.String("name", std::nullopt);
   sc.description = top.String("description", std::string());

@@ -17,6 +17,7 @@ struct Footstep {
   Eigen::Vector3d sole = Eigen::Vector3d::Zero();    // sole frame origin, world
   Eigen::Vector3d toe = Eigen::Vector3d::Zero();     // centre of the toe line, world
   bool toes_only = false;                            // stance on the toes (a stair's nosing)
+  double yaw = 0;                                    // sole heading, rad
 };
 
 struct StairsGeometry {

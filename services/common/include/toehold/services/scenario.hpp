@@ -11,6 +11,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace toehold::services {
 
@@ -34,6 +35,17 @@ struct Scenario {
 // Parses and validates; `model` resolves joint names and the initial height.
 Scenario LoadScenario(const std::string& path, const model::Model& model);
 Scenario ParseScenario(const std::string& yaml_text, const std::string& source, const model::Model& model);
+
+// A footstep plan for the operator to send (OPERATOR_FOOTSTEP_PLAN):
+//   swing_time: 0.5            # optional, s (0 keeps the planner's)
+//   footsteps:                 # alternating feet, sole frame targets in world
+//     - {side: right, position: [0.25, -0.1, 0.0], yaw: 0.0}
+struct FootstepPlan {
+  std::vector<planner::Footstep> steps;
+  double swing_time = 0;
+};
+FootstepPlan LoadFootstepPlan(const std::string& path);
+FootstepPlan ParseFootstepPlan(const std::string& yaml_text, const std::string& source);
 
 // Where the project's scenarios are, and `name` -> its file (a path is kept).
 std::string ScenarioPath(const std::string& name_or_path);
