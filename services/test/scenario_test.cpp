@@ -136,3 +136,42 @@ TEST(Scenario, WalkingSectionIsReadAndChecked) {
 
 }  // namespace
 }  // namespace toehold::services
+
+namespace toehold::services {
+namespace {
+
+std::string PlanError(const std::string& yaml) {
+  try {
+    ParseFootstepPlan(yaml, "plan.yaml");
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+TEST(FootstepPlan, ReadsAlternatingStepsAndRefusesMalformedOnes) {
+  const FootstepPlan p = ParseFootstepPlan(
+      "swing_time: 0.5\nfootsteps:\n  - {side: left, position: [0.2, 0.1, 0]}\n  - {side: right, position: [0.4, -0.1, 0], yaw: 0.2}\n",
+      "plan.yaml");
+  ASSERT_EQ(p.steps.size(), 2u);
+  EXPECT_EQ(p.steps[0].foot, 0);
+  EXPECT_EQ(p.steps[1].foot, 1);
+  EXPECT_DOUBLE_EQ(p.steps[1].yaw, 0.2);
+  EXPECT_DOUBLE_EQ(p.steps[1].sole.x(), 0.4);
+  EXPECT_DOUBLE_EQ(p.swing_time, 0.5);
+  EXPECT_NE(PlanError("footsteps: []\n").find("footsteps: expected a list of 1 to 32 footsteps"), std::string::npos);
+  EXPECT_NE(PlanError("footsteps:\n  - {side: left, position: [0, 0.1, 0]}\n  - {side: left, position: [0.2, 0.1, 0]}\n")
+                .find("footsteps[1].side: expected the other foot than the step before, got 'left'"),
+            std::string::npos);
+  EXPECT_NE(PlanError("footsteps:\n  - {side: middle, position: [0, 0, 0]}\n").find("footsteps[0].side: expected 'left' or 'right', got 'middle'"),
+            std::string::npos);
+  EXPECT_NE(PlanError("footsteps:\n  - {side: left, position: [0, .nan, 0]}\n").find("footsteps[0].position[1]: expected a finite number"),
+            std::string::npos);
+  EXPECT_NE(PlanError("footsteps:\n  - {side: left, position: [0, 0.1, 0], pitch: 1}\n").find("footsteps[0].pitch: expected no such key"),
+            std::string::npos);
+  EXPECT_NE(PlanError("swing_time: 9\nfootsteps:\n  - {side: left, position: [0, 0.1, 0]}\n").find("swing_time: expected a finite number in [0, 5]"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace toehold::services
