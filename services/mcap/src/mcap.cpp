@@ -120,6 +120,24 @@ void ParseChannel(Cursor c, Channel& ch) {
   }
 }
 
+// A Schema or Channel record (in the summary, the data section or a chunk)
+// goes into the reader's tables; false for any other opcode.
+bool ParseDefinition(uint8_t op, Cursor c, std::map<uint16_t, Schema>& schemas, std::map<uint16_t, Channel>& channels) {
+  if (op == kSchema) {
+    Schema sc;
+    ParseSchema(c, sc);
+    schemas[sc.id] = sc;
+    return true;
+  }
+  if (op == kChannel) {
+    Channel ch;
+    ParseChannel(c, ch);
+    channels[ch.id] = ch;
+    return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------ Writer
@@ -416,15 +434,8 @@ bool Reader::ReadSummary() {
     Cursor r(data_, s.pos(), s.pos() + len);
     s.Bytes(len, "summary record");
     try {
-      if (op == kSchema) {
-        Schema sc;
-        ParseSchema(r, sc);
-        schemas_[sc.id] = sc;
-      } else if (op == kChannel) {
-        Channel ch;
-        ParseChannel(r, ch);
-        channels_[ch.id] = ch;
-      } else if (op == kChunkIndex) {
+      if (ParseDefinition(op, r, schemas_, channels_)) continue;
+      if (op == kChunkIndex) {
         ChunkIndex ci;
         ci.message_start_time = r.U64("chunk index");
         ci.message_end_time = r.U64("chunk index");
@@ -491,18 +502,7 @@ void Reader::ScanDataSection(const std::function<bool(const Message&)>* f, bool 
     Cursor r(data_, c.pos(), c.pos() + len);
     c.Bytes(len, "record");
     if (op == kDataEnd || op == kFooter) break;
-    if (op == kSchema || op == kChannel) {
-      if (op == kSchema) {
-        Schema s;
-        ParseSchema(r, s);
-        schemas_[s.id] = s;
-      } else {
-        Channel ch;
-        ParseChannel(r, ch);
-        channels_[ch.id] = ch;
-      }
-      continue;
-    }
+    if (ParseDefinition(op, r, schemas_, channels_)) continue;
     if (op != kChunk) continue;  // message indexes etc.
     const uint64_t start = r.U64("chunk start time");
     const uint64_t end = r.U64("chunk end time");
@@ -553,15 +553,8 @@ void Reader::ScanDataSection(const std::function<bool(const Message&)>* f, bool 
       }
       Cursor rr(plain, in.pos(), in.pos() + rlen);
       in.Bytes(rlen, "chunk record");
-      if (rop == kSchema) {
-        Schema s;
-        ParseSchema(rr, s);
-        schemas_[s.id] = s;
-      } else if (rop == kChannel) {
-        Channel ch;
-        ParseChannel(rr, ch);
-        channels_[ch.id] = ch;
-      } else if (rop == kMessage) {
+      if (ParseDefinition(rop, rr, schemas_, channels_)) continue;
+      if (rop == kMessage) {
         Message m;
         m.channel_id = rr.U16("message channel");
         m.sequence = rr.U32("message sequence");
