@@ -46,17 +46,25 @@ TEST(Dynamics, MassMatrixIsPositiveDefiniteAndCarriesTotalMass) {
   }
 }
 
+// Kinematics at q - h v, q and q + h v (for central differences along v).
+struct KinematicsAround {
+  Data dm, d0, dp;
+  KinematicsAround(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v, double h) : dm(m), d0(m), dp(m) {
+    Eigen::VectorXd qp(m.nq()), qm(m.nq());
+    Integrate(m, q, v, h, qp);
+    Integrate(m, q, v, -h, qm);
+    CalcForwardKinematics(m, dp, qp);
+    CalcForwardKinematics(m, dm, qm);
+    CalcForwardKinematics(m, d0, q);
+  }
+};
+
 // Body by body, from finite differences of each link's CoM position and
 // orientation only (no twists from the model).
 Vector6d CentroidalMomentumByFiniteDifferences(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
   const double h = 1e-6;
-  Data dp(m), dm(m), d0(m);
-  Eigen::VectorXd qp(m.nq()), qm(m.nq());
-  Integrate(m, q, v, h, qp);
-  Integrate(m, q, v, -h, qm);
-  CalcForwardKinematics(m, dp, qp);
-  CalcForwardKinematics(m, dm, qm);
-  CalcForwardKinematics(m, d0, q);
+  const KinematicsAround k(m, q, v, h);
+  const Data &dp = k.dp, &dm = k.dm, &d0 = k.d0;
   Vector3d r = Vector3d::Zero();
   for (int b = 0; b < m.nb(); ++b) r += m.bodies()[b].inertia.m * d0.X_WB[b].Apply(m.bodies()[b].inertia.Com());
   r /= m.total_mass();
@@ -136,13 +144,8 @@ TEST(Dynamics, CenterOfMassJacobianMatchesFiniteDifferences) {
 // Twist of a frame from finite differences of its pose, in the three conventions.
 Vector6d FrameTwistFd(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v, int frame,
                       ReferenceFrame ref, double h) {
-  Data dp(m), dm(m), d0(m);
-  Eigen::VectorXd qp(m.nq()), qm(m.nq());
-  Integrate(m, q, v, h, qp);
-  Integrate(m, q, v, -h, qm);
-  CalcForwardKinematics(m, dp, qp);
-  CalcForwardKinematics(m, dm, qm);
-  CalcForwardKinematics(m, d0, q);
+  const KinematicsAround k(m, q, v, h);
+  const Data &dp = k.dp, &dm = k.dm, &d0 = k.d0;
   const Transform Xp = FramePose(m, dp, frame), Xm = FramePose(m, dm, frame), X0 = FramePose(m, d0, frame);
   const Vector3d omega = LogSO3(Xp.R * Xm.R.transpose()) / (2 * h);
   const Vector3d pdot = (Xp.p - Xm.p) / (2 * h);
