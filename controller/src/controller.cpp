@@ -13,8 +13,6 @@ namespace {
 
 Vec2 P2(const Vector3d& v) { return v.head<2>(); }
 
-double Yaw(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
-
 double WrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
 // Classical acceleration (alpha; pddot at point p, world axes) of a body
@@ -149,7 +147,7 @@ bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd
   // Pelvis roll/pitch (low gain): the horizontal angular-momentum rate it
   // asks for is produced by a CMP offset, i.e. by moving the CoP (eq. 16).
   const Transform X_WP = model::BasePose(q);
-  const double yaw = Yaw(X_WP.R);
+  const double yaw = model::Yaw(X_WP.R);
   const Eigen::Matrix3d R_d = Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix();
   const Vector3d tilt = model::LogSO3(R_d * X_WP.R.transpose());
   const Vector3d k_c = d_.h_c.head<3>();

@@ -23,8 +23,6 @@ Blend Smooth(double u) {
   return {u3 * (10 - 15 * u + 6 * u2), 30 * u2 * (1 - 2 * u + u2), 60 * u * (1 - 3 * u + 2 * u2)};
 }
 
-double Yaw(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
-
 Eigen::Matrix3d YawPitch(double yaw, double pitch) {
   return (Eigen::AngleAxisd(yaw, Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Vector3d::UnitY())).toRotationMatrix();
 }
@@ -86,16 +84,17 @@ std::string Planner::SetFootsteps(std::vector<Footstep> plan, double swing_time)
 void Planner::Latch(const PlannerInput& in) {
   for (int f = 0; f < 2; ++f) {
     const double pitch = toes_only_[f] ? cfg_.walking.trailing_pitch : 0.0;
-    stance_[f].R = YawPitch(Yaw(in.feet[f].R), pitch);
+    stance_[f].R = YawPitch(model::Yaw(in.feet[f].R), pitch);
     stance_[f].p = in.feet[f].p;
     StanceFoot(f, pitch);
   }
 }
 
+// A stance foot: flat, or on its toes with `pitch` (heading kept, roll zero).
 void Planner::StanceFoot(int foot, double pitch) {
   FootReference& r = ref_.feet[foot];
   r.constraint = toes_only_[foot] ? FootConstraint::kToeLine : FootConstraint::kFlat;
-  stance_[foot].R = YawPitch(Yaw(stance_[foot].R), toes_only_[foot] ? pitch : 0.0);
+  stance_[foot].R = YawPitch(model::Yaw(stance_[foot].R), toes_only_[foot] ? pitch : 0.0);
   r.X_d = stance_[foot];
   r.V_d.setZero();
   r.A_ff.setZero();

@@ -36,7 +36,7 @@ std::string ReadPlan(const toehold_msg_OperatorCommand& op, std::vector<planner:
     planner::Footstep step;
     step.foot = f.side == toehold_msg_SUPPORT_LEFT ? 0 : 1;
     step.sole = X.p;
-    step.yaw = std::atan2(X.R(1, 0), X.R(0, 0));
+    step.yaw = model::Yaw(X.R);
     plan.push_back(step);
   }
   if (!(op.swing_time >= 0) || op.swing_time > 5) return "swing_time: expected 0 (keep) or (0, 5] s, got " + std::to_string(op.swing_time);

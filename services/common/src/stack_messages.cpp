@@ -109,7 +109,7 @@ void FromMessage(const toehold_msg_PlannerReference& in, controller::Reference& 
     out.feet[f].X_d = Get(in.feet[f].pose);
     out.feet[f].V_d = Get(in.feet[f].twist);
     out.feet[f].A_ff = Get(in.feet[f].acceleration_ff);
-    yaw += 0.5 * std::atan2(out.feet[f].X_d.R(1, 0), out.feet[f].X_d.R(0, 0));
+    yaw += 0.5 * model::Yaw(out.feet[f].X_d.R);
   }
   out.pelvis_yaw_d = yaw;
   out.z_d = in.com_height;

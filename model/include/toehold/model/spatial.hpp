@@ -7,6 +7,8 @@
 // part as the velocity of the body-fixed point at A's origin.
 #pragma once
 
+#include <cmath>
+
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 
@@ -149,6 +151,9 @@ struct SpatialInertia {
 inline Matrix3d AxisAngle(const Vector3d& axis, double angle) {
   return Eigen::AngleAxisd(angle, axis).toRotationMatrix();
 }
+
+// Heading of a rotation: the angle of its x axis about world z.
+inline double Yaw(const Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
 
 // SO(3) exponential / logarithm.
 Matrix3d ExpSO3(const Vector3d& omega);
