@@ -130,20 +130,15 @@ bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd
   const Polygon support = ConvexHull(all);
 
   // (1) Total ground-reaction wrench.
-  // Height: z_d = f(x), zdot_d = f' xdot, zddot_d = f'' xdot^2 (the f' xddot term dropped).
-  const double zd_dot = ref.dz_dx * rd.x(), zd_ddot = ref.d2z_dx2 * rd.x() * rd.x();
-  double f_z = m * (g + zd_ddot + G.k_z * (ref.z_d - r.z()) + G.b_z * (zd_dot - rd.z()));
-  f_z = std::clamp(f_z, G.f_z_min_fraction * m * g, G.f_z_max_fraction * m * g);
-  if (!have_prev_) z_pcop_prev_ = diag_.support[0] && diag_.support[1] ? 0.5 * (foot_z[0] + foot_z[1])
-                                                                        : (diag_.support[0] ? foot_z[0] : foot_z[1]);
-  double height = r.z() - z_pcop_prev_;
-  if (height < 0.2) return Fail("CoM too low above the support");
-  double omega0 = std::sqrt(f_z / (m * height));  // omega0 = sqrt((k0 + k1) / m), z_PCoP of the last tick
-  Vector3d r_ic = r + rd / omega0;                // eq. (13)
-  r_ic.z() = 0;
-  // ICP feedback, then (14) inverted: P r_PCMP = r_ic - rdot_ic,des / omega0.
-  const Vec2 ric_dot_des = P2(ref.icp_velocity_d) + G.k_ic * (P2(ref.icp_d) - P2(r_ic));
-  const Vec2 r_pcmp_des = P2(r_ic) - ric_dot_des / omega0;
+  // Height: z_d = f(x), zdot_d = f' xdot, and the variable-height pendulum's
+  // zddot_d = f' xddot + f'' xdot^2 with xddot = omega0^2 (x - x_PCMP) (the
+  // horizontal row of (17)); its vertical row m (zddot_d + g + PD) =
+  // m omega0^2 (z - z_PCoP) then gives omega0^2 = (g + f'' xdot^2 + PD) / D,
+  // D = (z - z_PCoP) - f' (x - x_PCMP) (STAIRS-NOTES.md section 2; D > 0 is
+  // the unilateral-contact condition). On a straight f with the CoP on it
+  // omega0 stays sqrt(g / height above the line).
+  const double zd_dot = ref.dz_dx * rd.x();
+  const double zdd_free = g + ref.d2z_dx2 * rd.x() * rd.x() + G.k_z * (ref.z_d - r.z()) + G.b_z * (zd_dot - rd.z());
   // Pelvis roll/pitch (low gain): the horizontal angular-momentum rate it
   // asks for is produced by a CMP offset, i.e. by moving the CoP (eq. 16).
   const Transform X_WP = model::BasePose(q);
@@ -153,34 +148,51 @@ bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd
   const Vector3d k_c = d_.h_c.head<3>();
   const Vec2 kdot_tilt(G.tilt_inertia * G.k_tilt * tilt.x() - G.b_tilt * k_c.x(),
                        G.tilt_inertia * G.k_tilt * tilt.y() - G.b_tilt * k_c.y());
-  Vec2 delta_tilt(kdot_tilt.y() / (m * omega0 * omega0 * height), -kdot_tilt.x() / (m * omega0 * omega0 * height));
-  if (delta_tilt.norm() > G.max_cmp_offset) delta_tilt *= G.max_cmp_offset / delta_tilt.norm();
-  // Pseudo-CoP inside the support polygon; the rest is the CMP offset (19).
-  const Vec2 r_pcop_2d = Project(support, r_pcmp_des - delta_tilt);
-  Vec2 delta = r_pcmp_des - r_pcop_2d;
-  if (delta.norm() > G.max_cmp_offset) delta *= G.max_cmp_offset / delta.norm();
-
-  // (2) Distribution over the feet (Fig. 3, eq. 12, 18).
-  Vec2 cop[2];
-  double w;
-  if (diag_.support[0] && diag_.support[1]) {
-    const CopDistribution dist = DistributeCop(foot_poly[0], foot_poly[1], r_pcop_2d);
-    cop[0] = dist.cop0;
-    cop[1] = dist.cop1;
-    w = dist.w;
-  } else {
-    const int s = diag_.support[0] ? 0 : 1;
-    cop[s] = r_pcop_2d;
-    cop[1 - s] = P2(contacts_[1 - s][0]);
-    w = s == 0 ? 1.0 : 0.0;
+  if (!have_prev_) {
+    z_pcop_prev_ = diag_.support[0] && diag_.support[1] ? 0.5 * (foot_z[0] + foot_z[1]) : (diag_.support[0] ? foot_z[0] : foot_z[1]);
+    omega_prev_ = std::sqrt(g / std::max(r.z() - z_pcop_prev_, 0.2));
   }
-  Vector3d r_cop[2];
-  for (int f = 0; f < 2; ++f) r_cop[f] << cop[f], foot_z[f];
-  const Vector3d r_pcop = w * r_cop[0] + (1 - w) * r_cop[1];  // eq. (18)
-  height = r.z() - r_pcop.z();
-  if (height < 0.2) return Fail("CoM too low above the support");
+  // The ICP, the desired pseudo-CMP and z_PCoP depend on omega0 and omega0 on
+  // them: two passes, the first with last tick's omega0.
+  double omega0 = omega_prev_, height = r.z() - z_pcop_prev_, f_z = 0, w = 0.5;
+  Vec2 cop[2], r_pcop_2d, delta;
+  Vector3d r_cop[2], r_pcop;
+  for (int pass = 0; pass < 2; ++pass) {
+    if (height < 0.2) return Fail("CoM too low above the support");
+    Vector3d r_ic = r + rd / omega0;  // eq. (13)
+    r_ic.z() = 0;
+    // ICP feedback, then (14) inverted: P r_PCMP = r_ic - rdot_ic,des / omega0.
+    const Vec2 ric_dot_des = P2(ref.icp_velocity_d) + G.k_ic * (P2(ref.icp_d) - P2(r_ic));
+    const Vec2 r_pcmp_des = P2(r_ic) - ric_dot_des / omega0;
+    Vec2 delta_tilt(kdot_tilt.y() / (m * omega0 * omega0 * height), -kdot_tilt.x() / (m * omega0 * omega0 * height));
+    if (delta_tilt.norm() > G.max_cmp_offset) delta_tilt *= G.max_cmp_offset / delta_tilt.norm();
+    // Pseudo-CoP inside the support polygon; the rest is the CMP offset (19).
+    r_pcop_2d = Project(support, r_pcmp_des - delta_tilt);
+    delta = r_pcmp_des - r_pcop_2d;
+    if (delta.norm() > G.max_cmp_offset) delta *= G.max_cmp_offset / delta.norm();
+
+    // (2) Distribution over the feet (Fig. 3, eq. 12, 18).
+    if (diag_.support[0] && diag_.support[1]) {
+      const CopDistribution dist = DistributeCop(foot_poly[0], foot_poly[1], r_pcop_2d);
+      cop[0] = dist.cop0;
+      cop[1] = dist.cop1;
+      w = dist.w;
+    } else {
+      const int s = diag_.support[0] ? 0 : 1;
+      cop[s] = r_pcop_2d;
+      cop[1 - s] = P2(contacts_[1 - s][0]);
+      w = s == 0 ? 1.0 : 0.0;
+    }
+    for (int f = 0; f < 2; ++f) r_cop[f] << cop[f], foot_z[f];
+    r_pcop = w * r_cop[0] + (1 - w) * r_cop[1];  // eq. (18)
+    height = r.z() - r_pcop.z();
+    if (height < 0.2) return Fail("CoM too low above the support");
+    const double D = std::max(height - ref.dz_dx * (r.x() - (r_pcop.x() + delta.x())), G.min_pendulum_length);
+    f_z = std::clamp(m * height * std::max(zdd_free, 0.0) / D, G.f_z_min_fraction * m * g, G.f_z_max_fraction * m * g);
+    omega0 = std::sqrt(f_z / (m * height));  // with this tick's z_PCoP: the wrench below sums exactly
+  }
+  omega_prev_ = omega0;
   const double k_total = f_z / height;
-  omega0 = std::sqrt(k_total / m);  // with this tick's z_PCoP: the wrench below sums exactly
   const double k_i[2] = {w * k_total, (1 - w) * k_total};  // eq. (12)
   const Vector3d delta3(delta.x(), delta.y(), 0);
   // Normal torque: PD on pelvis yaw.

@@ -29,12 +29,19 @@ TOPICS = ["ground_truth", "planner_reference", "controller_diagnostics", "joint_
 STATES = {"WALKING_HALT": 0, "WALKING_TRANSFER": 1, "WALKING_SINGLE_SUPPORT": 2}
 CONSTRAINTS = {"FOOT_FREE": 0, "FOOT_FLAT": 1, "FOOT_TOE_LINE": 2}
 WALL_CLOCK_KEYS = ("wall_seconds", "realtime_factor", "controller_tick_us_p50", "controller_tick_us_p99")
-KEYS = ["scenario", "fell", "steps_planned", "steps_completed", "seconds_per_10_steps", "com_height_error_max_m",
+KEYS = ["scenario", "fell", "fall_time_s", "fall_step", "fall_state", "steps_planned", "steps_completed",
+        "seconds_per_10_steps", "com_height_error_max_m",
         "com_height_error_rms_m", "touchdown_error_mm_mean", "touchdown_error_mm_max",
         "icp_error_at_single_support_mm_mean", "icp_error_at_single_support_mm_max", "toe_only_stance_fraction",
-        "non_foot_contacts", "sim_seconds", "wall_seconds", "realtime_factor", "controller_tick_us_p50",
+        "non_foot_contacts", "non_foot_penetration_max_mm", "non_foot_penetration_seconds", "non_foot_penetration_links",
+        "sim_seconds", "wall_seconds", "realtime_factor", "controller_tick_us_p50",
         "controller_tick_us_p99", "ticks", "missed_ticks"]
-FELL_HEIGHT_ERROR = 0.25  # m: the CoM this far from z_d counts as a fall
+FELL_HEIGHT_ERROR = 0.25  # m: the true CoM this far from z_d counts as a fall
+FELL_TILT = 1.0           # rad: the true pelvis this far from upright counts as a fall
+LANDED_TOLERANCE = 0.03   # m: a step counts when the true sole lands this close to its target
+LANDED_CONTACT_WINDOW = 0.05  # s: ... and the foot touches the world within this time of the touchdown
+MAX_CMP_OFFSET = 0.05     # m: the controller's default limit on the CMP offset (controller::Gains)
+STATE_NAMES = ["halt", "transfer", "single support"]
 
 
 class AnalysisError(Exception):
@@ -112,6 +119,21 @@ def rounded(v, digits=6):
     return float(f"{v:.{digits}g}")
 
 
+def body_names(urdf=None):
+    """Model body names by index (body 0 = the root link, body b = the child of moving joint b - 1, in file order)."""
+    import xml.etree.ElementTree as ET
+    root = ET.parse(urdf or os.path.join(ROOT, "model", "urdf", "toehold.urdf")).getroot()
+    joints = [j for j in root.findall("joint") if j.get("type") != "fixed"]
+    children = {j.find("child").get("link") for j in root.findall("joint")}
+    base = [l.get("name") for l in root.findall("link") if l.get("name") not in children]
+    return base + [j.find("child").get("link") for j in joints]
+
+
+def tilt_of(w, x, y, z):
+    """Angle between the body's z axis and the world's, from a unit quaternion."""
+    return np.arccos(np.clip(1 - 2 * (x * x + y * y), -1, 1))
+
+
 def analyze(recording, scenario):
     with tempfile.TemporaryDirectory(prefix="toehold-analyze-") as tmp:
         data = {t: by_tick(load_topic(recording, t, tmp)) for t in TOPICS}
@@ -136,27 +158,36 @@ def analyze(recording, scenario):
     planned = int(ref["steps_planned"][-1])
     walking = np.nonzero(state != 0)[0]
     start = int(walking[0]) if len(walking) else None
-    touchdowns = np.nonzero(np.diff(completed) > 0)[0] + 1
-    end = int(touchdowns[-1]) if len(touchdowns) else len(t) - 1
-
-    # CoM height error, start command to the last touchdown.
-    window = slice(start, end + 1) if start is not None else slice(0, 0)
-    height_err = np.abs(com[window, 2] - z_d[window])
-    fell = bool(np.any(np.abs(com[:, 2] - z_d) > FELL_HEIGHT_ERROR))
+    # A fall, from the true state: the CoM far from its reference or the pelvis far from upright.
+    tilt = tilt_of(*(gt[f"pelvis.orientation.{c}"][gi] for c in "wxyz"))
+    fallen = (np.abs(com[:, 2] - z_d) > FELL_HEIGHT_ERROR) | (tilt > FELL_TILT)
+    fall_k = int(np.argmax(fallen)) if fallen.any() else None
+    fell = fall_k is not None
+    horizon = fall_k if fell else len(t)  # ticks before the fall
 
     # Touchdown: the landing foot's true sole vs its final desired position
     # (the planner keeps the footstep target as the landed foot's reference).
+    # A step counts only when that foot really landed there before any fall.
     constraint = np.stack([ref["feet[0].constraint"], ref["feet[1].constraint"]], axis=1).astype(int)
     soles = np.stack([vec(gt, "feet[0].position")[gi], vec(gt, "feet[1].position")[gi]], axis=1)
     sole_ref = np.stack([vec(ref, "feet[0].pose.position"), vec(ref, "feet[1].pose.position")], axis=1)
-    td_err = []
-    td_feet = []
+    in_contact = np.stack([gt[f"contacts[{c}].in_contact"][gi] for c in range(8)], axis=1).astype(bool)
+    touchdowns = [int(k) for k in np.nonzero(np.diff(completed) > 0)[0] + 1 if k < horizon]
+    td_err, td_feet, landed_ticks = [], [], []
     for k in touchdowns:
-        landed = [f for f in (0, 1) if constraint[k - 1, f] == 0 and constraint[k, f] != 0]
-        for f in landed:
-            td_err.append(1e3 * np.linalg.norm(soles[k, f] - sole_ref[k, f]))
+        for f in (f for f in (0, 1) if constraint[k - 1, f] == 0 and constraint[k, f] != 0):
+            err = np.linalg.norm(soles[k, f] - sole_ref[k, f])
+            td_err.append(1e3 * err)
             td_feet.append((k, f))
+            near = (t >= t[k]) & (t <= t[k] + LANDED_CONTACT_WINDOW)
+            if err <= LANDED_TOLERANCE and in_contact[near][:, 4 * f:4 * f + 4].any():
+                landed_ticks.append(k)
     td_err = np.array(td_err)
+    end = landed_ticks[-1] if landed_ticks else (horizon - 1)
+
+    # CoM height error, start command to the last landed step (or the fall).
+    window = slice(start, end + 1) if start is not None else slice(0, 0)
+    height_err = np.abs(com[window, 2] - z_d[window])
 
     # ICP at the transfer -> single support switch, from the true CoM and the controller's omega0.
     omega0 = diag["omega0"][di]
@@ -164,11 +195,11 @@ def analyze(recording, scenario):
     icp_d = np.stack([ref["icp.x"], ref["icp.y"]], axis=1)
     icp_err = 1e3 * np.linalg.norm(icp - icp_d, axis=1)
     switches = np.nonzero((state[1:] == 2) & (state[:-1] == 1))[0] + 1
+    switches = switches[switches < horizon]
     icp_ss = icp_err[switches]
     icp_ss = icp_ss[np.isfinite(icp_ss)]  # a switch while the controller is in safe damping has no omega0
 
     # Toes-only stance: toe-line stance feet with both heel points off the ground.
-    in_contact = np.stack([gt[f"contacts[{c}].in_contact"][gi] for c in range(8)], axis=1).astype(bool)
     toe_samples = toe_only = 0
     for f in (0, 1):
         sel = np.zeros(len(t), bool)
@@ -179,15 +210,21 @@ def analyze(recording, scenario):
         toe_only += int((sel & ~heels).sum())
     toe_fraction = toe_only / toe_samples if toe_samples else None
 
+    # Non-foot links in the world (contact episodes; under the paper's ground
+    # model, contact.non_foot: detect, they pass through it: depth, time, names).
     nf = gt["non_foot_contact_count"] > 0
     non_foot = int(np.sum(nf[1:] & ~nf[:-1]) + (1 if len(nf) and nf[0] else 0))
+    depth = gt["non_foot_penetration"] if "non_foot_penetration" in gt else np.zeros(len(nf))
+    dt = float(np.median(np.diff(gt["header.stamp_ns"]))) * 1e-9 if len(nf) > 1 else 0.0
+    mask = 0
+    for v in gt["non_foot_contact_links"][nf]:
+        mask |= int(v)
+    names = body_names()
+    nf_links = sorted(names[b] if b < len(names) else f"body {b}" for b in range(64) if mask >> b & 1)
 
+    # Pace: from the start command to the tenth landed step; none unless ten landed.
     t_start = t[start] if start is not None else None
-    if len(touchdowns) and t_start is not None:
-        k10 = touchdowns[min(10, len(touchdowns)) - 1]
-        per10 = (t[k10] - t_start) * 10 / min(10, len(touchdowns))
-    else:
-        per10 = None
+    per10 = (t[landed_ticks[9]] - t_start) if len(landed_ticks) >= 10 and t_start is not None else None
     sim_seconds = gt["header.stamp_ns"][-1] * 1e-9
     wall = (gt["log_time_ns"][-1] - gt["log_time_ns"][0]) * 1e-9
     tick_us = diag["compute_time_us"]
@@ -200,8 +237,11 @@ def analyze(recording, scenario):
     metrics = {
         "scenario": scenario,
         "fell": fell,
+        "fall_time_s": rounded(t[fall_k]) if fell else None,
+        "fall_step": len(landed_ticks) + 1 if fell else None,  # the step being taken when the robot fell
+        "fall_state": STATE_NAMES[state[fall_k]] if fell else None,
         "steps_planned": planned,
-        "steps_completed": int(completed[-1]),
+        "steps_completed": len(landed_ticks),
         "seconds_per_10_steps": rounded(per10),
         "com_height_error_max_m": rounded(max_or_none(height_err)),
         "com_height_error_rms_m": rounded(math.sqrt(np.mean(height_err ** 2)) if len(height_err) else None),
@@ -211,6 +251,9 @@ def analyze(recording, scenario):
         "icp_error_at_single_support_mm_max": rounded(max_or_none(icp_ss)),
         "toe_only_stance_fraction": rounded(toe_fraction),
         "non_foot_contacts": non_foot,
+        "non_foot_penetration_max_mm": rounded(1e3 * float(np.max(depth)) if len(depth) else 0.0),
+        "non_foot_penetration_seconds": rounded(float(np.sum(nf)) * dt),
+        "non_foot_penetration_links": nf_links,
         "sim_seconds": rounded(sim_seconds),
         "wall_seconds": rounded(wall, 4),
         "realtime_factor": rounded(sim_seconds / wall if wall > 0 else None, 4),
@@ -223,7 +266,9 @@ def analyze(recording, scenario):
     series = dict(t=t, state=state, com=com, z_d=z_d, constraint=constraint, soles=soles, sole_ref=sole_ref,
                   icp=icp, icp_d=icp_d, icp_err=icp_err, start=start, end=end, td_feet=td_feet,
                   contacts=np.stack([vec(gt, f"contacts[{c}].position")[gi] for c in range(8)], axis=1),
-                  switches=switches)
+                  switches=switches, landed=landed_ticks, fall_k=fall_k, in_contact=in_contact,
+                  cmp_offset=np.stack([diag["cmp_offset.x"][di], diag["cmp_offset.y"][di]], axis=1),
+                  height_err=com[:, 2] - z_d)
     return metrics, series
 
 
@@ -286,6 +331,68 @@ def plot(series, metrics, out_dir):
     plt.close(fig)
 
 
+def plot_steps(series, metrics, out_dir):
+    """plots/steps.png: what each step did, so the cause of a fall is one picture away: sagittal
+    and lateral ICP against the reference, the CMP offset against its limit, the height error,
+    and the contact state of each foot's four points, with the landed steps and the fall marked."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t, start = series["t"], series["start"]
+    if start is None:
+        return
+    last = series["fall_k"] + 500 if series["fall_k"] is not None else len(t)
+    sel = slice(max(start - 200, 0), min(last, len(t)))
+    ts = t[sel]
+    fig, ax = plt.subplots(6, 1, figsize=(12, 13), sharex=True,
+                           gridspec_kw=dict(height_ratios=[1, 2, 2, 2, 2, 2]))
+    ax[0].step(ts, series["state"][sel], where="post", color="k")
+    ax[0].set_yticks([0, 1, 2], ["halt", "transfer", "single"])
+    for i, (name, c) in enumerate((("sagittal (x)", 0), ("lateral (y)", 1))):
+        a = ax[1 + i]
+        a.plot(ts, series["icp"][sel, c], color="tab:red", lw=1, label="ICP (true)")
+        a.plot(ts, series["icp_d"][sel, c], "--", color="tab:purple", lw=1, label="ICP desired")
+        a.plot(ts, series["com"][sel, c], color="k", lw=0.8, label="CoM (true)")
+        a.set_ylabel(f"{name} [m]")
+        a.legend(loc="upper left", fontsize=8)
+    off = 1e3 * series["cmp_offset"][sel]
+    ax[3].plot(ts, off[:, 0], label="x")
+    ax[3].plot(ts, off[:, 1], label="y")
+    for lim in (-1e3 * MAX_CMP_OFFSET, 1e3 * MAX_CMP_OFFSET):
+        ax[3].axhline(lim, color="0.4", ls=":", lw=1)
+    ax[3].set_ylabel("CMP offset [mm]\n(limit dotted)")
+    ax[3].legend(loc="upper left", fontsize=8)
+    ax[4].plot(ts, 1e3 * series["height_err"][sel], color="tab:blue")
+    ax[4].set_ylabel("CoM height error\n(true - z_d) [mm]")
+    lim = 1e3 * FELL_HEIGHT_ERROR
+    ax[4].set_ylim(max(-lim, np.nanmin(1e3 * series["height_err"][sel]) - 5), min(lim, np.nanmax(1e3 * series["height_err"][sel]) + 5))
+    contact = series["in_contact"][sel]
+    labels = ["L toe l", "L toe r", "L heel l", "L heel r", "R toe l", "R toe r", "R heel l", "R heel r"]
+    for c in range(8):
+        on = contact[:, c]
+        ax[5].fill_between(ts, c - 0.4, c + 0.4, where=on, step="post", color="tab:blue" if c < 4 else "tab:orange", lw=0)
+    ax[5].set_yticks(range(8), labels, fontsize=7)
+    ax[5].set_ylabel("in contact")
+    ax[5].set_xlabel("time [s]")
+    for n, k in enumerate(series["landed"], 1):
+        for a in ax:
+            a.axvline(t[k], color="tab:green", lw=0.6, alpha=0.6)
+        ax[0].text(t[k], 2.2, str(n), fontsize=7, color="tab:green", ha="center")
+    if series["fall_k"] is not None:
+        for a in ax:
+            a.axvline(t[series["fall_k"]], color="tab:red", lw=1.5)
+        ax[0].text(t[series["fall_k"]], 1.0, f" fall: step {metrics['fall_step']}, {metrics['fall_state']}", color="tab:red",
+                   fontsize=9)
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.suptitle(f"{metrics['scenario']}: step by step ({metrics['steps_completed']}/{metrics['steps_planned']} landed; "
+                 f"green: landed steps)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, "steps.png"), dpi=100)
+    plt.close(fig)
+
+
 def table(m):
     def fmt(v, unit="", digits=3):
         if v is None:
@@ -295,7 +402,7 @@ def table(m):
         return f"{v:.{digits}g}{unit}" if isinstance(v, float) else f"{v}{unit}"
     rows = [
         ("scenario", m["scenario"]),
-        ("fell", fmt(m["fell"])),
+        ("fell", fmt(m["fell"]) + (f" (t = {m['fall_time_s']} s, step {m['fall_step']}, {m['fall_state']})" if m["fell"] else "")),
         ("steps", f"{m['steps_completed']}/{m['steps_planned']}"),
         ("s per 10 steps", fmt(m["seconds_per_10_steps"], " s")),
         ("CoM height error max / rms", f"{fmt(m['com_height_error_max_m'], ' m')} / {fmt(m['com_height_error_rms_m'], ' m')}"),
@@ -304,6 +411,9 @@ def table(m):
                                                    f"{fmt(m['icp_error_at_single_support_mm_max'], ' mm')}"),
         ("toes-only stance fraction", fmt(m["toe_only_stance_fraction"])),
         ("non-foot contacts", fmt(m["non_foot_contacts"])),
+        ("non-foot penetration max / time", f"{fmt(m['non_foot_penetration_max_mm'], ' mm')} / "
+                                            f"{fmt(m['non_foot_penetration_seconds'], ' s')}"
+                                            + (f" ({', '.join(m['non_foot_penetration_links'])})" if m["non_foot_penetration_links"] else "")),
         ("sim / wall", f"{fmt(m['sim_seconds'], ' s')} / {fmt(m['wall_seconds'], ' s')} "
                        f"(realtime factor {fmt(m['realtime_factor'])})"),
         ("controller tick p50 / p99", f"{fmt(m['controller_tick_us_p50'], ' us')} / {fmt(m['controller_tick_us_p99'], ' us')}"),
@@ -342,6 +452,7 @@ def main(argv):
         f.write("\n")
     if not a.no_plots:
         plot(series, metrics, os.path.join(out, "plots"))
+        plot_steps(series, metrics, os.path.join(out, "plots"))
     if not a.quiet:
         print(table(metrics))
         print(f"  wrote {os.path.join(out, 'metrics.json')}" + ("" if a.no_plots else f" and {os.path.join(out, 'plots')}/*.png"))

@@ -3,10 +3,10 @@
 # the first riser with errors in CoM height, ICP and pelvis orientation
 # (as `stand`), settles, and gets the start command at t = 1.72 s. Stance on
 # a stair is on the toes only (FOOT_TOE_LINE), the toes 2 cm past the nosing.
-# Non-foot links collide with the stairs (contact.non_foot: collide, the
-# default); with this URDF's proportions the leading shin meets the next
-# riser in double support (see issue 7's note and
-# deploy/analysis/stair_clearance.py).
+# The paper's ground model (its section VI-A): the ground pushes on the
+# foot contact points only (contact.non_foot: detect); every other link that
+# enters the stairs is measured and reported (with this URDF's proportions
+# the leading shin meets the next riser: deploy/analysis/stair_clearance.py).
 name: stairs_paper
 description: Climb 10 stairs (tread 15 cm, rise 35 cm, swing 0.45 s); start command at 1.72 s.
 duration: 12.0
@@ -22,6 +22,7 @@ contact:
   stiffness: 1.0e6
   damping: 7.1e3
   friction: 1.0
+  non_foot: detect            # the paper's ground model (its section VI-A): forces at the foot contact points only
 solver:
   quickstep_iterations: 20
   substep: 1.0e-4
@@ -46,15 +47,15 @@ walking:
   start_time: 1.72            # s: the operator's start command (paper)
   swing_time: 0.45            # s (paper)
   transfer_time: 0.25         # s, nominal ICP move in transfer
-  com_height: 0.72            # m above the stance toe (trailing knee almost stretched at the end of transfer)
-  height_start_fraction: 0.0  # the climb starts as the CoM passes the stance toe
-  com_behind_toe: 0.05        # m, planned CoM behind the landing toe at touchdown
+  height_profile: pitch_line  # z_d on the line through the toes (slope rise / tread), com_height above it
+  com_height: 0.90            # m above the toe line (trailing knee almost stretched at lift-off)
   orbital_energy_limit: 0.002
+  icp_gate_along: 0.004       # m: single support only with the ICP this close to its reference
+  icp_gate_across: 0.004
   pcmp_back: 0.0              # toes only: the base of support is the toe line
   pcmp_back_flat: 0.04        # the first step's stance foot stands flat on the ground
   swing_clearance: 0.04       # m above the target step
   swing_waypoint_back: 0.06   # m: the waypoint keeps the toes behind the target's nosing
-  swing_pitch: 0.0
-  leading_pitch: 0.0
-  trailing_pitch: 0.5         # rad, toes down: the heel rises as the trailing leg stretches
+  swing_pitch: 0.5            # rad, toes down: the foot lands heel up (the ankle cannot dorsiflex below the bent knee)
+  trailing_pitch: 0.8         # rad, toes down: the heel rises as the trailing leg stretches
   toe_margin: 0.02            # m past the nosing

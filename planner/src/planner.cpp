@@ -10,7 +10,8 @@ namespace toehold::planner {
 
 namespace {
 
-constexpr double kFar = 1e6;  // m: the open ends of the height trajectory
+constexpr double kFar = 1e6;     // m: the open ends of the height trajectory
+constexpr double kStepUp = 0.05;  // m: a leading foot this much higher makes the trailing one rise onto its toes
 
 // Quintic smoothstep on u in [0, 1] and its first two derivatives in u.
 struct Blend {
@@ -28,6 +29,9 @@ Eigen::Matrix3d YawPitch(double yaw, double pitch) {
 }
 
 Vector3d Flat(const Vector3d& v) { return Vector3d(v.x(), v.y(), 0); }
+
+// Pitch of R = Rz(yaw) Ry(pitch) Rx(roll) (toes down +).
+double Pitch(const Eigen::Matrix3d& R) { return std::atan2(-R(2, 0), std::hypot(R(0, 0), R(1, 0))); }
 
 }  // namespace
 
@@ -51,7 +55,21 @@ Planner::Planner(const model::Model& model, PlannerConfig config) : model_(model
 
 Vector3d Planner::ToeCentre(int foot, const Transform& sole) const { return sole.Apply(toe_in_sole_[foot]); }
 
+// The unpitched sole (heading only) whose toe line is where `sole`'s is.
+Transform Planner::ToeAnchored(int foot, const Transform& sole) const {
+  Transform X;
+  X.R = YawPitch(model::Yaw(sole.R), 0);
+  X.p = ToeCentre(foot, sole) - X.R * toe_in_sole_[foot];
+  return X;
+}
+
 double Planner::Omega() const { return std::sqrt(-model_.gravity().z() / cfg_.walking.com_height); }
+
+double Planner::OmegaOn(int stance) const {
+  if (cfg_.walking.height_profile != HeightProfile::kPitchLine || height_.constant_parts() == 0) return Omega();
+  const Vector3d toe = ToeCentre(stance, stance_[stance]);
+  return std::sqrt(-model_.gravity().z() / std::max(0.3, height_.F(toe.x()) - toe.z()));
+}
 
 std::string Planner::Start() {
   if (ref_.state != WalkingState::kHalt) return "start: already walking";
@@ -83,21 +101,62 @@ std::string Planner::SetFootsteps(std::vector<Footstep> plan, double swing_time)
 
 void Planner::Latch(const PlannerInput& in) {
   for (int f = 0; f < 2; ++f) {
-    const double pitch = toes_only_[f] ? cfg_.walking.trailing_pitch : 0.0;
-    stance_[f].R = YawPitch(model::Yaw(in.feet[f].R), pitch);
-    stance_[f].p = in.feet[f].p;
-    StanceFoot(f, pitch);
+    // Heading only; a foot on its toes keeps its toe where it is.
+    stance_[f] = toes_only_[f] ? ToeAnchored(f, in.feet[f]) : Transform{YawPitch(model::Yaw(in.feet[f].R), 0), in.feet[f].p};
+    // Held until the foot lands again.
+    pitch_from_[f] = Pitch(in.feet[f].R);
+    s_from_[f] = s_to_[f] = 0;
+    StanceFoot(f, pitch_from_[f]);
   }
 }
 
-// A stance foot: flat, or on its toes with `pitch` (heading kept, roll zero).
+// A stance foot: flat, or on its toes with `pitch` (heading kept, roll zero,
+// turned about its toe line).
 void Planner::StanceFoot(int foot, double pitch) {
   FootReference& r = ref_.feet[foot];
   r.constraint = toes_only_[foot] ? FootConstraint::kToeLine : FootConstraint::kFlat;
-  stance_[foot].R = YawPitch(model::Yaw(stance_[foot].R), toes_only_[foot] ? pitch : 0.0);
   r.X_d = stance_[foot];
+  if (toes_only_[foot]) {
+    r.X_d.R = YawPitch(model::Yaw(stance_[foot].R), pitch);
+    r.X_d.p = ToeCentre(foot, stance_[foot]) - r.X_d.R * toe_in_sole_[foot];
+  }
   r.V_d.setZero();
   r.A_ff.setZero();
+}
+
+// Toes-only stance feet: the pitch follows the CoM's progress past the toe
+// (a smooth blend in s = (r - r_toe) . forward), with its rate as feed-forward.
+void Planner::StancePitch(const PlannerInput& in) {
+  for (int f = 0; f < 2; ++f) {
+    if (ref_.feet[f].constraint != FootConstraint::kToeLine) continue;
+    const Vector3d forward = Flat(stance_[f].R.col(0)).normalized();
+    const double s = (in.com - ToeCentre(f, stance_[f])).dot(forward), sdot = in.com_velocity.dot(forward);
+    const double span = s_to_[f] - s_from_[f], to = cfg_.walking.trailing_pitch;
+    double pitch = pitch_from_[f], rate = 0;
+    if (span > 1e-3) {
+      const Blend b = Smooth((s - s_from_[f]) / span);
+      pitch = pitch_from_[f] + b.s * (to - pitch_from_[f]);
+      rate = b.ds / span * sdot * (to - pitch_from_[f]);
+    }
+    StanceFoot(f, pitch);
+    ref_.feet[f].V_d.head<3>() = rate * (stance_[f].R * Vector3d::UnitY());
+  }
+}
+
+void Planner::BeginPitchBlend(int foot, double pitch, const Vector3d& com, const Vector3d& next_toe) {
+  const Vector3d toe = ToeCentre(foot, stance_[foot]), forward = Flat(stance_[foot].R.col(0)).normalized();
+  pitch_from_[foot] = pitch;
+  s_from_[foot] = (com - toe).dot(forward);
+  s_to_[foot] = (next_toe - toe).dot(forward);
+}
+
+bool Planner::IcpConverged(const PlannerInput& in, int stance) const {
+  const WalkingConfig& w = cfg_.walking;
+  const Vector3d forward = Flat(stance_[stance].R.col(0)).normalized();
+  const Vector3d left(-forward.y(), forward.x(), 0);
+  const Vector3d e = Flat(in.com + in.com_velocity / OmegaOn(stance) - ref_.icp_d);
+  const double a = e.dot(forward) / w.icp_gate_along, b = e.dot(left) / w.icp_gate_across;
+  return a * a + b * b < 1;
 }
 
 void Planner::PlanWalk(const PlannerInput& in) {
@@ -121,11 +180,18 @@ void Planner::PlanWalk(const PlannerInput& in) {
       f.toe.y() += mid.y();
     }
   }
+  height_ = HeightTrajectory();
+  if (steps_.empty()) return;
+  // Along the walk: on stairs the tread, on flat ground the step length.
+  const Vector3d heading(std::cos(steps_[0].yaw), std::sin(steps_[0].yaw), 0);
+  toe_spacing_ = steps_.size() >= 2 ? std::abs((steps_[1].toe - steps_[0].toe).dot(heading)) : std::abs(w.step_length);
+  if (w.stairs && w.height_profile == HeightProfile::kPitchLine) {
+    PitchLine(in);
+    return;
+  }
   // z_d = f(x): part j is constant above the toe of transfer j's stance foot
   // from x_initial,j (planned: the CoM behind that toe at touchdown) to
   // x_final,j (between it and the next toe); the quintics join them.
-  height_ = HeightTrajectory();
-  if (steps_.empty()) return;
   const int first_stance = 1 - steps_.front().foot;
   Vector3d toe = ToeCentre(first_stance, in.feet[first_stance]);
   double start = -kFar, z = ref_.z_d;
@@ -140,6 +206,27 @@ void Planner::PlanWalk(const PlannerInput& in) {
   }
 }
 
+// The pitch line: every toe of the flight on one line of slope rise / tread,
+// z_d `com_height` above it; quintic blends one toe spacing long on each side
+// join it to the height the walk starts at and to a constant after the last toe.
+void Planner::PitchLine(const PlannerInput& in) {
+  const WalkingConfig& w = cfg_.walking;
+  const StairsGeometry& g = w.stairs_geometry;
+  const Footstep& first = steps_.front();
+  const Footstep& last = steps_.back();
+  const double slope = g.rise / g.tread, z_c = w.com_height, half = toe_spacing_;
+  const double z0 = ref_.z_d;
+  auto line = [&](double x) { return first.toe.z() + z_c + slope * (x - first.toe.x()); };
+  // Where the line reaches the current height; the blend starts ahead of the CoM.
+  const double x_meet = first.toe.x() + (z0 - line(first.toe.x())) / slope;
+  const double blend_start = std::max(x_meet - half, in.com.x() + 0.02);
+  const double blend_end = std::max(x_meet + half, blend_start + 0.05);
+  height_.Add(-kFar, blend_start, z0);
+  height_.AddLine(blend_end, last.toe.x(), first.toe.x(), first.toe.z() + z_c, slope);
+  // Off the flight: over 2 half lengths to the line's mean height there.
+  height_.Add(last.toe.x() + 2 * half, kFar, line(last.toe.x()) + slope * half);
+}
+
 Vector3d Planner::SingleSupportWaypoint(int stance, const Vector3d& next_toe, Vector3d* pcmp) const {
   // The nominal pseudo-CMP on the stance foot, `pcmp_back` behind the centre
   // of its front edge; the waypoint on the line from it to the next toe such
@@ -149,7 +236,7 @@ Vector3d Planner::SingleSupportWaypoint(int stance, const Vector3d& next_toe, Ve
   const Vector3d forward = Flat(X.R.col(0)).normalized();
   const double back = toes_only_[stance] ? cfg_.walking.pcmp_back : cfg_.walking.pcmp_back_flat;
   *pcmp = Flat(ToeCentre(stance, X)) - back * forward;
-  return *pcmp + std::exp(-Omega() * cfg_.walking.swing_time) * (Flat(next_toe) - *pcmp);
+  return *pcmp + std::exp(-OmegaOn(stance) * cfg_.walking.swing_time) * (Flat(next_toe) - *pcmp);
 }
 
 void Planner::EnterHalt(const PlannerInput& in) {
@@ -177,9 +264,25 @@ void Planner::EnterTransfer(const PlannerInput& in) {
     toes_only_[stance] = landed.toes_only;
     stance_[stance].p = landed.sole;
     stance_[stance].R = YawPitch(landed.yaw, 0);
+    // A toe-line foot starts from the pitch it landed with and reaches
+    // trailing_pitch as the CoM reaches the next footstep's toe (its lift-off).
+    const Vector3d next_toe = static_cast<size_t>(j) < steps_.size() ? steps_[static_cast<size_t>(j)].toe : landed.toe;
+    BeginPitchBlend(stance, cfg_.walking.swing_pitch, in.com, next_toe);
+    StanceFoot(stance, pitch_from_[stance]);
   }
-  StanceFoot(stance, cfg_.walking.leading_pitch);
-  StanceFoot(swing, cfg_.walking.trailing_pitch);
+  // Toe-off: stepping up stairs, a trailing foot below the leading one rises
+  // onto its toes in transfer (a flat foot on the ground or the lower step
+  // cannot follow the hip up the flight), its pitch blending from where it
+  // is to trailing_pitch.
+  const bool step_up = static_cast<size_t>(j) < steps_.size() && steps_[static_cast<size_t>(j)].toes_only &&
+                       ToeCentre(stance, stance_[stance]).z() > in.feet[swing].Apply(toe_in_sole_[swing]).z() + kStepUp;
+  if (step_up && !toes_only_[swing]) {
+    toes_only_[swing] = true;
+    stance_[swing] = ToeAnchored(swing, in.feet[swing]);
+    BeginPitchBlend(swing, Pitch(in.feet[swing].R), in.com, ToeCentre(stance, stance_[stance]));
+    StanceFoot(swing, pitch_from_[swing]);
+  }
+  StancePitch(in);
   icp_from_ = ref_.icp_d;
   icp_move_time_ = cfg_.walking.transfer_time;
   if (static_cast<size_t>(j) < steps_.size()) icp_to_ = SingleSupportWaypoint(stance, steps_[static_cast<size_t>(j)].toe, &ref_.pcmp_nominal);
@@ -191,13 +294,15 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   const int swing = sm_->swing_foot(), stance = 1 - swing;
   const Footstep& target = steps_.at(static_cast<size_t>(sm_->steps_completed()));
   const Vector3d p0 = in.feet[swing].p;
-  Vector3d way = 0.5 * (p0 + target.sole);
-  way.z() = std::max(p0.z(), target.sole.z()) + w.swing_clearance;
-  if (w.swing_waypoint_back > 0) way.x() = std::max(p0.x(), target.sole.x() - w.swing_waypoint_back);
-  swing_.emplace(p0, way, target.sole, w.swing_time);
+  // The sole's target: a foot landing on its toes with swing_pitch puts its toe line on the footstep's.
+  const Eigen::Matrix3d R1 = YawPitch(target.yaw, w.swing_pitch);
+  const Vector3d p1 = target.toes_only ? Vector3d(target.toe - R1 * toe_in_sole_[swing]) : target.sole;
+  Vector3d way = 0.5 * (p0 + p1);
+  way.z() = std::max(p0.z(), p1.z()) + w.swing_clearance;
+  if (w.swing_waypoint_back > 0) way.x() = std::max(p0.x(), p1.x() - w.swing_waypoint_back);
+  swing_.emplace(p0, way, p1, w.swing_time);
   swing_R0_ = in.feet[swing].R;
-  swing_rotation_ = model::LogSO3(YawPitch(target.yaw, w.swing_pitch) * swing_R0_.transpose());
-  StanceFoot(stance, w.leading_pitch);
+  swing_rotation_ = model::LogSO3(R1 * swing_R0_.transpose());
   // Ping-pong (32) from the ICP reference now to the centre of the target's front edge.
   Vector3d pcmp;
   SingleSupportWaypoint(stance, target.toe, &pcmp);
@@ -209,7 +314,7 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   if ((r_j - c).norm() < 0.01 || (r_j1 - c).norm() <= (r_j - c).norm() + 1e-3) {
     c = r_j - 0.01 * (r_j1 - r_j).normalized();
   }
-  ping_pong_ = IcpPingPong::Make(r_j, r_j1, c, Omega());
+  ping_pong_ = IcpPingPong::Make(r_j, r_j1, c, OmegaOn(stance));
   ref_.pcmp_nominal = Vector3d(c.x(), c.y(), 0);
   phase_start_ = in.time;
 }
@@ -265,7 +370,9 @@ const Reference& Planner::Update(const PlannerInput& in) {
       energy_ = height_.OrbitalEnergy(x_toe, z_toe, in.com.x(), in.com_velocity.x(), -model_.gravity().z());
       tick.orbital_energy = energy_;
       tick.stance_loaded = in.foot_in_contact[stance];
+      tick.icp_converged = IcpConverged(in, stance);
     }
+    tick.fallen = std::abs(in.com.z() - ref_.z_d) > w.fall_height_error;
     if (ref_.state == WalkingState::kSingleSupport) {
       tick.swing_elapsed = t;
       tick.swing_touchdown = in.foot_in_contact[swing] && t >= w.touchdown_min_fraction * w.swing_time;
@@ -295,6 +402,7 @@ const Reference& Planner::Update(const PlannerInput& in) {
   } else {
     BlendIcp(tau);
   }
+  StancePitch(in);
   UpdateHeight(in);
   return ref_;
 }

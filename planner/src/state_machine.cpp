@@ -5,6 +5,11 @@ namespace toehold::planner {
 bool WalkingStateMachine::Step(const TickInput& in) {
   const WalkingState before = state_;
   if (in.stop) stop_requested_ = true;
+  if (in.fallen || fallen_) {
+    fallen_ = true;
+    state_ = WalkingState::kHalt;
+    return state_ != before;
+  }
   switch (state_) {
     case WalkingState::kHalt:
       if (in.start && steps_completed_ < steps_planned_) {
@@ -17,8 +22,9 @@ bool WalkingStateMachine::Step(const TickInput& in) {
       if (stop_requested_ || steps_completed_ >= steps_planned_) {
         state_ = WalkingState::kHalt;
         stop_requested_ = false;
-      } else if (in.orbital_energy > energy_limit_ && in.stance_loaded) {
-        // Enough momentum to pass over the stance toe, and that foot carries load.
+      } else if (in.orbital_energy > energy_limit_ && in.stance_loaded && in.icp_converged) {
+        // Enough momentum to pass over the stance toe, that foot carries load,
+        // and the ICP is where single support can continue it from.
         state_ = WalkingState::kSingleSupport;
       }
       break;

@@ -51,49 +51,52 @@ double Quintic::ddF(double x) const {
   return v;
 }
 
-void HeightTrajectory::Add(double start, double end, double z) {
+void HeightTrajectory::AddLine(double start, double end, double x_ref, double z_ref, double slope) {
   if (!(end >= start)) throw std::invalid_argument("HeightTrajectory::Add: expected end >= start");
+  if (!std::isfinite(x_ref) || !std::isfinite(z_ref) || !std::isfinite(slope)) {
+    throw std::invalid_argument("HeightTrajectory::AddLine: expected a finite line");
+  }
+  const Part part{start, end, x_ref, z_ref, slope};
   if (!parts_.empty()) {
     const Part& prev = parts_.back();
     if (!(start > prev.end)) throw std::invalid_argument("HeightTrajectory::Add: parts must be increasing and apart");
-    // The paper: initial and final heights match the constant parts, slopes and second derivatives are zero.
-    joins_.push_back(Quintic::Fit(prev.end, start, prev.z, 0, 0, z, 0, 0));
+    // The paper: initial and final heights match the straight parts, so do
+    // the slopes (zero on its constant parts), second derivatives are zero.
+    joins_.push_back(Quintic::Fit(prev.end, start, prev.At(prev.end), prev.slope, 0, part.At(start), slope, 0));
   }
-  parts_.push_back({start, end, z});
+  parts_.push_back(part);
 }
 
-const Quintic* HeightTrajectory::QuinticAt(double x, double* constant) const {
+const Quintic* HeightTrajectory::QuinticAt(double x, const Part** line) const {
   if (parts_.empty()) throw std::logic_error("HeightTrajectory: empty");
-  if (x < parts_.front().end) {
-    *constant = parts_.front().z;
-    return nullptr;
-  }
+  *line = &parts_.front();
+  if (x < parts_.front().end) return nullptr;
   for (size_t j = 0; j + 1 < parts_.size(); ++j) {
     if (x < parts_[j + 1].start) return &joins_[j];
     if (x < parts_[j + 1].end) {
-      *constant = parts_[j + 1].z;
+      *line = &parts_[j + 1];
       return nullptr;
     }
   }
-  *constant = parts_.back().z;
+  *line = &parts_.back();
   return nullptr;
 }
 
 double HeightTrajectory::F(double x) const {
-  double c = 0;
-  const Quintic* q = QuinticAt(x, &c);
-  return q ? q->F(x) : c;
+  const Part* line = nullptr;
+  const Quintic* q = QuinticAt(x, &line);
+  return q ? q->F(x) : line->At(x);
 }
 
 double HeightTrajectory::dF(double x) const {
-  double c = 0;
-  const Quintic* q = QuinticAt(x, &c);
-  return q ? q->dF(x) : 0.0;
+  const Part* line = nullptr;
+  const Quintic* q = QuinticAt(x, &line);
+  return q ? q->dF(x) : line->slope;
 }
 
 double HeightTrajectory::ddF(double x) const {
-  double c = 0;
-  const Quintic* q = QuinticAt(x, &c);
+  const Part* line = nullptr;
+  const Quintic* q = QuinticAt(x, &line);
   return q ? q->ddF(x) : 0.0;
 }
 
@@ -123,7 +126,7 @@ double MomentIntegral(const std::array<double, 6>& p, double s) {
 
 double HeightTrajectory::OrbitalEnergy(double x_toe, double z_toe, double x, double xdot, double g) const {
   if (parts_.empty()) throw std::logic_error("HeightTrajectory: empty");
-  // Pieces in x: constants [.., end_0), quintic [end_0, start_1), constant
+  // Pieces in x: lines [.., end_0), quintic [end_0, start_1), line
   // [start_1, end_1), ... ; each contributes int f(x') (x' - x_toe) dx' over
   // its overlap with [x_toe, x] (signed when x < x_toe).
   const double lo = std::min(x_toe, x), hi = std::max(x_toe, x);
@@ -135,7 +138,8 @@ double HeightTrajectory::OrbitalEnergy(double x_toe, double z_toe, double x, dou
   };
   const double inf = std::numeric_limits<double>::infinity();
   for (size_t j = 0; j < parts_.size(); ++j) {
-    const std::array<double, 6> c{parts_[j].z - z_toe, 0, 0, 0, 0, 0};
+    const Part& l = parts_[j];  // in s: f - z_toe = (f(x_toe) - z_toe) + slope s
+    const std::array<double, 6> c{l.At(x_toe) - z_toe, l.slope, 0, 0, 0, 0};
     piece(j == 0 ? -inf : parts_[j].start, j + 1 == parts_.size() ? inf : parts_[j].end, c);
     if (j + 1 < parts_.size()) {
       std::array<double, 6> q = ShiftPolynomial(joins_[j].a, x_toe - joins_[j].x0);

@@ -98,6 +98,40 @@ TEST(Planner, ClimbsTheStairsReferenceWithContinuousHeight) {
   EXPECT_LT(run.max_z_jump, 5e-3);  // z_d = f(x) rises 35 cm per step, continuously
 }
 
+TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg;
+  cfg.walking.stairs = true;
+  cfg.walking.steps = 4;
+  cfg.walking.height_profile = HeightProfile::kPitchLine;
+  cfg.walking.com_height = 0.9;
+  cfg.walking.orbital_energy_limit = 0.002;
+  cfg.walking.pcmp_back = 0;
+  cfg.walking.swing_pitch = 0.5;
+  cfg.walking.trailing_pitch = 0.8;
+  Planner planner(model, cfg);
+  const WalkLog run = Walk(model, cfg);
+  EXPECT_EQ(run.completed.back(), 4u);
+  EXPECT_EQ(run.states.back(), WalkingState::kHalt);
+  EXPECT_LT(run.max_icp_jump, 2e-3);
+  EXPECT_LT(run.max_z_jump, 5e-3);
+  // f(x) = z_toe + z_c on every toe of the flight (the line through them), slope rise / tread.
+  PlannerInput in;
+  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
+  in.foot_in_contact = {true, true};
+  in.com = Vector3d(0.02, 0, 1.05);
+  planner.Update(in);
+  planner.Start();
+  planner.Update(in);
+  ASSERT_EQ(planner.footsteps().size(), 4u);
+  for (size_t j = 1; j + 1 < planner.footsteps().size(); ++j) {
+    const Footstep& f = planner.footsteps()[j];
+    EXPECT_NEAR(planner.height().F(f.toe.x()), f.toe.z() + 0.9, 1e-9) << j;
+    EXPECT_NEAR(planner.height().dF(f.toe.x()), 0.35 / 0.15, 1e-9) << j;
+  }
+  EXPECT_NEAR(planner.OmegaOn(0), std::sqrt(9.81 / 1.05), 0.2) << "the first stance is on the ground";
+}
+
 TEST(Planner, StopInTransferReturnsToHaltWithoutAnotherStep) {
   const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
   PlannerConfig cfg;

@@ -51,4 +51,20 @@ TEST(WalkingStateMachine, StopInTransferHaltsAndStopInSingleSupportFinishesTheSt
 }
 
 }  // namespace
+
+TEST(WalkingStateMachine, SingleSupportWaitsForTheIcpAndAFallEndsTheWalk) {
+  WalkingStateMachine sm(10, 0.45, 0.05);
+  sm.Step({.start = true});
+  EXPECT_FALSE(sm.Step({.orbital_energy = 1.0, .icp_converged = false}));
+  EXPECT_EQ(sm.state(), WalkingState::kTransfer) << "enough energy, but the ICP is off its reference";
+  EXPECT_TRUE(sm.Step({.orbital_energy = 1.0}));
+  ASSERT_EQ(sm.state(), WalkingState::kSingleSupport);
+  EXPECT_TRUE(sm.Step({.swing_elapsed = 0.1, .fallen = true}));
+  EXPECT_EQ(sm.state(), WalkingState::kHalt) << "a fall ends the step in progress";
+  EXPECT_TRUE(sm.fallen());
+  EXPECT_EQ(sm.steps_completed(), 0) << "the step in progress is not counted";
+  EXPECT_FALSE(sm.Step({.start = true}));
+  EXPECT_EQ(sm.state(), WalkingState::kHalt) << "no start after a fall";
+}
+
 }  // namespace toehold::planner

@@ -178,3 +178,41 @@ TEST(OrbitalEnergy, PiecewiseIsConservedAlongThePendulumOverTheClimb) {
   }
   EXPECT_LT(worst, 1e-5 * std::max(1.0, std::abs(e0)));
 }
+
+TEST(HeightTrajectory, PitchLineJoinsAreContinuousAndItsEnergyMatchesQuadrature) {
+  // Flat, a blend, the pitch line of slope 2.33 through the toes, a blend, flat.
+  toehold::planner::HeightTrajectory h;
+  const double k = 0.35 / 0.15;
+  h.Add(-1e6, 0.0, 1.05);
+  h.AddLine(0.3, 1.6, 0.22, 1.25, k);
+  h.Add(1.9, 1e6, 1.25 + k * (1.6 - 0.22) + k * 0.15);
+  EXPECT_NEAR(h.F(1.0), 1.25 + k * (1.0 - 0.22), 1e-12);
+  EXPECT_NEAR(h.dF(1.0), k, 1e-12);
+  EXPECT_EQ(h.ddF(1.0), 0.0);
+  for (double x : {0.0, 0.3, 1.6, 1.9}) {
+    const double e = 1e-7;
+    EXPECT_NEAR(h.F(x - e), h.F(x + e), 1e-5) << x;
+    EXPECT_NEAR(h.dF(x - e), h.dF(x + e), 1e-4) << x;
+    EXPECT_NEAR(h.ddF(x - e), h.ddF(x + e), 1e-2) << x;
+  }
+  // On the line, (31) about a toe on it is z_c^2 (xdot^2 - omega0^2 s^2) / 2 (STAIRS-NOTES.md 3).
+  const double g = 9.81, z_c = 0.9, x_toe = 0.8, z_toe = h.F(x_toe) - z_c, w2 = g / z_c;
+  for (double x : {0.7, 0.78, 0.85, 1.0}) {
+    const double s = x - x_toe, xdot = 0.25;
+    EXPECT_NEAR(h.OrbitalEnergy(x_toe, z_toe, x, xdot, g), 0.5 * z_c * z_c * (xdot * xdot - w2 * s * s), 1e-9) << x;
+  }
+  // Across the blend, against Simpson quadrature of (31).
+  for (double x : {0.1, 0.25, 0.4}) {
+    const double x0 = 0.35, z0 = h.F(x0) - z_c, xdot = 0.3, s = x - x0;
+    const int n = 20000;
+    double integral = 0;
+    for (int i = 0; i <= n; ++i) {
+      const double xi = s * i / n, w = (i == 0 || i == n) ? 1 : (i % 2 ? 4 : 2);
+      integral += w * (h.F(x0 + xi) - z0) * xi;
+    }
+    integral *= s / n / 3;
+    const double f = h.F(x) - z0, hh = f - h.dF(x) * s;
+    const double numeric = 0.5 * xdot * xdot * hh * hh + g * s * s * f - 3 * g * integral;
+    EXPECT_NEAR(h.OrbitalEnergy(x0, z0, x, xdot, g), numeric, 1e-7 * std::max(1.0, std::abs(numeric))) << x;
+  }
+}

@@ -88,6 +88,7 @@ struct OdePlant::Impl {
   std::array<bool, 8> touched{};
   uint64_t non_foot_links = 0;
   uint32_t non_foot_geoms = 0;
+  double non_foot_depth = 0;  // m, deepest this tick
   Eigen::VectorXd tau_sum;
 
   // The command being held.
@@ -123,6 +124,9 @@ struct OdePlant::Impl {
     dContactGeom cg[kMaxContactsPerPair];
     const int n = dCollide(a, b, kMaxContactsPerPair, cg, sizeof(dContactGeom));
     if (n <= 0) return;
+    if (ta->kind != GeomTag::kFootSphere) {
+      for (int i = 0; i < n; ++i) non_foot_depth = std::max(non_foot_depth, static_cast<double>(cg[i].depth));
+    }
     if (ta->kind != GeomTag::kFootSphere && !non_foot_collide) {
       non_foot_links |= 1ull << ta->index;  // reported, no force
       ++non_foot_geoms;
@@ -434,6 +438,7 @@ int64_t OdePlant::Step() {
   w.touched.fill(false);
   w.non_foot_links = 0;
   w.non_foot_geoms = 0;
+  w.non_foot_depth = 0;
   w.tau_sum.setZero();
   if (w.command.mode == CommandMode::kTorque) {
     for (int j = 0; j < model_.nj(); ++j)
@@ -513,6 +518,7 @@ void OdePlant::UpdateTruth() {
   }
   g.non_foot_contact_links = w.non_foot_links;
   g.non_foot_contact_count = static_cast<uint32_t>(std::popcount(w.non_foot_links));
+  g.non_foot_penetration = w.non_foot_depth;
   // IMU acceleration: difference of the IMU point's velocity over the tick.
   if (model_.has_humanoid_layout()) {
     const model::Frame& imu = model_.frames()[model_.humanoid().imu_frame];

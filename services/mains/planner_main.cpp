@@ -155,7 +155,13 @@ int main(int argc, char** argv) {
             static constexpr const char* kNames[] = {"halt", "transfer", "single support"};
             const std::string what = std::string(kNames[static_cast<int>(planner.state())]) + ", " +
                                      std::to_string(out.steps_completed) + "/" + std::to_string(out.steps_planned) + " steps";
-            if (planner.state() != before) node.SetState(toehold_msg_SERVICE_RUNNING, what);
+            if (planner.fallen() && planner.state() != before) {
+              spdlog::error("t = {:.3f} s: fall detected (CoM height off z_d by more than {:.2f} m): walking ended in halt",
+                            1e-9 * static_cast<double>(now_ns), cfg.walking.fall_height_error);
+              node.SetState(toehold_msg_SERVICE_FAULT, "fall detected: " + what);
+            } else if (planner.state() != before) {
+              node.SetState(toehold_msg_SERVICE_RUNNING, what);
+            }
             spdlog::info("progress t = {:.3f} s: {}", 1e-9 * static_cast<double>(now_ns), what);
             next_progress_ns = (now_ns / 500'000'000 + 1) * 500'000'000;
           }

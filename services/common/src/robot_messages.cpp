@@ -52,6 +52,7 @@ void ToMessage(const plant::GroundTruthState& in, toehold_msg_GroundTruth& out) 
   }
   out.non_foot_contact_count = in.non_foot_contact_count;
   out.non_foot_contact_links = in.non_foot_contact_links;
+  out.non_foot_penetration = in.non_foot_penetration;
 }
 
 std::string CheckJointCommand(const toehold_msg_JointCommand& cmd, uint64_t expected_hash, uint64_t min_tick,

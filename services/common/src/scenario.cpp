@@ -382,14 +382,20 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.swing_clearance = w.Number("swing_clearance", wc.swing_clearance, 0, 0.5);
       wc.swing_waypoint_back = w.Number("swing_waypoint_back", wc.swing_waypoint_back, 0, 0.5);
       wc.swing_pitch = w.Number("swing_pitch", wc.swing_pitch, -0.8, 0.8);
-      wc.leading_pitch = w.Number("leading_pitch", wc.leading_pitch, -0.8, 0.8);
       wc.trailing_pitch = w.Number("trailing_pitch", wc.trailing_pitch, -0.8, 1.2);
       wc.toe_margin = w.Number("toe_margin", wc.toe_margin, 0, 0.1);
       wc.touchdown_min_fraction = w.Number("touchdown_min_fraction", wc.touchdown_min_fraction, 0, 1);
       wc.toes_only_on_stairs = w.Bool("toes_only_on_stairs", wc.toes_only_on_stairs);
+      const std::string profile = w.String("height_profile", "paper");
+      if (profile != "paper" && profile != "pitch_line") w.Fail(w.KeyPath("height_profile"), "'paper' or 'pitch_line'", "'" + profile + "'");
+      wc.height_profile = profile == "pitch_line" ? planner::HeightProfile::kPitchLine : planner::HeightProfile::kPaper;
+      wc.icp_gate_along = w.Number("icp_gate_along", wc.icp_gate_along, 1e-4, 1.0);
+      wc.icp_gate_across = w.Number("icp_gate_across", wc.icp_gate_across, 1e-4, 1.0);
+      wc.fall_height_error = w.Number("fall_height_error", wc.fall_height_error, 0.05, 2.0);
       w.Done("steps, start_time, swing_time, transfer_time, step_length, step_width, com_height, height_start_fraction, "
              "com_behind_toe, orbital_energy_limit, pcmp_back, pcmp_back_flat, swing_clearance, swing_waypoint_back, swing_pitch, "
-             "leading_pitch, trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs");
+             "trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs, height_profile, icp_gate_along, "
+             "icp_gate_across, fall_height_error");
     }
   }
   top.Done("name, description, duration, world, contact, solver, robot, sensors, perturbations, model_mismatch, walking");

@@ -44,6 +44,7 @@ struct Gains {
   double k_ic = 4.0;                  // ICP feedback, 1/s
   double k_z = 100.0, b_z = 20.0;     // CoM height PD
   double f_z_min_fraction = 0.1, f_z_max_fraction = 2.5;  // of m g
+  double min_pendulum_length = 0.2;   // m, lower bound of D = (z - z_PCoP) - f' (x - x_PCMP)
   double max_cmp_offset = 0.05;       // m
   double k_yaw = 25.0, b_yaw = 10.0;  // pelvis yaw -> normal torque (per kg m^2)
   double yaw_inertia = 8.0;           // kg m^2
@@ -100,7 +101,7 @@ class MomentumController {
   Diagnostics diag_;
   Eigen::VectorXd tau_, vdot_;
   Eigen::VectorXd v_u_;  // scratch
-  double z_pcop_prev_ = 0;
+  double z_pcop_prev_ = 0, omega_prev_ = 3.0;
   bool have_prev_ = false;
   std::array<model::ExternalWrench, 2> f_ext_{};
   std::array<std::array<Vector3d, 4>, 2> contacts_{};

@@ -57,6 +57,13 @@ struct PlannerInput {
   Vector3d com = Vector3d::Zero(), com_velocity = Vector3d::Zero();
 };
 
+// z_d = f(x) on stairs: the paper's constant parts above each stance toe
+// joined by quintics (V-B), or one straight line through every toe of the
+// flight, `com_height` above it, blended onto and off the flight (the
+// variable-height pendulum then has a constant omega0 = sqrt(g / com_height)
+// for any CoP on the toe line: STAIRS-NOTES.md section 3).
+enum class HeightProfile { kPaper, kPitchLine };
+
 // How the robot walks; the defaults walk on flat ground.
 struct WalkingConfig {
   bool stairs = false;             // footsteps from the stairs geometry, else flat ground
@@ -75,10 +82,20 @@ struct WalkingConfig {
   double swing_clearance = 0.06;   // m, waypoint above the higher of lift-off and target
   double swing_waypoint_back = 0;  // m, waypoint behind the target (stairs: keeps the toes off the nosing)
   double swing_pitch = 0;          // rad, swing foot pitch (toes down +)
-  double leading_pitch = 0, trailing_pitch = 0;  // rad, stance foot pitch on the toes
+  // rad: a toes-only stance foot turns about its toe line from the pitch it
+  // landed with (swing_pitch) to this one as the CoM moves from where it was
+  // at touchdown to the next footstep's toe (the heel rises as the leg
+  // becomes the trailing one and stretches).
+  double trailing_pitch = 0;
   double toe_margin = 0.02;        // m, toes past the nosing
   double touchdown_min_fraction = 0.5;  // of the swing time before contact counts as touchdown
   bool toes_only_on_stairs = true; // stance on a stair footstep is on the toes (FOOT_TOE_LINE)
+  HeightProfile height_profile = HeightProfile::kPaper;
+  // Transfer -> single support also waits for the ICP to be within this
+  // ellipse about its reference (stance foot axes, m): on a toe line single
+  // support has no sagittal CoP authority, so an error there grows as exp(omega0 t).
+  double icp_gate_along = 1.0, icp_gate_across = 1.0;
+  double fall_height_error = 0.25; // m: |z_CoM - z_d| beyond this is a fall: walking ends in halt
 };
 
 struct PlannerConfig {
@@ -100,15 +117,23 @@ class Planner {
   const std::vector<Footstep>& footsteps() const { return steps_; }
   const HeightTrajectory& height() const { return height_; }
   double orbital_energy() const { return energy_; }
+  bool fallen() const { return sm_ && sm_->fallen(); }
+  // omega0 of the pendulum on the stance foot's toe (sqrt(g / (f(x_toe) - z_toe))).
+  double OmegaOn(int stance) const;
 
  private:
   void Latch(const PlannerInput& in);
   void PlanWalk(const PlannerInput& in);
+  void PitchLine(const PlannerInput& in);
   void EnterTransfer(const PlannerInput& in);
   void EnterSingleSupport(const PlannerInput& in);
   void EnterHalt(const PlannerInput& in);
   void StanceFoot(int foot, double pitch);
+  void StancePitch(const PlannerInput& in);
+  void BeginPitchBlend(int foot, double pitch, const Vector3d& com, const Vector3d& next_toe);
+  bool IcpConverged(const PlannerInput& in, int stance) const;
   Vector3d ToeCentre(int foot, const Transform& sole) const;
+  Transform ToeAnchored(int foot, const Transform& sole) const;
   Vector3d SingleSupportWaypoint(int stance, const Vector3d& next_toe, Vector3d* pcmp) const;
   void BlendIcp(double t);
   void UpdateHeight(const PlannerInput& in);
@@ -125,7 +150,11 @@ class Planner {
   std::optional<WalkingStateMachine> sm_;
   HeightTrajectory height_;
   std::array<bool, 2> toes_only_{};  // stance on the toes (the foot stands on a stair footstep)
-  std::array<Transform, 2> stance_;  // latched stance poses
+  std::array<Transform, 2> stance_;  // latched stance poses, heading only: a toe-line foot's pitch turns about its toe
+  double toe_spacing_ = 0.25;        // m between consecutive footsteps' toes along the walk
+  // Toe-line stance pitch blend: from pitch_from_ with the CoM s_from_ past
+  // the toe to trailing_pitch with it s_to_ past (at the next toe).
+  std::array<double, 2> pitch_from_{}, s_from_{}, s_to_{};
   double phase_start_ = 0, energy_ = 0;
   // ICP: a smooth move (transfer, halt) or the ping-pong (single support).
   Vector3d icp_from_ = Vector3d::Zero(), icp_to_ = Vector3d::Zero();

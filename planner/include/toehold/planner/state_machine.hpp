@@ -3,7 +3,8 @@
 // energy of the height trajectory's polynomial part exceeds a limit;
 // single support -> transfer when the swing trajectory has finished or the
 // swing foot touched down early. After the last planned step the robot
-// goes back to halt from transfer.
+// goes back to halt from transfer. A detected fall ends the walk in halt
+// from any state, and no start is taken after it.
 #pragma once
 
 namespace toehold::planner {
@@ -17,6 +18,8 @@ struct TickInput {
   double swing_elapsed = 0;              // s since lift-off
   bool swing_touchdown = false;          // swing foot contact detected
   bool stance_loaded = true;             // the foot that will stand alone is in contact
+  bool icp_converged = true;             // the ICP is close enough to its reference to stand on one foot
+  bool fallen = false;                   // a fall was detected: walking ends
 };
 
 class WalkingStateMachine {
@@ -33,6 +36,7 @@ class WalkingStateMachine {
   int steps_completed() const { return steps_completed_; }
   int steps_planned() const { return steps_planned_; }
   bool stop_requested() const { return stop_requested_; }
+  bool fallen() const { return fallen_; }
 
  private:
   WalkingState state_ = WalkingState::kHalt;
@@ -41,6 +45,7 @@ class WalkingStateMachine {
   int swing_foot_;  // the right foot steps first by default
   int steps_completed_ = 0;
   bool stop_requested_ = false;
+  bool fallen_ = false;
 };
 
 }  // namespace toehold::planner

@@ -23,12 +23,18 @@ struct Quintic {
   double ddF(double x) const;
 };
 
-// z_d = f(x): constant z_j on [x_initial,j, x_final,j), then a quintic to z_j+1.
+// z_d = f(x): straight parts (the paper's constant z_j, or a line of slope
+// k_j) on [start_j, end_j), joined by quintics that match value, slope and
+// second derivative (zero) at both ends.
 class HeightTrajectory {
  public:
   // Knots: each constant part is [start_j, end_j) at height z_j; the quintic
-  // joins end_j to start_j+1. Starts must increase; x beyond the ends clamps.
-  void Add(double start, double end, double z);
+  // joins end_j to start_j+1. Starts must increase; x beyond the ends
+  // continues the first and the last part.
+  void Add(double start, double end, double z) { AddLine(start, end, start, z, 0.0); }
+  // A straight part f(x) = z_ref + slope (x - x_ref) on [start, end) (the
+  // pitch line of a staircase: every toe on one line).
+  void AddLine(double start, double end, double x_ref, double z_ref, double slope);
   double F(double x) const;
   double dF(double x) const;
   double ddF(double x) const;
@@ -44,9 +50,10 @@ class HeightTrajectory {
 
  private:
   struct Part {
-    double start, end, z;
+    double start, end, x_ref, z_ref, slope;
+    double At(double x) const { return z_ref + slope * (x - x_ref); }
   };
-  const Quintic* QuinticAt(double x, double* constant) const;
+  const Quintic* QuinticAt(double x, const Part** line) const;
   std::vector<Part> parts_;
   std::vector<Quintic> joins_;
 };

@@ -98,6 +98,7 @@ struct GroundTruthState {
   std::array<model::Transform, 2> soles;    // sole frame poses, left 0, right 1
   uint32_t non_foot_contact_count = 0;      // non-foot geoms touching the world this tick
   uint64_t non_foot_contact_links = 0;      // bit b: model body b touched the world
+  double non_foot_penetration = 0;          // m: deepest non-foot geom inside the world this tick
 };
 
 struct PlantStats {
