@@ -88,15 +88,13 @@ set_target_properties(controller-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOE
 
 # The stack walking, end to end (launch -> recording -> deploy/analyze): one
 # stack at a time (each is a chain of six processes on these two cores).
-foreach(case WalkFlat WalkPlan StairsPaper Determinism)
+foreach(case WalkFlat WalkPlan StairsPaper StairsSteep Determinism)
   toehold_mp_test(walking_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_walking.py ${case})
   set_tests_properties(walking_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
-# The paper's stair-climb figures as bounds. Not run (CTest lists it as
-# "Disabled") while issue 7 is blocked: with this URDF's proportions the
-# leading shin meets the next riser in double support on 15 cm / 35 cm stairs
-# (deploy/analysis/stair_clearance.py: no collision-free configuration with
-# the hip within 0.15 m of the leading toe), and the robot falls at step 3.
-# The bounds stay as the paper gives them; run it with
-#   ctest -R walking_StairsPaper   (after removing the DISABLED property).
-set_tests_properties(walking_StairsPaper PROPERTIES DISABLED TRUE)
+# The stair climbs with the paper's bounds (issue 11). Not run (CTest lists
+# them as "Disabled") until the robot climbs: today it lands the first step
+# and falls in the next transfer, when the trailing foot leaves the ground
+# (plots/steps.png of `deploy/run`; the closing note of issue 11). Run by hand:
+#   ctest -R walking_Stairs   (after removing the DISABLED property).
+set_tests_properties(walking_StairsPaper walking_StairsSteep PROPERTIES DISABLED TRUE)

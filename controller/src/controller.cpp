@@ -93,6 +93,15 @@ Vector6d MomentumController::FootAcceleration(int foot, const FootReference& r) 
   const double theta_dd = axis.dot(tentative.head<3>());
   Vector6d a;
   a << axis * theta_dd, o.cross(axis) * theta_dd;  // S theta_dd with S = (a; o x a) constant in world
+  // The line holds only while both toes touch: a foot that rolled onto one
+  // toe turns back about that (the lower) toe, with the orientation PD's
+  // roll part; on both toes the roll error is zero and this adds nothing.
+  const Vector3d roll_axis = axis.cross(Vector3d::UnitZ()).normalized();
+  const Vector3d pivot = toe_l.z() < toe_r.z() ? toe_l : toe_r;
+  const double roll_dd = gains_.kp_foot_rot * roll_axis.dot(model::LogSO3(r.X_d.R * X.R.transpose())) -
+                         gains_.kd_foot_rot * roll_axis.dot(V.head<3>());
+  a.head<3>() += roll_axis * roll_dd;
+  a.tail<3>() += pivot.cross(roll_axis) * roll_dd;
   return a;
 }
 
@@ -117,11 +126,16 @@ bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd
     for (int c = 0; c < 4; ++c) contacts_[f][c] = model::FramePose(model_, d_, hl.contact_frame[f][c]).p;
     diag_.support[f] = ref.feet[f].constraint != FootConstraint::kFree;
     if (!diag_.support[f]) continue;
-    const int n = ref.feet[f].constraint == FootConstraint::kToeLine ? 2 : 4;  // toes are contacts 0, 1
+    const bool toe_line = ref.feet[f].constraint == FootConstraint::kToeLine;
+    const int n = toe_line ? 2 : 4;  // toes are contacts 0, 1
     Polygon pts;
     for (int c = 0; c < n; ++c) {
-      pts.Add(P2(contacts_[f][c]));
-      all.Add(P2(contacts_[f][c]));
+      // A toe line's ends move in by a margin: a CoP at one toe leaves the
+      // other unloaded, and the foot rolls onto the loaded one.
+      Vec2 p = P2(contacts_[f][c]);
+      if (toe_line) p += G.toe_line_margin * (P2(contacts_[f][1 - c]) - p).normalized();
+      pts.Add(p);
+      all.Add(p);
       foot_z[f] += contacts_[f][c].z() / n;
     }
     foot_poly[f] = ConvexHull(pts);

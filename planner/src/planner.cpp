@@ -65,9 +65,10 @@ Transform Planner::ToeAnchored(int foot, const Transform& sole) const {
 
 double Planner::Omega() const { return std::sqrt(-model_.gravity().z() / cfg_.walking.com_height); }
 
-double Planner::OmegaOn(int stance) const {
+double Planner::OmegaOn(int stance) const { return OmegaAt(ToeCentre(stance, stance_[stance])); }
+
+double Planner::OmegaAt(const Vector3d& toe) const {
   if (cfg_.walking.height_profile != HeightProfile::kPitchLine || height_.constant_parts() == 0) return Omega();
-  const Vector3d toe = ToeCentre(stance, stance_[stance]);
   return std::sqrt(-model_.gravity().z() / std::max(0.3, height_.F(toe.x()) - toe.z()));
 }
 
@@ -187,8 +188,38 @@ void Planner::PlanWalk(const PlannerInput& in) {
   toe_spacing_ = steps_.size() >= 2 ? std::abs((steps_[1].toe - steps_[0].toe).dot(heading)) : std::abs(w.step_length);
   if (w.stairs && w.height_profile == HeightProfile::kPitchLine) {
     PitchLine(in);
-    return;
+  } else {
+    PaperHeight(in);
   }
+  PlanTouchdownIcp();
+}
+
+// Where the ICP should be at each touchdown, from the last step back: a
+// single support on stance toe c with waypoint W_j = c + e^(-omega0 T)
+// (r_j - c) ends at touchdown ICP r_j. On the paper's flat stance r_j is the
+// next toe and transfer moves the ICP to W_j+1 with the CoP inside the
+// double support polygon. A toes-only stance has no sagittal CoP authority,
+// so there the ICP keeps diverging from the leading toe through transfer
+// too (the CoP on it, the trailing foot unloading): r_j = c' + e^(-omega0
+// T_transfer) (W_j+1 - c') with c' the toe the step lands on.
+void Planner::PlanTouchdownIcp() {
+  const WalkingConfig& w = cfg_.walking;
+  const size_t n = steps_.size();
+  touchdown_icp_.assign(n, Vector3d::Zero());
+  if (n == 0) return;
+  touchdown_icp_[n - 1] = Flat(steps_[n - 1].toe);
+  for (size_t j = n - 1; j >= 1; --j) {
+    const Footstep& stance = steps_[j - 1];
+    const double omega = OmegaAt(stance.toe);
+    const Vector3d forward(std::cos(stance.yaw), std::sin(stance.yaw), 0);
+    const Vector3d c = Flat(stance.toe) - (stance.toes_only ? w.pcmp_back : w.pcmp_back_flat) * forward;
+    const Vector3d W = c + std::exp(-omega * w.swing_time) * (touchdown_icp_[j] - c);
+    touchdown_icp_[j - 1] = stance.toes_only ? Vector3d(c + std::exp(-omega * w.transfer_time) * (W - c)) : Flat(stance.toe);
+  }
+}
+
+void Planner::PaperHeight(const PlannerInput& in) {
+  const WalkingConfig& w = cfg_.walking;
   // z_d = f(x): part j is constant above the toe of transfer j's stance foot
   // from x_initial,j (planned: the CoM behind that toe at touchdown) to
   // x_final,j (between it and the next toe); the quintics join them.
@@ -285,7 +316,16 @@ void Planner::EnterTransfer(const PlannerInput& in) {
   StancePitch(in);
   icp_from_ = ref_.icp_d;
   icp_move_time_ = cfg_.walking.transfer_time;
-  if (static_cast<size_t>(j) < steps_.size()) icp_to_ = SingleSupportWaypoint(stance, steps_[static_cast<size_t>(j)].toe, &ref_.pcmp_nominal);
+  transfer_ping_pong_ = false;
+  if (static_cast<size_t>(j) < steps_.size()) {
+    icp_to_ = SingleSupportWaypoint(stance, touchdown_icp_[static_cast<size_t>(j)], &ref_.pcmp_nominal);
+    // On the toes: the ICP diverges from the leading toe to the waypoint (see PlanTouchdownIcp).
+    const Eigen::Vector2d r = ref_.icp_d.head<2>(), W = icp_to_.head<2>(), c = ref_.pcmp_nominal.head<2>();
+    if (toes_only_[stance] && (r - c).norm() > 1e-3 && (W - c).norm() > (r - c).norm() + 1e-4) {
+      transfer_icp_ = IcpPingPong::Make(r, W, c, OmegaOn(stance));
+      transfer_ping_pong_ = true;
+    }
+  }
   phase_start_ = in.time;
 }
 
@@ -297,19 +337,31 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   // The sole's target: a foot landing on its toes with swing_pitch puts its toe line on the footstep's.
   const Eigen::Matrix3d R1 = YawPitch(target.yaw, w.swing_pitch);
   const Vector3d p1 = target.toes_only ? Vector3d(target.toe - R1 * toe_in_sole_[swing]) : target.sole;
+  swing_R0_ = in.feet[swing].R;
+  swing_rotation_ = model::LogSO3(R1 * swing_R0_.transpose());
   Vector3d way = 0.5 * (p0 + p1);
   way.z() = std::max(p0.z(), p1.z()) + w.swing_clearance;
   if (w.swing_waypoint_back > 0) way.x() = std::max(p0.x(), p1.x() - w.swing_waypoint_back);
+  if (target.toes_only) {
+    // Onto a step: the waypoint is the toe's, swing_clearance above the
+    // higher of its lift-off and target heights and swing_waypoint_back
+    // behind the target toe; the sole follows with the mid-swing orientation.
+    const Vector3d toe0 = in.feet[swing].Apply(toe_in_sole_[swing]);
+    Vector3d toe_way = 0.5 * (toe0 + target.toe);
+    toe_way.z() = std::max(toe0.z(), target.toe.z()) + w.swing_clearance;
+    toe_way.x() = std::max(toe0.x(), target.toe.x() - w.swing_waypoint_back);
+    way = toe_way - model::ExpSO3(0.5 * swing_rotation_) * swing_R0_ * toe_in_sole_[swing];
+  }
   swing_.emplace(p0, way, p1, w.swing_time);
-  swing_R0_ = in.feet[swing].R;
-  swing_rotation_ = model::LogSO3(R1 * swing_R0_.transpose());
-  // Ping-pong (32) from the ICP reference now to the centre of the target's front edge.
+  // Ping-pong (32) from the ICP reference now to the planned touchdown ICP
+  // (the paper's: the centre of the target's front edge).
   Vector3d pcmp;
-  SingleSupportWaypoint(stance, target.toe, &pcmp);
+  const Vector3d r_touchdown = touchdown_icp_.at(static_cast<size_t>(sm_->steps_completed()));
+  SingleSupportWaypoint(stance, r_touchdown, &pcmp);
   // The ICP reference stays continuous; when it sits (almost) on the nominal
   // pseudo-CMP or not between it and the target, the pseudo-CMP moves 1 cm
   // behind it along the path, so t_f stays finite.
-  const Eigen::Vector2d r_j = ref_.icp_d.head<2>(), r_j1 = target.toe.head<2>();
+  const Eigen::Vector2d r_j = ref_.icp_d.head<2>(), r_j1 = r_touchdown.head<2>();
   Eigen::Vector2d c = pcmp.head<2>();
   if ((r_j - c).norm() < 0.01 || (r_j1 - c).norm() <= (r_j - c).norm() + 1e-3) {
     c = r_j - 0.01 * (r_j1 - r_j).normalized();
@@ -370,7 +422,10 @@ const Reference& Planner::Update(const PlannerInput& in) {
       energy_ = height_.OrbitalEnergy(x_toe, z_toe, in.com.x(), in.com_velocity.x(), -model_.gravity().z());
       tick.orbital_energy = energy_;
       tick.stance_loaded = in.foot_in_contact[stance];
-      tick.icp_converged = IcpConverged(in, stance);
+      // The gate waits at most icp_gate_wait past the transfer's nominal ICP
+      // move: a transfer held longer takes the hip past the trailing leg's reach.
+      const double nominal = transfer_ping_pong_ ? transfer_icp_.t_f : w.transfer_time;
+      tick.icp_converged = t >= nominal + w.icp_gate_wait || (IcpConverged(in, stance) && (!transfer_ping_pong_ || t >= nominal));
     }
     tick.fallen = std::abs(in.com.z() - ref_.z_d) > w.fall_height_error;
     if (ref_.state == WalkingState::kSingleSupport) {
@@ -397,6 +452,10 @@ const Reference& Planner::Update(const PlannerInput& in) {
     r.V_d << b.ds / w.swing_time * swing_rotation_, swing_->Velocity(tau);
     r.A_ff << b.dds / (w.swing_time * w.swing_time) * swing_rotation_, swing_->Acceleration(tau);
     const Eigen::Vector2d p = ping_pong_.Position(tau), v = ping_pong_.Velocity(tau);
+    ref_.icp_d = Vector3d(p.x(), p.y(), 0);
+    ref_.icp_velocity_d = Vector3d(v.x(), v.y(), 0);
+  } else if (ref_.state == WalkingState::kTransfer && transfer_ping_pong_) {
+    const Eigen::Vector2d p = transfer_icp_.Position(tau), v = transfer_icp_.Velocity(tau);
     ref_.icp_d = Vector3d(p.x(), p.y(), 0);
     ref_.icp_velocity_d = Vector3d(v.x(), v.y(), 0);
   } else {

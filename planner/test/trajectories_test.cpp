@@ -129,22 +129,30 @@ toehold::planner::HeightTrajectory StairHeight() {
   return h;
 }
 
+// eq. (31) for h about the pivot (x_toe, z_toe), the integral by Simpson's
+// rule on the C2 piecewise f.
+double NumericOrbitalEnergy(const toehold::planner::HeightTrajectory& h, double x_toe, double z_toe, double x,
+                            double xdot, double g) {
+  const double s = x - x_toe;
+  const int n = 20000;
+  double integral = 0;
+  for (int k = 0; k <= n; ++k) {
+    const double xi = s * k / n, w = (k == 0 || k == n) ? 1 : (k % 2 ? 4 : 2);
+    integral += w * (h.F(x_toe + xi) - z_toe) * xi;
+  }
+  integral *= s / n / 3;
+  const double f = h.F(x) - z_toe, hh = f - h.dF(x) * s;
+  return 0.5 * xdot * xdot * hh * hh + g * s * s * f - 3 * g * integral;
+}
+
 }  // namespace
 
 TEST(OrbitalEnergy, PiecewiseClosedFormMatchesQuadratureAcrossThePieces) {
   const auto h = StairHeight();
   const double g = 9.81, x_toe = 0.05, z_toe = 0.35;  // heights count above the pivot
   for (double x : {-0.1, 0.02, 0.09, 0.1, 0.2, 0.25, 0.3}) {
-    const double xdot = 0.3, s = x - x_toe;
-    const int n = 20000;  // Simpson on the C2 piecewise f
-    double integral = 0;
-    for (int k = 0; k <= n; ++k) {
-      const double xi = s * k / n, w = (k == 0 || k == n) ? 1 : (k % 2 ? 4 : 2);
-      integral += w * (h.F(x_toe + xi) - z_toe) * xi;
-    }
-    integral *= s / n / 3;
-    const double f = h.F(x) - z_toe, hh = f - h.dF(x) * s;
-    const double numeric = 0.5 * xdot * xdot * hh * hh + g * s * s * f - 3 * g * integral;
+    const double xdot = 0.3;
+    const double numeric = NumericOrbitalEnergy(h, x_toe, z_toe, x, xdot, g);
     EXPECT_NEAR(h.OrbitalEnergy(x_toe, z_toe, x, xdot, g), numeric, 1e-7 * std::max(1.0, std::abs(numeric))) << x;
   }
 }
@@ -203,16 +211,8 @@ TEST(HeightTrajectory, PitchLineJoinsAreContinuousAndItsEnergyMatchesQuadrature)
   }
   // Across the blend, against Simpson quadrature of (31).
   for (double x : {0.1, 0.25, 0.4}) {
-    const double x0 = 0.35, z0 = h.F(x0) - z_c, xdot = 0.3, s = x - x0;
-    const int n = 20000;
-    double integral = 0;
-    for (int i = 0; i <= n; ++i) {
-      const double xi = s * i / n, w = (i == 0 || i == n) ? 1 : (i % 2 ? 4 : 2);
-      integral += w * (h.F(x0 + xi) - z0) * xi;
-    }
-    integral *= s / n / 3;
-    const double f = h.F(x) - z0, hh = f - h.dF(x) * s;
-    const double numeric = 0.5 * xdot * xdot * hh * hh + g * s * s * f - 3 * g * integral;
+    const double x0 = 0.35, z0 = h.F(x0) - z_c, xdot = 0.3;
+    const double numeric = NumericOrbitalEnergy(h, x0, z0, x, xdot, g);
     EXPECT_NEAR(h.OrbitalEnergy(x0, z0, x, xdot, g), numeric, 1e-7 * std::max(1.0, std::abs(numeric))) << x;
   }
 }

@@ -4,7 +4,7 @@ deploy/launch starts plant, estimator, planner, controller, operator and
 recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
 the plots from the recording alone, and the metrics are checked.
 
-    test_walking.py WalkFlat | WalkPlan | StairsPaper | Determinism
+    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsSteep | Determinism
 """
 import json
 import os
@@ -89,20 +89,42 @@ class Walking(unittest.TestCase):
         # Touchdown error is against the plan's targets: the plan was followed.
         self.assertLess(m["touchdown_error_mm_max"], 5.0, m)
 
-    def test_stairs_paper(self):
-        # The paper's figures (section VI) as bounds; see issue 7.
-        m, _ = run_scenario(self, "stairs_paper", plots=False)
-        self.check_walked(m, "stairs_paper", 10)
+    def check_papers_bounds(self, m):
         self.assertLessEqual(m["seconds_per_10_steps"], 7.9, m)
         self.assertLessEqual(m["com_height_error_max_m"], 0.01, m)
         self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, m)
         self.assertLessEqual(m["icp_error_at_single_support_mm_mean"], 2.5, m)
         self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
 
+    def test_stairs_paper(self):
+        # The paper's figures (section VI) as bounds, under the paper's ground
+        # model (forces at the foot contact points only; non-foot links that
+        # enter the stairs are measured, not pushed back): issue 11.
+        m, _ = run_scenario(self, "stairs_paper", plots=False)
+        self.assertEqual(m["scenario"], "stairs_paper")
+        self.assertFalse(m["fell"], m)
+        self.assertEqual(m["steps_completed"], 10, m)
+        self.assertEqual(m["missed_ticks"], 0, m)
+        self.check_papers_bounds(m)
+
+    def test_stairs_steep(self):
+        # A staircase the robot can physically climb (25 cm / 25 cm), every
+        # link colliding: the paper's bounds and no non-foot contact.
+        m, _ = run_scenario(self, "stairs_steep", plots=False)
+        self.check_walked(m, "stairs_steep", 10)
+        self.check_papers_bounds(m)
+
     def test_determinism(self):
         # Lockstep: two runs give the same metrics apart from wall-clock fields.
         a, _ = run_scenario(self, "stairs_paper", plots=False)
         b, _ = run_scenario(self, "stairs_paper", plots=False)
+        # Honest about what the robot did, climbing or falling: a fall never
+        # completes the walk, and the pace needs ten landed steps.
+        if a["fell"]:
+            self.assertLess(a["steps_completed"], a["steps_planned"], a)
+            self.assertIsNotNone(a["fall_time_s"], a)
+        if a["steps_completed"] < 10:
+            self.assertIsNone(a["seconds_per_10_steps"], a)
         for k in analyze.WALL_CLOCK_KEYS:
             a.pop(k)
             b.pop(k)
@@ -111,7 +133,7 @@ class Walking(unittest.TestCase):
 
 if __name__ == "__main__":
     which = {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
-             "Determinism": "test_determinism"}
+             "StairsSteep": "test_stairs_steep", "Determinism": "test_determinism"}
     if len(sys.argv) != 2 or sys.argv[1] not in which:
         print(f"usage: {sys.argv[0]} {' | '.join(which)}", file=sys.stderr)
         sys.exit(2)

@@ -46,6 +46,7 @@ struct Gains {
   double f_z_min_fraction = 0.1, f_z_max_fraction = 2.5;  // of m g
   double min_pendulum_length = 0.2;   // m, lower bound of D = (z - z_PCoP) - f' (x - x_PCMP)
   double max_cmp_offset = 0.05;       // m
+  double toe_line_margin = 0.015;     // m, a toe line's CoP stays this far inside its ends
   double k_yaw = 25.0, b_yaw = 10.0;  // pelvis yaw -> normal torque (per kg m^2)
   double yaw_inertia = 8.0;           // kg m^2
   double k_tilt = 10.0, b_tilt = 6.0; // pelvis roll/pitch -> CMP offset (low gain, paper VI-C)

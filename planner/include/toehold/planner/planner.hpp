@@ -95,6 +95,7 @@ struct WalkingConfig {
   // ellipse about its reference (stance foot axes, m): on a toe line single
   // support has no sagittal CoP authority, so an error there grows as exp(omega0 t).
   double icp_gate_along = 1.0, icp_gate_across = 1.0;
+  double icp_gate_wait = 0.1;      // s past the transfer's nominal ICP move that the gate holds at most
   double fall_height_error = 0.25; // m: |z_CoM - z_d| beyond this is a fall: walking ends in halt
 };
 
@@ -125,6 +126,9 @@ class Planner {
   void Latch(const PlannerInput& in);
   void PlanWalk(const PlannerInput& in);
   void PitchLine(const PlannerInput& in);
+  void PaperHeight(const PlannerInput& in);
+  void PlanTouchdownIcp();
+  double OmegaAt(const Vector3d& toe) const;
   void EnterTransfer(const PlannerInput& in);
   void EnterSingleSupport(const PlannerInput& in);
   void EnterHalt(const PlannerInput& in);
@@ -160,6 +164,9 @@ class Planner {
   Vector3d icp_from_ = Vector3d::Zero(), icp_to_ = Vector3d::Zero();
   double icp_move_time_ = 0.3;
   IcpPingPong ping_pong_;
+  IcpPingPong transfer_icp_;          // transfer on a toes-only leading foot
+  bool transfer_ping_pong_ = false;
+  std::vector<Vector3d> touchdown_icp_;  // planned ICP at each footstep's touchdown
   // Swing.
   std::optional<SwingTrajectory> swing_;
   Eigen::Matrix3d swing_R0_ = Eigen::Matrix3d::Identity();
