@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace toehold::planner {
@@ -11,7 +12,8 @@ namespace toehold::planner {
 namespace {
 
 constexpr double kFar = 1e6;     // m: the open ends of the height trajectory
-constexpr double kStepUp = 0.05;  // m: a leading foot this much higher makes the trailing one rise onto its toes
+constexpr double kStepUp = 0.05;
+constexpr double kNever = std::numeric_limits<double>::infinity();  // m: a leading foot this much higher makes the trailing one rise onto its toes
 
 // Quintic smoothstep on u in [0, 1] and its first two derivatives in u.
 struct Blend {
@@ -129,6 +131,17 @@ void Planner::StanceFoot(int foot, double pitch) {
 // (a smooth blend in s = (r - r_toe) . forward), with its rate as feed-forward.
 void Planner::StancePitch(const PlannerInput& in) {
   for (int f = 0; f < 2; ++f) {
+    if (toe_off_at_[f] != kNever && ref_.feet[f].constraint == FootConstraint::kFlat) {
+      const Vector3d forward = Flat(stance_[f].R.col(0)).normalized();
+      if ((in.com - ToeCentre(f, stance_[f])).dot(forward) >= toe_off_at_[f]) {  // toe-off: onto the toes
+        const int lead = 1 - f;
+        toes_only_[f] = true;
+        stance_[f] = ToeAnchored(f, in.feet[f]);
+        BeginPitchBlend(f, Pitch(in.feet[f].R), in.com, ToeCentre(lead, stance_[lead]));
+        StanceFoot(f, pitch_from_[f]);
+        toe_off_at_[f] = kNever;
+      }
+    }
     if (ref_.feet[f].constraint != FootConstraint::kToeLine) continue;
     const Vector3d forward = Flat(stance_[f].R.col(0)).normalized();
     const double s = (in.com - ToeCentre(f, stance_[f])).dot(forward), sdot = in.com_velocity.dot(forward);
@@ -271,6 +284,7 @@ Vector3d Planner::SingleSupportWaypoint(int stance, const Vector3d& next_toe, Ve
 }
 
 void Planner::EnterHalt(const PlannerInput& in) {
+  toe_off_at_.fill(kNever);
   Latch(in);
   // ICP to the centre of the support polygon (its contact points).
   Vector3d centre = Vector3d::Zero();
@@ -307,11 +321,14 @@ void Planner::EnterTransfer(const PlannerInput& in) {
   // is to trailing_pitch.
   const bool step_up = static_cast<size_t>(j) < steps_.size() && steps_[static_cast<size_t>(j)].toes_only &&
                        ToeCentre(stance, stance_[stance]).z() > in.feet[swing].Apply(toe_in_sole_[swing]).z() + kStepUp;
+  // The heel lifts once the CoM has covered toe_off_fraction of the way from
+  // where it is to the leading toe: until then the flat foot's heel widens
+  // the double-support polygon backwards.
+  toe_off_at_[swing] = kNever;
   if (step_up && !toes_only_[swing]) {
-    toes_only_[swing] = true;
-    stance_[swing] = ToeAnchored(swing, in.feet[swing]);
-    BeginPitchBlend(swing, Pitch(in.feet[swing].R), in.com, ToeCentre(stance, stance_[stance]));
-    StanceFoot(swing, pitch_from_[swing]);
+    const Vector3d forward = Flat(stance_[swing].R.col(0)).normalized(), toe = ToeCentre(swing, stance_[swing]);
+    const double s_now = (in.com - toe).dot(forward), s_lead = (ToeCentre(stance, stance_[stance]) - toe).dot(forward);
+    toe_off_at_[swing] = s_now + cfg_.walking.toe_off_fraction * (s_lead - s_now);
   }
   StancePitch(in);
   icp_from_ = ref_.icp_d;

@@ -23,6 +23,7 @@
 #include "toehold/planner/trajectories.hpp"
 
 #include <array>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -96,6 +97,7 @@ struct WalkingConfig {
   // support has no sagittal CoP authority, so an error there grows as exp(omega0 t).
   double icp_gate_along = 1.0, icp_gate_across = 1.0;
   double icp_gate_wait = 0.1;      // s past the transfer's nominal ICP move that the gate holds at most
+  double toe_off_fraction = 0.5;   // of the CoM's way to the leading toe before a flat trailing foot's heel lifts
   double fall_height_error = 0.25; // m: |z_CoM - z_d| beyond this is a fall: walking ends in halt
 };
 
@@ -159,6 +161,8 @@ class Planner {
   // Toe-line stance pitch blend: from pitch_from_ with the CoM s_from_ past
   // the toe to trailing_pitch with it s_to_ past (at the next toe).
   std::array<double, 2> pitch_from_{}, s_from_{}, s_to_{};
+  // A flat trailing foot rises onto its toes when the CoM is this far past its toe (infinity: not pending).
+  std::array<double, 2> toe_off_at_{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
   double phase_start_ = 0, energy_ = 0;
   // ICP: a smooth move (transfer, halt) or the ping-pong (single support).
   Vector3d icp_from_ = Vector3d::Zero(), icp_to_ = Vector3d::Zero();
