@@ -36,26 +36,33 @@ std::vector<Footstep> FlatFootsteps(int steps, double length, double step_width,
   return out;
 }
 
-SwingTrajectory::SwingTrajectory(const Eigen::Vector3d& p0, const Eigen::Vector3d& w, const Eigen::Vector3d& p1, double T)
+SwingTrajectory::SwingTrajectory(const Eigen::Vector3d& p0, const std::vector<Waypoint>& waypoints, const Eigen::Vector3d& p1,
+                                 double T)
     : T_(T) {
   if (!(T > 0)) throw std::invalid_argument("SwingTrajectory: duration must be positive");
+  if (waypoints.empty() || waypoints.size() > 4) throw std::invalid_argument("SwingTrajectory: expected 1 to 4 waypoints");
+  for (const Waypoint& w : waypoints) {
+    if (!(w.fraction > 0 && w.fraction < 1)) throw std::invalid_argument("SwingTrajectory: waypoint fractions must lie in (0, 1)");
+  }
   // Conditions in tau in [0, 1]: value, first and second derivative at 0
-  // and 1, value at 1/2.
-  Eigen::Matrix<double, 7, 7> A = Eigen::Matrix<double, 7, 7>::Zero();
+  // and 1, value at each waypoint.
+  const int n = 6 + static_cast<int>(waypoints.size());
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
   A(0, 0) = 1;                      // p(0)
   A(1, 1) = 1;                      // p'(0)
   A(2, 2) = 2;                      // p''(0)
-  for (int i = 0; i < 7; ++i) {
+  for (int i = 0; i < n; ++i) {
     A(3, i) = 1;                    // p(1)
     A(4, i) = i;                    // p'(1)
     A(5, i) = i * (i - 1);          // p''(1)
-    A(6, i) = std::pow(0.5, i);     // p(1/2) = waypoint
+    for (size_t k = 0; k < waypoints.size(); ++k) A(6 + static_cast<int>(k), i) = std::pow(waypoints[k].fraction, i);
   }
-  const Eigen::PartialPivLU<Eigen::Matrix<double, 7, 7>> lu(A);
-  for (int k = 0; k < 3; ++k) {
-    Eigen::Matrix<double, 7, 1> b;
-    b << p0(k), 0, 0, p1(k), 0, 0, w(k);
-    c_[static_cast<size_t>(k)] = lu.solve(b);
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(A);
+  for (int axis = 0; axis < 3; ++axis) {
+    Eigen::VectorXd b(n);
+    b.head<6>() << p0(axis), 0, 0, p1(axis), 0, 0;
+    for (size_t k = 0; k < waypoints.size(); ++k) b(6 + static_cast<int>(k)) = waypoints[k].p(axis);
+    c_[static_cast<size_t>(axis)] = lu.solve(b);
   }
 }
 
@@ -64,7 +71,7 @@ Eigen::Vector3d SwingTrajectory::Position(double t) const {
   Eigen::Vector3d p;
   for (int k = 0; k < 3; ++k) {
     double v = 0;
-    for (int i = 6; i >= 0; --i) v = v * u + c_[static_cast<size_t>(k)](i);
+    for (int i = static_cast<int>(c_[0].size()) - 1; i >= 0; --i) v = v * u + c_[static_cast<size_t>(k)](i);
     p(k) = v;
   }
   return p;
@@ -76,7 +83,7 @@ Eigen::Vector3d SwingTrajectory::Velocity(double t) const {
   Eigen::Vector3d p;
   for (int k = 0; k < 3; ++k) {
     double v = 0;
-    for (int i = 6; i >= 1; --i) v = v * u + i * c_[static_cast<size_t>(k)](i);
+    for (int i = static_cast<int>(c_[0].size()) - 1; i >= 1; --i) v = v * u + i * c_[static_cast<size_t>(k)](i);
     p(k) = v / T_;
   }
   return p;
@@ -88,7 +95,7 @@ Eigen::Vector3d SwingTrajectory::Acceleration(double t) const {
   Eigen::Vector3d p;
   for (int k = 0; k < 3; ++k) {
     double v = 0;
-    for (int i = 6; i >= 2; --i) v = v * u + i * (i - 1) * c_[static_cast<size_t>(k)](i);
+    for (int i = static_cast<int>(c_[0].size()) - 1; i >= 2; --i) v = v * u + i * (i - 1) * c_[static_cast<size_t>(k)](i);
     p(k) = v / (T_ * T_);
   }
   return p;

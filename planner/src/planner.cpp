@@ -338,9 +338,16 @@ void Planner::EnterTransfer(const PlannerInput& in) {
     icp_to_ = SingleSupportWaypoint(stance, touchdown_icp_[static_cast<size_t>(j)], &ref_.pcmp_nominal);
     // On the toes: the ICP diverges from the leading toe to the waypoint (see PlanTouchdownIcp).
     const Eigen::Vector2d r = ref_.icp_d.head<2>(), W = icp_to_.head<2>(), c = ref_.pcmp_nominal.head<2>();
-    if (toes_only_[stance] && (r - c).norm() > 1e-3 && (W - c).norm() > (r - c).norm() + 1e-4) {
-      transfer_icp_ = IcpPingPong::Make(r, W, c, OmegaOn(stance));
-      transfer_ping_pong_ = true;
+    // Only from an ICP already past that toe toward the waypoint and with a
+    // divergence time near the nominal transfer (an early touchdown leaves
+    // the ICP behind the toe: then the smooth move).
+    const double T = cfg_.walking.transfer_time;
+    if (toes_only_[stance] && (r - c).dot(W - c) > 0 && (r - c).norm() > 1e-3 && (W - c).norm() > (r - c).norm() + 1e-4) {
+      const IcpPingPong pp = IcpPingPong::Make(r, W, c, OmegaOn(stance));
+      if (pp.t_f >= 0.5 * T && pp.t_f <= 2 * T) {
+        transfer_icp_ = pp;
+        transfer_ping_pong_ = true;
+      }
     }
   }
   phase_start_ = in.time;
@@ -359,17 +366,45 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   Vector3d way = 0.5 * (p0 + p1);
   way.z() = std::max(p0.z(), p1.z()) + w.swing_clearance;
   if (w.swing_waypoint_back > 0) way.x() = std::max(p0.x(), p1.x() - w.swing_waypoint_back);
+  std::vector<SwingTrajectory::Waypoint> waypoints{{0.5, way}};
   if (target.toes_only) {
-    // Onto a step: the waypoint is the toe's, swing_clearance above the
-    // higher of its lift-off and target heights and swing_waypoint_back
-    // behind the target toe; the sole follows with the mid-swing orientation.
+    // Onto a step: waypoints for the toe, the sole following with the
+    // orientation of that moment. The last is swing_clearance above the
+    // higher of the lift-off and target heights and swing_waypoint_back
+    // behind the target toe; a step edge in between (step-over-step on
+    // stairs) gets one more, the toe swing_clearance above that edge
+    // before it reaches it: lift, then reach.
     const Vector3d toe0 = in.feet[swing].Apply(toe_in_sole_[swing]);
-    Vector3d toe_way = 0.5 * (toe0 + target.toe);
-    toe_way.z() = std::max(toe0.z(), target.toe.z()) + w.swing_clearance;
-    toe_way.x() = std::max(toe0.x(), target.toe.x() - w.swing_waypoint_back);
-    way = toe_way - model::ExpSO3(0.5 * swing_rotation_) * swing_R0_ * toe_in_sole_[swing];
+    auto sole_at = [&](double fraction, const Vector3d& toe) {
+      return Vector3d(toe - model::ExpSO3(Smooth(fraction).s * swing_rotation_) * swing_R0_ * toe_in_sole_[swing]);
+    };
+    auto toe_at = [&](double fraction, double x, double z) {
+      Vector3d p = toe0 + fraction * (target.toe - toe0);
+      p.x() = x;
+      p.z() = z;
+      return p;
+    };
+    const double top = std::max(toe0.z(), target.toe.z()) + w.swing_clearance;
+    const double last_x = std::max(toe0.x(), target.toe.x() - w.swing_waypoint_back);
+    waypoints = {{0.5, sole_at(0.5, toe_at(0.5, last_x, top))}};
+    if (w.stairs) {
+      const StairsGeometry& g = w.stairs_geometry;
+      double edge_x = 0, edge_z = -kFar;  // the highest step edge strictly between lift-off and the target's riser
+      for (int k = 1; k <= g.count; ++k) {
+        const double x = g.start_x + (k - 1) * g.tread;
+        if (x > toe0.x() + 1e-3 && x < target.toe.x() - w.toe_margin - 1e-3 && k * g.rise > edge_z) {
+          edge_x = x;
+          edge_z = k * g.rise;
+        }
+      }
+      if (edge_z > toe0.z() + 1e-3 && edge_z < target.toe.z()) {
+        constexpr double kBefore = 0.03;  // m: the toe is above the edge this far before it
+        waypoints = {{1.0 / 3, sole_at(1.0 / 3, toe_at(1.0 / 3, std::max(toe0.x(), edge_x - kBefore), edge_z + w.swing_clearance))},
+                     {2.0 / 3, sole_at(2.0 / 3, toe_at(2.0 / 3, last_x, top))}};
+      }
+    }
   }
-  swing_.emplace(p0, way, p1, w.swing_time);
+  swing_.emplace(p0, waypoints, p1, w.swing_time);
   // Ping-pong (32) from the ICP reference now to the planned touchdown ICP
   // (the paper's: the centre of the target's front edge).
   Vector3d pcmp;

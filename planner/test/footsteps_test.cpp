@@ -34,21 +34,35 @@ TEST(Footsteps, FlatGroundStepsAlternate) {
   EXPECT_GT(steps[1].sole.y(), 0);
 }
 
-TEST(SwingTrajectory, StartsAndEndsAtRestAndPassesTheWaypoint) {
-  const Eigen::Vector3d p0(0.0, -0.1, 0.0), w(0.2, -0.1, 0.5), p1(0.3, -0.1, 0.35);
-  const SwingTrajectory s(p0, w, p1, 0.45);
+// At rest at both ends, and velocity and acceleration the derivatives of position.
+void ExpectRestingEndsAndConsistentDerivatives(const SwingTrajectory& s, const Eigen::Vector3d& p0, const Eigen::Vector3d& p1) {
   EXPECT_LT((s.Position(0) - p0).norm(), 1e-12);
-  EXPECT_LT((s.Position(0.45) - p1).norm(), 1e-12);
-  EXPECT_LT((s.Position(0.225) - w).norm(), 1e-12);
+  EXPECT_LT((s.Position(s.duration()) - p1).norm(), 1e-11);
   const double e = 1e-7;
   EXPECT_LT(s.Velocity(e).norm(), 1e-4);
-  EXPECT_LT(s.Velocity(0.45 - e).norm(), 1e-4);
-  // Velocity and acceleration are the derivatives of position.
-  for (double t : {0.05, 0.2, 0.4}) {
-    const double h = 1e-6;
+  EXPECT_LT(s.Velocity(s.duration() - e).norm(), 1e-4);
+  for (double u : {0.1, 0.45, 0.9}) {
+    const double t = u * s.duration(), h = 1e-6;
     EXPECT_LT((s.Velocity(t) - (s.Position(t + h) - s.Position(t - h)) / (2 * h)).norm(), 1e-6);
     EXPECT_LT((s.Acceleration(t) - (s.Velocity(t + h) - s.Velocity(t - h)) / (2 * h)).norm(), 1e-4);
   }
+}
+
+TEST(SwingTrajectory, TwoWaypointsLiftThenReach) {
+  // Step-over-step: over the middle step's edge first, then above the target.
+  const Eigen::Vector3d p0(0.0, -0.1, 0.0), w1(0.05, -0.1, 0.30), w2(0.2, -0.1, 0.55), p1(0.25, -0.1, 0.5);
+  const SwingTrajectory s(p0, {{1.0 / 3, w1}, {2.0 / 3, w2}}, p1, 0.45);
+  EXPECT_LT((s.Position(0.15) - w1).norm(), 1e-12);
+  EXPECT_LT((s.Position(0.30) - w2).norm(), 1e-12);
+  ExpectRestingEndsAndConsistentDerivatives(s, p0, p1);
+  EXPECT_THROW(SwingTrajectory(p0, {{1.0, w1}}, p1, 0.45), std::invalid_argument);
+}
+
+TEST(SwingTrajectory, StartsAndEndsAtRestAndPassesTheWaypoint) {
+  const Eigen::Vector3d p0(0.0, -0.1, 0.0), w(0.2, -0.1, 0.5), p1(0.3, -0.1, 0.35);
+  const SwingTrajectory s(p0, w, p1, 0.45);
+  EXPECT_LT((s.Position(0.225) - w).norm(), 1e-12);
+  ExpectRestingEndsAndConsistentDerivatives(s, p0, p1);
 }
 
 }  // namespace

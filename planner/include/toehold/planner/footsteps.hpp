@@ -33,11 +33,18 @@ std::vector<Footstep> StairFootsteps(const StairsGeometry& stairs, int steps, do
 // Flat ground: steps of `length`, alternating feet from the right.
 std::vector<Footstep> FlatFootsteps(int steps, double length, double step_width, double toe_ahead, double start_x = 0.0);
 
-// Degree-6 polynomial per axis: from p0 at rest (zero velocity and
-// acceleration) through the waypoint at t = T/2 to p1 at rest.
+// A polynomial per axis from p0 at rest (zero velocity and acceleration)
+// through waypoints at given fractions of the duration to p1 at rest: degree
+// 6 with one waypoint (at T/2), degree 5 + n with n.
 class SwingTrajectory {
  public:
-  SwingTrajectory(const Eigen::Vector3d& p0, const Eigen::Vector3d& waypoint, const Eigen::Vector3d& p1, double T);
+  struct Waypoint {
+    double fraction;  // of T, in (0, 1)
+    Eigen::Vector3d p;
+  };
+  SwingTrajectory(const Eigen::Vector3d& p0, const Eigen::Vector3d& waypoint, const Eigen::Vector3d& p1, double T)
+      : SwingTrajectory(p0, std::vector<Waypoint>{{0.5, waypoint}}, p1, T) {}
+  SwingTrajectory(const Eigen::Vector3d& p0, const std::vector<Waypoint>& waypoints, const Eigen::Vector3d& p1, double T);
   double duration() const { return T_; }
   Eigen::Vector3d Position(double t) const;
   Eigen::Vector3d Velocity(double t) const;
@@ -45,7 +52,7 @@ class SwingTrajectory {
 
  private:
   double T_;
-  std::array<Eigen::Matrix<double, 7, 1>, 3> c_;  // coefficients in tau = t / T
+  std::array<Eigen::VectorXd, 3> c_;  // coefficients in tau = t / T
 };
 
 }  // namespace toehold::planner
