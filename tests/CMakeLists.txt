@@ -94,7 +94,7 @@ foreach(case WalkFlat WalkPlan StairsPaper StairsSteep Determinism)
 endforeach()
 # The stair climbs with the paper's bounds (issue 11). Not run (CTest lists
 # them as "Disabled") until the robot climbs: today it lands the first step
-# and falls in the next transfer, when the trailing foot leaves the ground
+# and falls in the next transfer (3 steps on stairs_steep), the ICP lagging
 # (plots/steps.png of `deploy/run`; the closing note of issue 11). Run by hand:
 #   ctest -R walking_Stairs   (after removing the DISABLED property).
 set_tests_properties(walking_StairsPaper walking_StairsSteep PROPERTIES DISABLED TRUE)

@@ -86,6 +86,33 @@ TEST(MomentumController, DoubleSupportWrenchesSumAndCopsStayInTheFeet) {
   }
 }
 
+TEST(MomentumController, VerticalForceCarriesTheVariableHeightPendulumsFeedForward) {
+  // On a sloped z_d = f(x) the wrench must give zddot = f' xddot + f'' xdot^2
+  // + PD, with xddot the wrench's own horizontal acceleration (STAIRS-NOTES.md
+  // section 2), not a previous tick's or none.
+  const Model& m = Robot();
+  MomentumController c(m);
+  const Eigen::VectorXd q = Standing();
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+  v.segment<3>(3) = Vector3d(0.2, 0.0, 0.05);  // pelvis moving forward and up
+  Reference ref = HaltReference(q);
+  ref.icp_d = Vector3d(0.1, 0, 0);
+  const Gains& G = c.gains();
+  for (const auto& [slope, curvature] : {std::pair{0.8, 0.0}, std::pair{-0.5, 3.0}, std::pair{0.0, 0.0}}) {
+    ref.dz_dx = slope;
+    ref.d2z_dx2 = curvature;
+    for (int k = 0; k < 3; ++k) ASSERT_TRUE(c.Compute(q, v, ref)) << c.diagnostics().reason;
+    const Vector6d& W = c.diagnostics().W_gr;
+    const Vector3d r = c.data().com, rd = c.data().com_velocity;
+    const double mass = m.total_mass(), g = -m.gravity().z();
+    const double xddot = W(3) / mass, zddot = W(5) / mass - g;
+    const double pd = G.k_z * (ref.z_d - r.z()) + G.b_z * (slope * rd.x() - rd.z());
+    EXPECT_NEAR(zddot, slope * xddot + curvature * rd.x() * rd.x() + pd, 1e-9 * std::max(1.0, std::abs(zddot)))
+        << "f' = " << slope << ", f'' = " << curvature;
+    ExpectConsistent(c, "sloped height");
+  }
+}
+
 TEST(MomentumController, SingleSupportAndToeStance) {
   const Model& m = Robot();
   MomentumController c(m);

@@ -12,8 +12,8 @@ namespace toehold::planner {
 namespace {
 
 constexpr double kFar = 1e6;     // m: the open ends of the height trajectory
-constexpr double kStepUp = 0.05;
-constexpr double kNever = std::numeric_limits<double>::infinity();  // m: a leading foot this much higher makes the trailing one rise onto its toes
+constexpr double kStepUp = 0.05;  // m: a leading foot this much higher makes the trailing one rise onto its toes
+constexpr double kNever = std::numeric_limits<double>::infinity();  // no toe-off pending
 
 // Quintic smoothstep on u in [0, 1] and its first two derivatives in u.
 struct Blend {
