@@ -56,12 +56,23 @@ bool Estimator::Update(const SensorInput& s) {
   v_rel_.tail(nj) = s.qd;
   model::CalcForwardKinematics(model_, d_, q_rel_, v_rel_);
 
-  std::array<std::array<Vector3d, 4>, 2> r{}, u{};
+  // Each contact point is the bottom of a sphere of radius rho on the sole
+  // (a rounded toe or heel): the kinematics hold the sphere's centre, which
+  // rolls without slipping when the foot turns on it (toe-off): it moves by
+  // omega x rho e_z while the point under it changes. r: the centre relative
+  // to the base, u: its velocity from the joints with the base at rest,
+  // roll: its velocity rolling on a horizontal surface.
+  const double rho = cfg_.contact_radius;
+  std::array<std::array<Vector3d, 4>, 2> r{}, u{}, roll{};
   for (int f = 0; f < 2; ++f) {
     for (int c = 0; c < 4; ++c) {
       const int frame = hl.contact_frame[f][c];
-      r[f][c] = model::FramePose(model_, d_, frame).p;
-      u[f][c] = model::FrameVelocity(model_, d_, frame, model::ReferenceFrame::kWorldAligned).tail<3>();
+      const Transform X = model::FramePose(model_, d_, frame);
+      const model::Vector6d V = model::FrameVelocity(model_, d_, frame, model::ReferenceFrame::kWorldAligned);
+      const Vector3d to_centre = rho * X.R.col(2);
+      r[f][c] = X.p + to_centre;
+      u[f][c] = V.tail<3>() + V.head<3>().cross(to_centre);
+      roll[f][c] = V.head<3>().cross(rho * Vector3d::UnitZ());
     }
   }
   const double dt = cfg_.dt;
@@ -80,14 +91,14 @@ bool Estimator::Update(const SensorInput& s) {
       out_.valid = false;
       return false;
     }
-    p_ = Vector3d(cfg_.initial_pelvis_xy.x(), cfg_.initial_pelvis_xy.y(), -lowest);
+    p_ = Vector3d(cfg_.initial_pelvis_xy.x(), cfg_.initial_pelvis_xy.y(), rho - lowest);
     // Velocity: from the loaded points' kinematics (they are taken as still).
     v_.setZero();
     double w0 = 0;
     for (int f = 0; f < 2; ++f)
       for (int c = 0; c < 4; ++c)
         if (s.contact_normal_force[f][c] > cfg_.point_loaded) {
-          v_ -= s.contact_normal_force[f][c] * u[f][c];
+          v_ += s.contact_normal_force[f][c] * (roll[f][c] - u[f][c]);
           w0 += s.contact_normal_force[f][c];
         }
     v_ /= w0;
@@ -138,8 +149,9 @@ bool Estimator::Update(const SensorInput& s) {
         continue;
       }
       const double fn = s.contact_normal_force[f][c];
+      anchor_[f][c] += roll[f][c] * dt;
       p_kin += fn * (anchor_[f][c] - r[f][c]);
-      v_kin += fn * (-u[f][c]);
+      v_kin += fn * (roll[f][c] - u[f][c]);
       wsum += fn;
     }
   }
@@ -171,7 +183,7 @@ bool Estimator::Update(const SensorInput& s) {
     for (int c = 0; c < 4; ++c) {
       fz += s.contact_normal_force[f][c];
       if (loaded_[f][c]) {
-        support_z += s.contact_normal_force[f][c] * anchor_[f][c].z();
+        support_z += s.contact_normal_force[f][c] * (anchor_[f][c].z() - rho);
         support_w += s.contact_normal_force[f][c];
       }
     }

@@ -33,6 +33,9 @@ struct EstimatorConfig {
   double settle_time = 0.03;
   // A point reloading within this distance (m) of its old anchor keeps it.
   double reanchor_distance = 0.003;
+  // The contact points are the bottoms of spheres of this radius (m) on the
+  // soles: the robot's toe and heel rounding (the ODE plant's contact.sphere_radius).
+  double contact_radius = 0.01;
   // Complementary filter: crossover frequencies (rad/s) at which the leg
   // kinematics take over from integrating the IMU acceleration.
   double position_gain = 2 * M_PI * 5.0;
