@@ -52,6 +52,7 @@ walking:
   orbital_energy_limit: 0.002
   icp_gate_along: 0.004       # m: single support only with the ICP this close to its reference
   icp_gate_across: 0.004
+  icp_gate_wait: 0.2          # s: transfer holds at most this long past its nominal ICP move for the gate
   pcmp_back: 0.0              # toes only: the base of support is the toe line
   pcmp_back_flat: 0.04        # the first step's stance foot stands flat on the ground
   swing_clearance: 0.04       # m above the target step
