@@ -1,7 +1,8 @@
 # A steep staircase the robot can physically climb (issue 11): 10 steps up
 # stairs with a 25 cm tread and a 25 cm rise, swing time 0.45 s, every link
-# colliding with the stairs (the clearance check finds postures with the
-# leading shin off the next riser here). The gate is the paper's. The robot starts 20 cm before
+# colliding with the stairs (deploy/analysis/stair_clearance.py finds
+# postures with the leading shin off the next riser here). The gait is the
+# paper's stairs' one (the walking section is the same). The robot starts 20 cm before
 # the first riser with errors in CoM height, ICP and pelvis orientation
 # (as `stand`), settles, and gets the start command at t = 1.72 s. Stance on
 # a stair is on the toes only (FOOT_TOE_LINE), the toes 2 cm past the nosing.

@@ -4,7 +4,7 @@ deploy/launch starts plant, estimator, planner, controller, operator and
 recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
 the plots from the recording alone, and the metrics are checked.
 
-    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsSteep | Determinism
+    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsSteep | StairsSteepClimbs | StairsLowClimbs | Determinism
 """
 import json
 import os
@@ -114,6 +114,24 @@ class Walking(unittest.TestCase):
         self.check_walked(m, "stairs_steep", 10)
         self.check_papers_bounds(m)
 
+    def check_climbed(self, m, scenario):
+        # What the gait achieves today on a staircase it can physically climb
+        # (every link colliding): all ten steps, no fall, no link but the feet
+        # on the stairs, on the toes, at the paper's pace. The paper's other
+        # bounds are in test_stairs_steep (disabled until they are met).
+        self.check_walked(m, scenario, 10)
+        self.assertLessEqual(m["seconds_per_10_steps"], 7.9, m)
+        self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
+        self.assertLessEqual(m["non_foot_penetration_max_mm"], 0.0, m)
+
+    def test_stairs_steep_climbs(self):
+        m, _ = run_scenario(self, "stairs_steep", plots=False)
+        self.check_climbed(m, "stairs_steep")
+
+    def test_stairs_low_climbs(self):
+        m, _ = run_scenario(self, "stairs_low", plots=False)
+        self.check_climbed(m, "stairs_low")
+
     def test_determinism(self):
         # Lockstep: two runs give the same metrics apart from wall-clock fields.
         a, _ = run_scenario(self, "stairs_paper", plots=False)
@@ -133,7 +151,8 @@ class Walking(unittest.TestCase):
 
 if __name__ == "__main__":
     which = {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
-             "StairsSteep": "test_stairs_steep", "Determinism": "test_determinism"}
+             "StairsSteep": "test_stairs_steep", "StairsSteepClimbs": "test_stairs_steep_climbs",
+             "StairsLowClimbs": "test_stairs_low_climbs", "Determinism": "test_determinism"}
     if len(sys.argv) != 2 or sys.argv[1] not in which:
         print(f"usage: {sys.argv[0]} {' | '.join(which)}", file=sys.stderr)
         sys.exit(2)
