@@ -20,7 +20,11 @@ int main(int argc, char** argv) {
   app.add_option("--topics", topics, "comma-separated topic names (default: every topic)");
   app.add_option("--compression", compression, "chunk compression")->check(CLI::IsMember({"zstd", "none"}));
   app.add_option("--chunk-size", opt.mcap.chunk_size, "uncompressed bytes per chunk")->check(CLI::Range(1024, 1 << 28));
+  double chunk_seconds = 1.0;
+  app.add_option("--chunk-seconds", chunk_seconds, "log time that closes a chunk too (bounds what a crash loses)")
+      ->check(CLI::Range(0.01, 3600.0));
   CLI11_PARSE(app, argc, argv);
+  opt.mcap.chunk_duration_ns = static_cast<uint64_t>(chunk_seconds * 1e9);
   SetUpLogging("recorder", common.log_level);
   return GuardedMain("recorder", [&] {
     opt.topics = ParseTopicList(topics);

@@ -180,7 +180,9 @@ std::string Shell(const std::string& cmd, int* status = nullptr) {
 
 TEST(Recorder, AfterSigkillTheFileIsReadableUpToTheLastChunk) {
   const std::string file = TempPath("killed.mcap");
-  auto rec = StartRecorder(file, {"--chunk-size", "8192"});
+  // Chunks close by size only: on a loaded machine the peer's samples can
+  // span a second, and a time-closed last chunk would leave nothing open to lose.
+  auto rec = StartRecorder(file, {"--chunk-size", "8192", "--chunk-seconds", "600"});
   ChildProcess peer({BinaryPath("idl_roundtrip_peer"), "--count", "60"});
   EXPECT_TRUE(ExitedCleanly(peer.Wait(std::chrono::seconds(60)))) << peer.ReadLog();
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
