@@ -273,8 +273,8 @@ void Planner::PitchLine(const PlannerInput& in) {
 
 Vector3d Planner::SingleSupportWaypoint(int stance, const Vector3d& next_toe, Vector3d* pcmp) const {
   // The nominal pseudo-CMP on the stance foot, `pcmp_back` behind the centre
-  // of its front edge; the waypoint on the line from it to the next toe such
-  // that (32) reaches the next toe after one swing time: t_f = T_swing in
+  // of its front edge; the waypoint on the line from it to the touchdown ICP
+  // (the paper's: the next toe) such that (32) reaches it after one swing time: t_f = T_swing in
   // t_f = ln(|r_j+1 - P r_PCMP| / |r_j - P r_PCMP|) / omega0.
   const Transform& X = stance_[stance];
   const Vector3d forward = Flat(X.R.col(0)).normalized();
@@ -363,11 +363,13 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   const Vector3d p1 = target.toes_only ? Vector3d(target.toe - R1 * toe_in_sole_[swing]) : target.sole;
   swing_R0_ = in.feet[swing].R;
   swing_rotation_ = model::LogSO3(R1 * swing_R0_.transpose());
-  Vector3d way = 0.5 * (p0 + p1);
-  way.z() = std::max(p0.z(), p1.z()) + w.swing_clearance;
-  if (w.swing_waypoint_back > 0) way.x() = std::max(p0.x(), p1.x() - w.swing_waypoint_back);
-  std::vector<SwingTrajectory::Waypoint> waypoints{{0.5, way}};
-  if (target.toes_only) {
+  std::vector<SwingTrajectory::Waypoint> waypoints;
+  if (!target.toes_only) {
+    Vector3d way = 0.5 * (p0 + p1);
+    way.z() = std::max(p0.z(), p1.z()) + w.swing_clearance;
+    if (w.swing_waypoint_back > 0) way.x() = std::max(p0.x(), p1.x() - w.swing_waypoint_back);
+    waypoints = {{0.5, way}};
+  } else {
     // Onto a step: waypoints for the toe, the sole following with the
     // orientation of that moment. The last is swing_clearance above the
     // higher of the lift-off and target heights and swing_waypoint_back
@@ -421,6 +423,12 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   ping_pong_ = IcpPingPong::Make(r_j, r_j1, c, OmegaOn(stance));
   ref_.pcmp_nominal = Vector3d(c.x(), c.y(), 0);
   phase_start_ = in.time;
+}
+
+void Planner::FollowIcp(const IcpPingPong& p, double t) {
+  const Eigen::Vector2d r = p.Position(t), v = p.Velocity(t);
+  ref_.icp_d = Vector3d(r.x(), r.y(), 0);
+  ref_.icp_velocity_d = Vector3d(v.x(), v.y(), 0);
 }
 
 void Planner::BlendIcp(double t) {
@@ -503,13 +511,9 @@ const Reference& Planner::Update(const PlannerInput& in) {
     r.X_d.R = model::ExpSO3(b.s * swing_rotation_) * swing_R0_;
     r.V_d << b.ds / w.swing_time * swing_rotation_, swing_->Velocity(tau);
     r.A_ff << b.dds / (w.swing_time * w.swing_time) * swing_rotation_, swing_->Acceleration(tau);
-    const Eigen::Vector2d p = ping_pong_.Position(tau), v = ping_pong_.Velocity(tau);
-    ref_.icp_d = Vector3d(p.x(), p.y(), 0);
-    ref_.icp_velocity_d = Vector3d(v.x(), v.y(), 0);
+    FollowIcp(ping_pong_, tau);
   } else if (ref_.state == WalkingState::kTransfer && transfer_ping_pong_) {
-    const Eigen::Vector2d p = transfer_icp_.Position(tau), v = transfer_icp_.Velocity(tau);
-    ref_.icp_d = Vector3d(p.x(), p.y(), 0);
-    ref_.icp_velocity_d = Vector3d(v.x(), v.y(), 0);
+    FollowIcp(transfer_icp_, tau);
   } else {
     BlendIcp(tau);
   }

@@ -142,6 +142,7 @@ class Planner {
   Transform ToeAnchored(int foot, const Transform& sole) const;
   Vector3d SingleSupportWaypoint(int stance, const Vector3d& next_toe, Vector3d* pcmp) const;
   void BlendIcp(double t);
+  void FollowIcp(const IcpPingPong& p, double t);
   void UpdateHeight(const PlannerInput& in);
   double Omega() const;
 
