@@ -9,9 +9,12 @@ where it sits below the CoM when standing:
     down on its toes at trailing_pitch (its knee nearly stretched);
   - touchdown: the CoM 45 % of a tread past the stance toe; the landing foot
     one step up at swing_pitch (its knee deeply bent, its ankle at the
-    dorsiflexion limit when the foot is flat).
+    dorsiflexion limit when the foot is flat);
+  - mid-swing: the CoM 25 % of a tread past the stance toe, the swing toe
+    `--clearance` above the next step's nosing at swing_pitch (the swing
+    leg folded tightest: the knee's upper limit binds first).
 
-    deploy/analysis/stair_reach.py [--tread 0.15] [--rise 0.35] [--urdf FILE]
+    deploy/analysis/stair_reach.py [--tread 0.15] [--rise 0.35] [--clearance 0.04] [--urdf FILE]
 
 Prints the best settings by the smallest joint-limit margin (rad) and the
 joint angles of the best. Link lengths, foot geometry and the leg joints'
@@ -58,15 +61,20 @@ def margin(j, lim):
     return min(min(j[k] - lim[k][0], lim[k][1] - j[k]) for k in lim)
 
 
-def postures(tread, rise, z_c, trailing, landing, g):
+TOE_MARGIN = 0.02  # m: the toes this far past the nosing (walking.toe_margin)
+
+
+def postures(tread, rise, z_c, trailing, landing, g, clearance):
     slope = rise / tread
     com_lift, com_touch = (-0.02, z_c - slope * 0.02), (0.45 * tread, z_c + slope * 0.45 * tread)
+    com_swing = (0.25 * tread, z_c + slope * 0.25 * tread)
     hip = lambda c: (c[0] - HIP_BELOW_COM[0], c[1] - HIP_BELOW_COM[1])
     return {
         "lift-off trailing": leg(hip(com_lift), (-tread, -rise), trailing, g),
         "lift-off stance": leg(hip(com_lift), (0.0, 0.0), 0.7 * landing + 0.3 * trailing, g),
         "touchdown landing": leg(hip(com_touch), (tread, rise), landing, g),
         "touchdown stance": leg(hip(com_touch), (0.0, 0.0), 0.8 * trailing + 0.2 * landing, g),
+        "mid-swing swing": leg(hip(com_swing), (tread - TOE_MARGIN, rise + clearance), landing, g),
     }
 
 
@@ -74,6 +82,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--tread", type=float, default=0.15)
     p.add_argument("--rise", type=float, default=0.35)
+    p.add_argument("--clearance", type=float, default=0.04, help="m, swing toe above the next nosing (walking.swing_clearance)")
     p.add_argument("--urdf", default=os.path.join(ROOT, "model", "urdf", "toehold.urdf"))
     a = p.parse_args()
     g = urdf_geometry(a.urdf)
@@ -84,13 +93,13 @@ def main():
         z_c = 0.6 + 0.025 * i
         for trailing in (0.0, 0.2, 0.4, 0.6, 0.8, 1.0):
             for landing in (-0.4, -0.2, 0.0, 0.2, 0.4, 0.6, 0.8):
-                m = min(margin(j, lim) for j in postures(a.tread, a.rise, z_c, trailing, landing, g).values())
+                m = min(margin(j, lim) for j in postures(a.tread, a.rise, z_c, trailing, landing, g, a.clearance).values())
                 rows.append((m, z_c, trailing, landing))
     rows.sort(reverse=True)
     print(f"tread {a.tread} m, rise {a.rise} m: best (smallest joint-limit margin, com_height, trailing_pitch, swing_pitch)")
     for r in rows[:6]:
         print(f"  margin {r[0]:+.2f} rad  com_height {r[1]:.3f}  trailing_pitch {r[2]:.1f}  swing_pitch {r[3]:+.1f}")
-    for name, j in postures(a.tread, a.rise, rows[0][1], rows[0][2], rows[0][3], g).items():
+    for name, j in postures(a.tread, a.rise, rows[0][1], rows[0][2], rows[0][3], g, a.clearance).items():
         print(f"  {name:18s} " + ("out of reach" if j is None else "  ".join(f"{k} {v:+.2f}" for k, v in j.items())))
 
 

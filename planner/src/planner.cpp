@@ -14,6 +14,9 @@ namespace {
 constexpr double kFar = 1e6;     // m: the open ends of the height trajectory
 constexpr double kStepUp = 0.05;  // m: a leading foot this much higher makes the trailing one rise onto its toes
 constexpr double kNever = std::numeric_limits<double>::infinity();  // no toe-off pending
+// s: the reach looks this far ahead along the CoM velocity (the foot's
+// tracking lags its reference by about this much).
+constexpr double kReachPreview = 0.05;
 
 // Quintic smoothstep on u in [0, 1] and its first two derivatives in u.
 struct Blend {
@@ -45,12 +48,31 @@ Planner::Planner(const model::Model& model, PlannerConfig config) : model_(model
       contact_in_sole_[f][c] = X_bs.Inverse().Apply(model.frames()[hl.contact_frame[f][c]].X_body_frame.p);
     }
     toe_in_sole_[f] = 0.5 * (contact_in_sole_[f][0] + contact_in_sole_[f][1]);  // contacts 0, 1 are the toes
+    ankle_in_sole_[f] = X_bs.Inverse().Apply(Vector3d::Zero());  // the foot body's origin: the ankle joints
+    // Hip: the first leg joint's origin in the pelvis; then exactly two more
+    // offsets along the chain, thigh and shin (a leg of another shape: no
+    // reach limit).
+    const auto& leg = hl.leg_joints[f];
+    std::vector<double> segments;
+    for (size_t k = 1; k < leg.size(); ++k) {
+      const double l = model.bodies()[model.joints()[leg[k]].body].X_parent_joint.p.norm();
+      if (l > 1e-9) segments.push_back(l);
+    }
+    reach_max_[f] = kNever;
+    if (!leg.empty() && segments.size() == 2) {
+      hip_in_pelvis_[f] = model.bodies()[model.joints()[leg[0]].body].X_parent_joint.p;
+      const double a = segments[0], b = segments[1];
+      reach_max_[f] = std::sqrt(a * a + b * b + 2 * a * b * std::cos(cfg_.walking.stance_knee_min));
+    }
   }
   ref_.q_u_d = Eigen::VectorXd::Zero(static_cast<int>(hl.upper_body_joints.size()));
   ref_.v_u_d = ref_.q_u_d;
   const WalkingConfig& w = cfg_.walking;
-  if (!(w.swing_time > 0) || !(w.transfer_time > 0) || !(w.com_height > 0.3) || w.steps < 0) {
-    throw std::invalid_argument("Planner: expected swing_time > 0, transfer_time > 0, com_height > 0.3 m, steps >= 0");
+  if (!(w.swing_time > 0) || !(w.transfer_time > 0) || !(w.com_height > 0.3) || w.steps < 0 ||
+      !(w.stance_knee_min >= 0 && w.stance_knee_min < 1.5) || !(w.toe_pitch_max > 0 && w.toe_pitch_max < 1.5)) {
+    throw std::invalid_argument(
+        "Planner: expected swing_time > 0, transfer_time > 0, com_height > 0.3 m, steps >= 0, "
+        "stance_knee_min in [0, 1.5) rad, toe_pitch_max in (0, 1.5) rad");
   }
   ref_.steps_planned = static_cast<uint32_t>(w.steps);
 }
@@ -130,15 +152,21 @@ void Planner::StanceFoot(int foot, double pitch) {
 // Toes-only stance feet: the pitch follows the CoM's progress past the toe
 // (a smooth blend in s = (r - r_toe) . forward), with its rate as feed-forward.
 void Planner::StancePitch(const PlannerInput& in) {
+  const double dt = reach_time_prev_ >= 0 ? in.time - reach_time_prev_ : 0;
   for (int f = 0; f < 2; ++f) {
+    reach_exhausted_[f] = false;
     if (toe_off_at_[f] != kNever && ref_.feet[f].constraint == FootConstraint::kFlat) {
       const Vector3d forward = Flat(stance_[f].R.col(0)).normalized();
-      if ((in.com - ToeCentre(f, stance_[f])).dot(forward) >= toe_off_at_[f]) {  // toe-off: onto the toes
+      // Toe-off: onto the toes once the CoM is far enough along, or the flat
+      // foot's leg would stretch past stance_knee_min.
+      if ((in.com - ToeCentre(f, stance_[f])).dot(forward) >= toe_off_at_[f] ||
+          LegReach(f, in, stance_[f]) > reach_max_[f]) {
         const int lead = 1 - f;
         toes_only_[f] = true;
         stance_[f] = ToeAnchored(f, in.feet[f]);
         BeginPitchBlend(f, Pitch(in.feet[f].R), in.com, ToeCentre(lead, stance_[lead]));
         StanceFoot(f, pitch_from_[f]);
+        reach_pitch_prev_[f] = pitch_from_[f];
         toe_off_at_[f] = kNever;
       }
     }
@@ -152,9 +180,50 @@ void Planner::StancePitch(const PlannerInput& in) {
       pitch = pitch_from_[f] + b.s * (to - pitch_from_[f]);
       rate = b.ds / span * sdot * (to - pitch_from_[f]);
     }
+    // The hip climbing faster than the blend: the heel rises with it.
+    bool exhausted = false;
+    const double reach = ReachPitch(f, in, pitch, &exhausted);
+    reach_exhausted_[f] = exhausted;
+    if (reach > pitch) {
+      pitch = reach;
+      rate = dt > 0 ? std::max(0.0, reach - reach_pitch_prev_[f]) / dt : 0;
+    }
+    reach_pitch_prev_[f] = pitch;
     StanceFoot(f, pitch);
     ref_.feet[f].V_d.head<3>() = rate * (stance_[f].R * Vector3d::UnitY());
   }
+  reach_time_prev_ = in.time;
+}
+
+// The hip kReachPreview ahead, moving with the CoM.
+Vector3d Planner::Hip(int foot, const PlannerInput& in) const {
+  return in.pelvis.Apply(hip_in_pelvis_[foot]) + kReachPreview * in.com_velocity;
+}
+
+// Hip-ankle distance with the foot at `sole`.
+double Planner::LegReach(int foot, const PlannerInput& in, const Transform& sole) const {
+  return (Hip(foot, in) - sole.Apply(ankle_in_sole_[foot])).norm();
+}
+
+// The least toe-line pitch >= `pitch` (at most toe_pitch_max) that keeps the
+// hip within reach_max of the ankle (*exhausted: none does), the foot turning about its toe line:
+// with u the hip from the toe and r(p) = Ry(p) r0 the ankle from the toe in
+// the foot's heading frame, |u - r(p)|^2 = |u|^2 + |r0|^2 - 2 u.r(p), and
+// u.r(p) = A cos p + B sin p = R cos(p - phi) grows with p up to phi.
+double Planner::ReachPitch(int foot, const PlannerInput& in, double pitch, bool* exhausted) const {
+  *exhausted = false;
+  if (reach_max_[foot] == kNever) return pitch;
+  const Eigen::Matrix3d H = YawPitch(model::Yaw(stance_[foot].R), 0);
+  const Vector3d toe = ToeCentre(foot, stance_[foot]);
+  const Vector3d u = H.transpose() * (Hip(foot, in) - toe);
+  const Vector3d r0 = ankle_in_sole_[foot] - toe_in_sole_[foot];
+  const double need = 0.5 * (u.squaredNorm() + r0.squaredNorm() - reach_max_[foot] * reach_max_[foot]);
+  const double A = u.x() * r0.x() + u.y() * r0.y() + u.z() * r0.z(), B = u.x() * r0.z() - u.z() * r0.x();
+  const double R = std::hypot(A, B), phi = std::atan2(B, A);
+  if (A * std::cos(pitch) + B * std::sin(pitch) >= need || pitch >= phi || R < 1e-9) return pitch;
+  const double p = need < R ? phi - std::acos(need / R) : phi;
+  *exhausted = p > cfg_.walking.toe_pitch_max || need >= R;
+  return std::clamp(p, pitch, std::max(pitch, cfg_.walking.toe_pitch_max));
 }
 
 void Planner::BeginPitchBlend(int foot, double pitch, const Vector3d& com, const Vector3d& next_toe) {
@@ -483,9 +552,11 @@ const Reference& Planner::Update(const PlannerInput& in) {
       tick.orbital_energy = energy_;
       tick.stance_loaded = in.foot_in_contact[stance];
       // The gate waits at most icp_gate_wait past the transfer's nominal ICP
-      // move: a transfer held longer takes the hip past the trailing leg's reach.
+      // move, and not once the trailing leg is out of reach (its toes at
+      // toe_pitch_max and the hip still climbing away).
       const double nominal = transfer_ping_pong_ ? transfer_icp_.t_f : w.transfer_time;
-      tick.icp_converged = t >= nominal + w.icp_gate_wait || (IcpConverged(in, stance) && (!transfer_ping_pong_ || t >= nominal));
+      tick.icp_converged = t >= nominal + w.icp_gate_wait || (t >= nominal && reach_exhausted_[swing]) ||
+                           (IcpConverged(in, stance) && (!transfer_ping_pong_ || t >= nominal));
     }
     tick.fallen = std::abs(in.com.z() - ref_.z_d) > w.fall_height_error;
     if (ref_.state == WalkingState::kSingleSupport) {

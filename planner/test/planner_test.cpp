@@ -17,9 +17,13 @@ struct WalkLog {
   std::vector<uint32_t> completed;
   double max_icp_jump = 0, max_z_jump = 0, max_touchdown_error = 0;
   int touchdowns = 0;
+  double max_stance_leg = 0;  // m, hip-ankle distance of a stance foot (a pelvis following the CoM)
 };
 
-WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1) {
+// The "robot"'s pelvis, upright, this far below the CoM (as in a stair climb).
+constexpr double kPelvisBelowCom = 0.09;
+
+WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, bool tell_pelvis = false) {
   Planner planner(model, cfg);
   PlannerInput in;
   for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
@@ -49,6 +53,17 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1) 
     }
     prev = r;
     have_prev = true;
+    // Stance legs' extension, from the URDF: the hip joint's origin in the
+    // pelvis, the ankle at the foot body's origin (the sole frame's parent).
+    const auto& hl = model.humanoid();
+    for (int f = 0; f < 2; ++f) {
+      if (r.feet[f].constraint == FootConstraint::kFree) continue;
+      const Vector3d hip = in.com - Vector3d(0, 0, kPelvisBelowCom) +
+                           model.bodies()[model.joints()[hl.leg_joints[f][0]].body].X_parent_joint.p;
+      const Transform X_bs = model.frames()[hl.sole_frame[f]].X_body_frame;
+      const Vector3d ankle = r.feet[f].X_d.Apply(X_bs.Inverse().Apply(Vector3d::Zero()));
+      run.max_stance_leg = std::max(run.max_stance_leg, (hip - ankle).norm());
+    }
     // The "robot": feet on their references, CoM converging on the desired ICP.
     for (int f = 0; f < 2; ++f) {
       in.feet[f] = r.feet[f].X_d;
@@ -58,6 +73,7 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1) 
     in.com += v * dt;
     in.com_velocity = v;
     in.com.z() = r.z_d;
+    if (tell_pelvis) in.pelvis.p = in.com - Vector3d(0, 0, kPelvisBelowCom);
   }
   return run;
 }
@@ -140,6 +156,42 @@ TEST(Planner, StopInTransferReturnsToHaltWithoutAnotherStep) {
   using S = WalkingState;
   EXPECT_EQ(run.states, (std::vector<S>{S::kHalt, S::kTransfer, S::kHalt}));
   EXPECT_EQ(run.completed.back(), 0u);
+}
+
+// The trailing leg's reach: with the hip where a climbing robot carries it,
+// the pitch line through the paper's stairs would stretch a stance leg past
+// its length if the heel rose on the CoM schedule alone; told the pelvis, the
+// planner lifts the heel (and toes off a flat foot) so that every stance
+// leg keeps its knee bent by stance_knee_min: hip-ankle distance at most
+// sqrt(a^2 + b^2 + 2ab cos(knee_min)) with thigh a and shin b from the URDF.
+TEST(Planner, StanceLegsKeepTheirKneeBentOnThePaperStairs) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg;
+  cfg.walking.stairs = true;
+  cfg.walking.steps = 4;
+  cfg.walking.height_profile = HeightProfile::kPitchLine;
+  cfg.walking.com_height = 0.9;
+  cfg.walking.orbital_energy_limit = 0.002;
+  cfg.walking.pcmp_back = 0;
+  cfg.walking.swing_pitch = 0.5;
+  cfg.walking.trailing_pitch = 0.8;
+  cfg.walking.stance_knee_min = 0.2;
+  auto offset = [&](const std::string& joint) {  // the joint's origin from its parent's
+    for (const auto& j : model.joints())
+      if (j.name == joint) return model.bodies()[j.body].X_parent_joint.p.norm();
+    ADD_FAILURE() << "no joint " << joint;
+    return 0.0;
+  };
+  const double a = offset("l_knee"), b = offset("l_ankle_pitch");  // thigh, shin
+  ASSERT_NEAR(a, 0.45, 1e-12);
+  ASSERT_NEAR(b, 0.45, 1e-12);
+  const double reach = std::sqrt(a * a + b * b + 2 * a * b * std::cos(0.2));
+  const WalkLog blind = Walk(model, cfg, -1, false);
+  EXPECT_GT(blind.max_stance_leg, reach + 0.01) << "the case must stretch a leg without the reach rule";
+  const WalkLog told = Walk(model, cfg, -1, true);
+  EXPECT_EQ(told.completed.back(), 4u);
+  EXPECT_LT(told.max_stance_leg, reach + 1e-3);  // the 50 ms preview along the CoM velocity leaves the hip inside
+  EXPECT_LT(told.max_icp_jump, 2e-3);
 }
 
 }  // namespace

@@ -73,6 +73,7 @@ void FromMessage(const toehold_msg_EstimatorState& in, planner::PlannerInput& ou
   }
   out.com = Get(in.com);
   out.com_velocity = Get(in.com_velocity);
+  out.pelvis = Get(in.pelvis);
   out.time = static_cast<double>(in.header.stamp_ns) * 1e-9;
 }
 

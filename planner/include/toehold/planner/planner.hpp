@@ -56,6 +56,9 @@ struct PlannerInput {
   std::array<Transform, 2> feet;  // sole poses
   std::array<bool, 2> foot_in_contact{};
   Vector3d com = Vector3d::Zero(), com_velocity = Vector3d::Zero();
+  // Estimated pelvis pose: where the hips are, for the trailing leg's reach
+  // (identity, the default, puts them at the soles: reach never binds).
+  Transform pelvis;
 };
 
 // z_d = f(x) on stairs: the paper's constant parts above each stance toe
@@ -98,6 +101,13 @@ struct WalkingConfig {
   double icp_gate_along = 1.0, icp_gate_across = 1.0;
   double icp_gate_wait = 0.1;      // s past the transfer's nominal ICP move that the gate holds at most
   double toe_off_fraction = 0.5;   // of the CoM's way to the leading toe before a flat trailing foot's heel lifts
+  // rad: a stance foot's knee keeps at least this bend: a flat trailing foot
+  // rises onto its toes, and a toes-only foot pitches further than its blend
+  // (up to toe_pitch_max), before the hip's distance to the ankle needs more.
+  // The heel rises with the hip, not on a schedule: how far the hip climbs in
+  // a transfer follows from the stairs' rise and the height profile.
+  double stance_knee_min = 0.2;
+  double toe_pitch_max = 1.0;      // rad, toes down: what the reach may ask of a toes-only stance foot
   double fall_height_error = 0.25; // m: |z_CoM - z_d| beyond this is a fall: walking ends in halt
 };
 
@@ -137,6 +147,9 @@ class Planner {
   void StanceFoot(int foot, double pitch);
   void StancePitch(const PlannerInput& in);
   void BeginPitchBlend(int foot, double pitch, const Vector3d& com, const Vector3d& next_toe);
+  Vector3d Hip(int foot, const PlannerInput& in) const;
+  double LegReach(int foot, const PlannerInput& in, const Transform& sole) const;
+  double ReachPitch(int foot, const PlannerInput& in, double pitch, bool* exhausted) const;
   bool IcpConverged(const PlannerInput& in, int stance) const;
   Vector3d ToeCentre(int foot, const Transform& sole) const;
   Transform ToeAnchored(int foot, const Transform& sole) const;
@@ -152,6 +165,13 @@ class Planner {
   bool latched_ = false, start_pending_ = false, stop_pending_ = false;
   std::array<std::array<Vector3d, 4>, 2> contact_in_sole_{};
   Vector3d toe_in_sole_[2];
+  // Leg geometry (from the model): hip joint in the pelvis, ankle in the sole,
+  // and the hip-ankle distance with the knee at stance_knee_min.
+  std::array<Vector3d, 2> hip_in_pelvis_{}, ankle_in_sole_{};
+  std::array<double, 2> reach_max_{};
+  std::array<double, 2> reach_pitch_prev_{};  // the last tick's toe-line pitch and its time (rate feed-forward)
+  double reach_time_prev_ = -1;
+  std::array<bool, 2> reach_exhausted_{};  // a toe-line foot at toe_pitch_max with the hip beyond reach_max
   std::vector<Footstep> steps_;
   bool custom_plan_ = false;
   std::optional<WalkingStateMachine> sm_;
