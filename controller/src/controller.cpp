@@ -123,7 +123,14 @@ bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd
   Polygon foot_poly[2], all;
   double foot_z[2] = {0, 0};
   for (int f = 0; f < 2; ++f) {
-    for (int c = 0; c < 4; ++c) contacts_[f][c] = model::FramePose(model_, d_, hl.contact_frame[f][c]).p;
+    // Each contact point is the bottom of a sphere of contact_radius whose
+    // bottom is the URDF point when the sole is flat: on a pitched foot (toes
+    // only) the ground touches it r sin(pitch) ahead of the URDF point.
+    const Vector3d centre_up = G.contact_radius * model::FramePose(model_, d_, hl.sole_frame[f]).R.col(2);
+    for (int c = 0; c < 4; ++c) {
+      contacts_[f][c] = model::FramePose(model_, d_, hl.contact_frame[f][c]).p + centre_up -
+                        Vector3d(0, 0, G.contact_radius);
+    }
     diag_.support[f] = ref.feet[f].constraint != FootConstraint::kFree;
     if (!diag_.support[f]) continue;
     const bool toe_line = ref.feet[f].constraint == FootConstraint::kToeLine;

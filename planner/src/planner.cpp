@@ -411,9 +411,14 @@ void Planner::EnterTransfer(const PlannerInput& in) {
     // divergence time near the nominal transfer (an early touchdown leaves
     // the ICP behind the toe: then the smooth move).
     const double T = cfg_.walking.transfer_time;
-    if (toes_only_[stance] && (r - c).dot(W - c) > 0 && (r - c).norm() > 1e-3 && (W - c).norm() > (r - c).norm() + 1e-4) {
-      const IcpPingPong pp = IcpPingPong::Make(r, W, c, OmegaOn(stance));
+    // "Past" along the walk: an ICP level with the toe but off to its side is
+    // still to be carried over it by the CoP between the feet.
+    const Eigen::Vector2d fwd = Flat(stance_[stance].R.col(0)).normalized().head<2>();
+    if (toes_only_[stance] && (r - c).dot(fwd) > 1e-3 && (W - c).dot(fwd) > (r - c).dot(fwd) &&
+        (W - c).norm() > (r - c).norm() + 1e-4) {
+      IcpPingPong pp = IcpPingPong::Make(r, W, c, OmegaOn(stance));
       if (pp.t_f >= 0.5 * T && pp.t_f <= 2 * T) {
+        pp.diverge_past_end = true;
         transfer_icp_ = pp;
         transfer_ping_pong_ = true;
       }
@@ -490,6 +495,7 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
     c = r_j - 0.01 * (r_j1 - r_j).normalized();
   }
   ping_pong_ = IcpPingPong::Make(r_j, r_j1, c, OmegaOn(stance));
+  ping_pong_.diverge_past_end = toes_only_[stance];
   ref_.pcmp_nominal = Vector3d(c.x(), c.y(), 0);
   phase_start_ = in.time;
 }
@@ -555,8 +561,15 @@ const Reference& Planner::Update(const PlannerInput& in) {
       // move, and not once the trailing leg is out of reach (its toes at
       // toe_pitch_max and the hip still climbing away).
       const double nominal = transfer_ping_pong_ ? transfer_icp_.t_f : w.transfer_time;
-      tick.icp_converged = t >= nominal + w.icp_gate_wait || (t >= nominal && reach_exhausted_[swing]) ||
-                           (IcpConverged(in, stance) && (!transfer_ping_pong_ || t >= nominal));
+      // On stairs never before the nominal move ends: until then the
+      // reference is on its way to the single-support waypoint, and on a toe
+      // line single support has no sagittal CoP to finish it (on flat ground
+      // it has: there the switch may come earlier). A transfer diverging from
+      // a toes-only leading foot keeps diverging while it waits: an ICP
+      // behind it is caught up by the CoP between the toes.
+      const bool on_stairs = toes_only_[stance] || steps_[static_cast<size_t>(j)].toes_only;
+      tick.icp_converged = (!on_stairs || t >= nominal) &&
+                           (t >= nominal + w.icp_gate_wait || reach_exhausted_[swing] || IcpConverged(in, stance));
     }
     tick.fallen = std::abs(in.com.z() - ref_.z_d) > w.fall_height_error;
     if (ref_.state == WalkingState::kSingleSupport) {

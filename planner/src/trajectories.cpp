@@ -178,12 +178,13 @@ IcpPingPong IcpPingPong::Make(const Eigen::Vector2d& r_j, const Eigen::Vector2d&
 }
 
 Eigen::Vector2d IcpPingPong::Position(double t) const {
-  t = std::clamp(t, 0.0, t_f);
+  t = std::max(t, 0.0);
+  if (!diverge_past_end) t = std::min(t, t_f);
   return (std::exp(omega0 * t) - 1) / (std::exp(omega0 * t_f) - 1) * (r_j1 - r_j) + r_j;  // eq. (32)
 }
 
 Eigen::Vector2d IcpPingPong::Velocity(double t) const {
-  if (t < 0 || t > t_f) return Eigen::Vector2d::Zero();
+  if (t < 0 || (t > t_f && !diverge_past_end)) return Eigen::Vector2d::Zero();
   return omega0 * std::exp(omega0 * t) / (std::exp(omega0 * t_f) - 1) * (r_j1 - r_j);
 }
 

@@ -72,6 +72,10 @@ std::array<double, 6> ShiftPolynomial(const std::array<double, 6>& p, double shi
 struct IcpPingPong {
   Eigen::Vector2d r_j = Eigen::Vector2d::Zero(), r_j1 = Eigen::Vector2d::Zero();
   double omega0 = 3.0, t_f = 0.5;
+  // Past t_f: hold r_j1 (a CoP can hold the ICP there), or keep diverging
+  // from the pseudo-CMP as (32) does (on a toe line nothing can hold an ICP
+  // ahead of it: a reference that stops is one the robot cannot follow).
+  bool diverge_past_end = false;
   // t_f from (15) with a constant nominal pseudo-CMP:
   // t_f = ln(|r_j1 - P r_PCMP| / |r_j - P r_PCMP|) / omega0.
   static IcpPingPong Make(const Eigen::Vector2d& r_j, const Eigen::Vector2d& r_j1, const Eigen::Vector2d& pcmp, double omega0);
