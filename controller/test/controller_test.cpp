@@ -134,6 +134,40 @@ TEST(MomentumController, SingleSupportAndToeStance) {
   }
 }
 
+// A pitched foot on its toes touches the ground where its toe spheres do: the
+// bottom of a sphere of Gains::contact_radius whose bottom is the URDF point
+// with the sole flat, i.e. r (sin p, 0, cos p - 1) from that point for a foot
+// pitched p toes down (the ODE plant's contact geometry).
+TEST(MomentumController, ToeLineCopIsAtTheBottomOfThePitchedToeSpheres) {
+  const Model& m = Robot();
+  const Gains gains;
+  MomentumController c(m, gains);
+  Eigen::VectorXd q = Standing(0.5);
+  int ankle = -1;
+  for (int j = 0; j < m.nj(); ++j)
+    if (m.joints()[j].name == "l_ankle_pitch") ankle = j;
+  ASSERT_GE(ankle, 0);
+  q(Model::PositionIndex(ankle)) += 0.6;  // toes down
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+  Reference ref = HaltReference(q);
+  ref.feet[1].constraint = FootConstraint::kFree;
+  ref.feet[0].constraint = FootConstraint::kToeLine;
+  ref.icp_d = Vector3d(0.3, 0.1, 0);  // far ahead: the CoP goes to the toe line
+  ASSERT_TRUE(c.Compute(q, v, ref)) << c.diagnostics().reason;
+  ExpectConsistent(c, "pitched toe stance");
+  model::Data d(m);
+  model::CalcForwardKinematics(m, d, q);
+  const Eigen::Matrix3d R = model::FramePose(m, d, m.humanoid().sole_frame[0]).R;
+  const double p = std::atan2(R(0, 2), R(2, 2));  // toes-down pitch of the sole
+  ASSERT_NEAR(p, 0.6, 0.2);
+  const double r = gains.contact_radius;
+  const Vector3d toe = model::FramePose(m, d, m.humanoid().contact_frame[0][0]).p;
+  const Vector3d cop = c.diagnostics().foot_cop[0];
+  EXPECT_NEAR(cop.x(), toe.x() + r * std::sin(p), 1e-9) << "on the line of the sphere bottoms, r sin p ahead";
+  EXPECT_NEAR(cop.z(), toe.z() + r * (std::cos(p) - 1), 1e-9);
+  EXPECT_GT(r * std::sin(p), 0.004);  // what the URDF points alone would miss
+}
+
 TEST(MomentumController, StanceFootAccelerationIsZeroAndSwingFootFollowsThePd) {
   const Model& m = Robot();
   MomentumController c(m);

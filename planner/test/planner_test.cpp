@@ -18,6 +18,7 @@ struct WalkLog {
   double max_icp_jump = 0, max_z_jump = 0, max_touchdown_error = 0;
   int touchdowns = 0;
   double max_stance_leg = 0;  // m, hip-ankle distance of a stance foot (a pelvis following the CoM)
+  double min_transfer = 1e9;  // s, the shortest transfer that ended in single support
 };
 
 // The "robot"'s pelvis, upright, this far below the CoM (as in a stair climb).
@@ -31,6 +32,7 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
   in.com = Vector3d(0.02, 0, 1.05);
   const double dt = 1e-3, omega = std::sqrt(9.81 / cfg.walking.com_height);
   WalkLog run;
+  double transfer_start = 0;
   Reference prev;
   bool have_prev = false;
   for (int k = 0; k < 12000; ++k) {
@@ -48,6 +50,9 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
       }
     }
     if (run.states.empty() || run.states.back() != r.state) {
+      if (r.state == WalkingState::kTransfer) transfer_start = in.time;
+      if (r.state == WalkingState::kSingleSupport && !run.states.empty())
+        run.min_transfer = std::min(run.min_transfer, in.time - transfer_start);
       run.states.push_back(r.state);
       run.completed.push_back(r.steps_completed);
     }
@@ -131,6 +136,10 @@ TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
   EXPECT_EQ(run.states.back(), WalkingState::kHalt);
   EXPECT_LT(run.max_icp_jump, 2e-3);
   EXPECT_LT(run.max_z_jump, 5e-3);
+  // On stairs single support starts only after the transfer's nominal ICP
+  // move, although this scripted robot is on its ICP reference all along
+  // (on flat ground the gate would let it go as soon as the orbital energy does).
+  EXPECT_GE(run.min_transfer, cfg.walking.transfer_time - 2e-3);
   // f(x) = z_toe + z_c on every toe of the flight (the line through them), slope rise / tread.
   PlannerInput in;
   for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);

@@ -115,6 +115,23 @@ TEST(IcpPingPong, ReachesTheNextWaypointAtTf) {
   EXPECT_THROW(IcpPingPong::Make(r_j1, r_j, pcmp, 3.2), std::invalid_argument);
 }
 
+// Past t_f: held at r_j1 by default; with diverge_past_end the ICP keeps
+// diverging from the pseudo-CMP as xi = pcmp + e^(omega0 t) (r_j - pcmp) says
+// (a toe line holds no ICP ahead of it), velocity omega0 (xi - pcmp).
+TEST(IcpPingPong, PastItsEndHoldsOrKeepsDivergingFromThePseudoCmp) {
+  const Eigen::Vector2d r_j(0.10, 0.05), pcmp(0.04, 0.08);
+  const Eigen::Vector2d r_j1 = pcmp + 1.8 * (r_j - pcmp);
+  IcpPingPong icp = IcpPingPong::Make(r_j, r_j1, pcmp, 3.3);
+  const double t = icp.t_f + 0.12;
+  EXPECT_LT((icp.Position(t) - r_j1).norm(), 1e-12);
+  EXPECT_EQ(icp.Velocity(t).norm(), 0.0);
+  icp.diverge_past_end = true;
+  const Eigen::Vector2d xi = pcmp + std::exp(3.3 * t) * (r_j - pcmp);
+  EXPECT_LT((icp.Position(t) - xi).norm(), 1e-12);
+  EXPECT_LT((icp.Velocity(t) - 3.3 * (xi - pcmp)).norm(), 1e-10);
+  EXPECT_LT((icp.Position(icp.t_f) - r_j1).norm(), 1e-12);  // the same up to t_f
+}
+
 }  // namespace
 }  // namespace toehold::planner
 
