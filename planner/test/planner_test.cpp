@@ -119,8 +119,8 @@ TEST(Planner, ClimbsTheStairsReferenceWithContinuousHeight) {
   EXPECT_LT(run.max_z_jump, 5e-3);  // z_d = f(x) rises 35 cm per step, continuously
 }
 
-TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
-  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+// Four of the paper's stairs (15 / 35 cm) on the pitch line, toes only (as stairs_paper).
+PlannerConfig PitchLineStairs() {
   PlannerConfig cfg;
   cfg.walking.stairs = true;
   cfg.walking.steps = 4;
@@ -130,6 +130,12 @@ TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
   cfg.walking.pcmp_back = 0;
   cfg.walking.swing_pitch = 0.5;
   cfg.walking.trailing_pitch = 0.8;
+  return cfg;
+}
+
+TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg = PitchLineStairs();
   Planner planner(model, cfg);
   const WalkLog run = Walk(model, cfg);
   EXPECT_EQ(run.completed.back(), 4u);
@@ -175,15 +181,7 @@ TEST(Planner, StopInTransferReturnsToHaltWithoutAnotherStep) {
 // sqrt(a^2 + b^2 + 2ab cos(knee_min)) with thigh a and shin b from the URDF.
 TEST(Planner, StanceLegsKeepTheirKneeBentOnThePaperStairs) {
   const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
-  PlannerConfig cfg;
-  cfg.walking.stairs = true;
-  cfg.walking.steps = 4;
-  cfg.walking.height_profile = HeightProfile::kPitchLine;
-  cfg.walking.com_height = 0.9;
-  cfg.walking.orbital_energy_limit = 0.002;
-  cfg.walking.pcmp_back = 0;
-  cfg.walking.swing_pitch = 0.5;
-  cfg.walking.trailing_pitch = 0.8;
+  PlannerConfig cfg = PitchLineStairs();
   cfg.walking.stance_knee_min = 0.2;
   auto offset = [&](const std::string& joint) {  // the joint's origin from its parent's
     for (const auto& j : model.joints())
