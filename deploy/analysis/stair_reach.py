@@ -14,7 +14,8 @@ where it sits below the CoM when standing:
     `--clearance` above the next step's nosing at swing_pitch (the swing
     leg folded tightest: the knee's upper limit binds first).
 
-    deploy/analysis/stair_reach.py [--tread 0.15] [--rise 0.35] [--clearance 0.04] [--urdf FILE]
+    deploy/analysis/stair_reach.py [--tread 0.15] [--rise 0.35] [--clearance 0.04]
+                                   [--hip-below-com 0.156] [--urdf FILE]
 
 Prints the best settings by the smallest joint-limit margin (rad) and the
 joint angles of the best. Link lengths, foot geometry and the leg joints'
@@ -64,11 +65,11 @@ def margin(j, lim):
 TOE_MARGIN = 0.02  # m: the toes this far past the nosing (walking.toe_margin)
 
 
-def postures(tread, rise, z_c, trailing, landing, g, clearance):
+def postures(tread, rise, z_c, trailing, landing, g, clearance, hip_below=HIP_BELOW_COM):
     slope = rise / tread
     com_lift, com_touch = (-0.02, z_c - slope * 0.02), (0.45 * tread, z_c + slope * 0.45 * tread)
     com_swing = (0.25 * tread, z_c + slope * 0.25 * tread)
-    hip = lambda c: (c[0] - HIP_BELOW_COM[0], c[1] - HIP_BELOW_COM[1])
+    hip = lambda c: (c[0] - hip_below[0], c[1] - hip_below[1])
     return {
         "lift-off trailing": leg(hip(com_lift), (-tread, -rise), trailing, g),
         "lift-off stance": leg(hip(com_lift), (0.0, 0.0), 0.7 * landing + 0.3 * trailing, g),
@@ -83,23 +84,26 @@ def main():
     p.add_argument("--tread", type=float, default=0.15)
     p.add_argument("--rise", type=float, default=0.35)
     p.add_argument("--clearance", type=float, default=0.04, help="m, swing toe above the next nosing (walking.swing_clearance)")
+    p.add_argument("--hip-below-com", type=float, default=HIP_BELOW_COM[1],
+                   help="m, hip joints below the CoM (walk_flat: 0.156; climbing stairs_paper: about 0.19)")
     p.add_argument("--urdf", default=os.path.join(ROOT, "model", "urdf", "toehold.urdf"))
     a = p.parse_args()
     g = urdf_geometry(a.urdf)
     raw = limits(a.urdf)
     lim = {"hip_pitch": raw["hip_pitch"], "knee": raw["knee"], "ankle_pitch": raw["ankle_pitch"]}
+    hip_below = (HIP_BELOW_COM[0], a.hip_below_com)
     rows = []
     for i in range(21):
         z_c = 0.6 + 0.025 * i
         for trailing in (0.0, 0.2, 0.4, 0.6, 0.8, 1.0):
             for landing in (-0.4, -0.2, 0.0, 0.2, 0.4, 0.6, 0.8):
-                m = min(margin(j, lim) for j in postures(a.tread, a.rise, z_c, trailing, landing, g, a.clearance).values())
+                m = min(margin(j, lim) for j in postures(a.tread, a.rise, z_c, trailing, landing, g, a.clearance, hip_below).values())
                 rows.append((m, z_c, trailing, landing))
     rows.sort(reverse=True)
     print(f"tread {a.tread} m, rise {a.rise} m: best (smallest joint-limit margin, com_height, trailing_pitch, swing_pitch)")
     for r in rows[:6]:
         print(f"  margin {r[0]:+.2f} rad  com_height {r[1]:.3f}  trailing_pitch {r[2]:.1f}  swing_pitch {r[3]:+.1f}")
-    for name, j in postures(a.tread, a.rise, rows[0][1], rows[0][2], rows[0][3], g, a.clearance).items():
+    for name, j in postures(a.tread, a.rise, rows[0][1], rows[0][2], rows[0][3], g, a.clearance, hip_below).items():
         print(f"  {name:18s} " + ("out of reach" if j is None else "  ".join(f"{k} {v:+.2f}" for k, v in j.items())))
 
 
