@@ -170,7 +170,10 @@ void Planner::StancePitch(const PlannerInput& in) {
         toe_off_at_[f] = kNever;
       }
     }
-    if (ref_.feet[f].constraint != FootConstraint::kToeLine) continue;
+    if (ref_.feet[f].constraint != FootConstraint::kToeLine) {
+      reach_pitch_prev_[f] = kNever;
+      continue;
+    }
     const Vector3d forward = Flat(stance_[f].R.col(0)).normalized();
     const double s = (in.com - ToeCentre(f, stance_[f])).dot(forward), sdot = in.com_velocity.dot(forward);
     const double span = s_to_[f] - s_from_[f], to = cfg_.walking.trailing_pitch;
@@ -186,7 +189,7 @@ void Planner::StancePitch(const PlannerInput& in) {
     reach_exhausted_[f] = exhausted;
     if (reach > pitch) {
       pitch = reach;
-      rate = dt > 0 ? std::max(0.0, reach - reach_pitch_prev_[f]) / dt : 0;
+      rate = dt > 0 && reach_pitch_prev_[f] != kNever ? std::max(0.0, reach - reach_pitch_prev_[f]) / dt : 0;
     }
     reach_pitch_prev_[f] = pitch;
     StanceFoot(f, pitch);

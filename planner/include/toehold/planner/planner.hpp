@@ -169,7 +169,8 @@ class Planner {
   // and the hip-ankle distance with the knee at stance_knee_min.
   std::array<Vector3d, 2> hip_in_pelvis_{}, ankle_in_sole_{};
   std::array<double, 2> reach_max_{};
-  std::array<double, 2> reach_pitch_prev_{};  // the last tick's toe-line pitch and its time (rate feed-forward)
+  // The last tick's toe-line pitch (infinity: the foot was not on its toes) and its time (rate feed-forward).
+  std::array<double, 2> reach_pitch_prev_{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
   double reach_time_prev_ = -1;
   std::array<bool, 2> reach_exhausted_{};  // a toe-line foot at toe_pitch_max with the hip beyond reach_max
   std::vector<Footstep> steps_;
