@@ -20,7 +20,7 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/toehold_idl_text.hpp
 # What every service main shares: topic table, ServiceNode, logging.
 add_library(toehold_service_common STATIC common/src/service.cpp common/src/scenario.cpp
             common/src/robot_messages.cpp common/src/robot_service.cpp common/src/idl_schema.cpp
-            common/src/stack_messages.cpp recorder/recorder.cpp)
+            common/src/stack_messages.cpp common/src/stack_steps.cpp common/src/recording.cpp recorder/recorder.cpp)
 target_include_directories(toehold_service_common PUBLIC common/include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(toehold_service_common PUBLIC toehold_dds toehold_idl toehold_plant toehold_estimator toehold_planner
                       toehold_controller toehold_mcap spdlog::spdlog CLI11::CLI11
@@ -49,3 +49,9 @@ add_executable(services_test test/scenario_test.cpp test/robot_messages_test.cpp
 target_link_libraries(services_test PRIVATE toehold_service_common GTest::gtest_main)
 toehold_warnings(services_test)
 gtest_discover_tests(services_test DISCOVERY_TIMEOUT 60)
+
+# The closed loop in one process (no DDS transport): the services' library steps in a loop.
+add_library(toehold_sim STATIC sim/sim.cpp)
+target_link_libraries(toehold_sim PUBLIC toehold_service_common)
+toehold_warnings(toehold_sim)
+toehold_service(toehold-sim mains/sim_main.cpp toehold_sim nlohmann_json::nlohmann_json)

@@ -6,13 +6,11 @@
 // with --stay the operator keeps serving them to late joiners until a signal.
 #include "toehold/services/scenario.hpp"
 #include "toehold/services/service.hpp"
-#include "toehold/services/topics.hpp"
-#include "toehold/services/wire_conversions.hpp"
+#include "toehold/services/stack_steps.hpp"
 
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <cmath>
 #include <vector>
 
 using namespace toehold;
@@ -48,33 +46,13 @@ int main(int argc, char** argv) {
     ServiceNode node("operator", common);
     auto topic = MakeTopic<toehold_msg_OperatorCommand>(node.participant(), node.mode());
     dds::Writer<toehold_msg_OperatorCommand> writer(node.participant(), topic);
-    std::vector<toehold_msg_OperatorCommand> commands;
-    auto add = [&](toehold_msg_OperatorAction action, double at) {
-      if (at < 0) return;
-      toehold_msg_OperatorCommand c{};
-      c.action = action;
-      c.header.stamp_ns = static_cast<int64_t>(std::llround(at * 1e9));
-      c.header.seq = commands.size() + 1;
-      commands.push_back(c);
-    };
+    FootstepPlan plan;
     if (!plan_path.empty()) {
-      const FootstepPlan plan = LoadFootstepPlan(plan_path);
-      add(toehold_msg_OPERATOR_FOOTSTEP_PLAN, 0);
-      toehold_msg_OperatorCommand& c = commands.back();
-      c.footstep_count = static_cast<uint32_t>(plan.steps.size());
-      c.swing_time = plan.swing_time;
-      for (size_t i = 0; i < plan.steps.size(); ++i) {
-        const planner::Footstep& f = plan.steps[i];
-        model::Transform X;
-        X.R = Eigen::AngleAxisd(f.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-        X.p = f.sole;
-        c.footsteps[i].side = f.foot == 0 ? toehold_msg_SUPPORT_LEFT : toehold_msg_SUPPORT_RIGHT;
-        wire::Put(X, c.footsteps[i].pose);
-      }
+      plan = LoadFootstepPlan(plan_path);
       spdlog::info("footstep plan '{}': {} steps", plan_path, plan.steps.size());
     }
-    add(toehold_msg_OPERATOR_START, start_at);
-    add(toehold_msg_OPERATOR_STOP, stop_at);
+    const std::vector<toehold_msg_OperatorCommand> commands =
+        MakeOperatorCommands(plan_path.empty() ? nullptr : &plan, start_at, stop_at);
     if (commands.empty()) spdlog::info("no command to send (give --start-at, --stop-at or a scenario with walking.start_time)");
     if (!commands.empty()) {
       // Every expected reader matched before the first write: a reader that

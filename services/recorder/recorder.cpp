@@ -1,12 +1,11 @@
 #include "recorder.hpp"
 
-#include "toehold/services/idl_schema.hpp"
+#include "toehold/services/recording.hpp"
 
 #include <dds/ddsi/ddsi_serdata.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <map>
 #include <sstream>
 
 namespace toehold::services {
@@ -29,8 +28,7 @@ std::vector<std::string> ParseTopicList(const std::string& csv) {
 
 Recorder::Recorder(ServiceNode& node, const RecorderOptions& options) : node_(node), output_(options.output) {
   writer_.Open(options.output, options.mcap);
-  const IdlSchema& idl = IdlSchema::Builtin();
-  std::map<std::string_view, uint16_t> schema_of;
+  RecordingChannels channels;
   for (const TopicInfo& info : kAllTopics) {
     if (!options.topics.empty() &&
         std::find(options.topics.begin(), options.topics.end(), info.name) == options.topics.end()) {
@@ -41,13 +39,7 @@ Recorder::Recorder(ServiceNode& node, const RecorderOptions& options) : node_(no
     s.topic = std::make_unique<dds::Topic>(MakeTopic(node.participant(), info, node.mode()));
     s.reader = std::make_unique<dds::RawReader>(node.participant(), *s.topic,
                                                 dds::Qos::LosslessReader(s.topic->profile()));
-    auto it = schema_of.find(info.type_name);
-    if (it == schema_of.end()) {
-      const std::string name(info.type_name);
-      it = schema_of.emplace(info.type_name, writer_.AddSchema(name, "omgidl", idl.Flattened(name))).first;
-    }
-    s.channel = writer_.AddChannel(it->second, std::string(info.name), "cdr",
-                                   {{"qos_profile", dds::ToString(s.topic->profile())}});
+    s.channel = channels.Add(writer_, info, node.mode());
     streams_.push_back(std::move(s));
   }
   for (size_t i = 0; i < streams_.size(); ++i) node_.Attach(*streams_[i].reader, static_cast<dds_attach_t>(i + 1));

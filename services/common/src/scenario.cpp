@@ -180,6 +180,78 @@ Scenario LoadScenario(const std::string& path, const model::Model& model) {
   return s;
 }
 
+std::string OverrideScenario(const std::string& text, const std::vector<std::string>& assignments,
+                             const std::string& source) {
+  YAML::Node root = ParseYaml(text, source, "scenario file");
+  for (const std::string& a : assignments) {
+    const size_t eq = a.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == a.size()) {
+      throw ScenarioError(source + ": override '" + a + "': expected key.path=value");
+    }
+    std::vector<std::string> keys;
+    std::stringstream path(a.substr(0, eq));
+    for (std::string k; std::getline(path, k, '.');) {
+      if (k.empty()) throw ScenarioError(source + ": override '" + a + "': empty key in the path");
+      keys.push_back(k);
+    }
+    YAML::Node value;
+    try {
+      value = YAML::Load(a.substr(eq + 1));
+    } catch (const YAML::ParserException& e) {
+      throw ScenarioError(source + ": override '" + a + "': the value is not valid YAML: " + e.what());
+    }
+    // Walk down with fresh handles (yaml-cpp's operator[] on a held node rebinds it).
+    std::vector<YAML::Node> chain{root};
+    for (size_t i = 0; i + 1 < keys.size(); ++i) {
+      YAML::Node parent = chain.back();
+      if (parent.IsScalar()) throw ScenarioError(source + ": override '" + a + "': no section to find '" + keys[i] + "' in (a value)");
+      YAML::Node child;
+      if (parent.IsSequence()) {
+        size_t index = 0;
+        try {
+          index = std::stoul(keys[i]);
+        } catch (const std::exception&) {
+          throw ScenarioError(source + ": override '" + a + "': expected a list index at '" + keys[i] + "'");
+        }
+        if (index >= parent.size()) {
+          throw ScenarioError(source + ": override '" + a + "': index " + keys[i] + " past the list's " +
+                              std::to_string(parent.size()) + " entries");
+        }
+        child = parent[index];
+      } else {
+        child = parent[keys[i]];
+      }
+      chain.push_back(child);
+    }
+    YAML::Node parent = chain.back();
+    if (parent.IsScalar()) throw ScenarioError(source + ": override '" + a + "': the parent of '" + keys.back() + "' is a value");
+    if (parent.IsSequence()) {
+      size_t index = 0;
+      try {
+        index = std::stoul(keys.back());
+      } catch (const std::exception&) {
+        throw ScenarioError(source + ": override '" + a + "': expected a list index at '" + keys.back() + "'");
+      }
+      if (index >= parent.size()) throw ScenarioError(source + ": override '" + a + "': index past the list's end");
+      parent[index] = value;
+    } else {
+      parent[keys.back()] = value;
+    }
+  }
+  YAML::Emitter out;
+  out << root;
+  return out.c_str();
+}
+
+Scenario LoadScenario(const std::string& path, const model::Model& model, const std::vector<std::string>& assignments) {
+  if (assignments.empty()) return LoadScenario(path, model);
+  std::string source = path + " with";
+  for (const std::string& a : assignments) source += " " + a;
+  Scenario s = ParseScenario(OverrideScenario(ReadFile(path, "scenario file"), assignments, path), source, model);
+  s.path = path;
+  return s;
+}
+
 FootstepPlan LoadFootstepPlan(const std::string& path) { return ParseFootstepPlan(ReadFile(path, "footstep plan"), path); }
 
 FootstepPlan ParseFootstepPlan(const std::string& text, const std::string& source) {

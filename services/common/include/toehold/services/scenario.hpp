@@ -36,6 +36,15 @@ struct Scenario {
 Scenario LoadScenario(const std::string& path, const model::Model& model);
 Scenario ParseScenario(const std::string& yaml_text, const std::string& source, const model::Model& model);
 
+// The scenario file with values replaced or added before it is validated:
+// each assignment is "key.path=value", the path through mappings (and list
+// indices: "world.stairs.0.rise"), the value in YAML ("0.3", "[0.1, 0, 0]",
+// "collide"). Throws ScenarioError on a malformed assignment or a path
+// through a scalar. An unknown key then fails validation as in the file.
+std::string OverrideScenario(const std::string& yaml_text, const std::vector<std::string>& assignments,
+                             const std::string& source);
+Scenario LoadScenario(const std::string& path, const model::Model& model, const std::vector<std::string>& assignments);
+
 // A footstep plan for the operator to send (OPERATOR_FOOTSTEP_PLAN):
 //   swing_time: 0.5            # optional, s (0 keeps the planner's)
 //   footsteps:                 # alternating feet, sole frame targets in world

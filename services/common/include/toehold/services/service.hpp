@@ -5,6 +5,7 @@
 #pragma once
 
 #include "toehold/dds/dds.hpp"
+#include "toehold/services/tick.hpp"
 #include "toehold/services/topics.hpp"
 
 #include <CLI/CLI.hpp>
@@ -60,6 +61,8 @@ class ServiceNode {
   void NoteTick(uint64_t tick) { status_.last_tick = tick; }
   void CountOverrun() { ++status_.overruns; }
   void CountRejected() { ++status_.rejected_inputs; }
+  // The count a library step keeps (EstimatorStep::rejected() and the like).
+  void SetRejected(uint64_t n) { status_.rejected_inputs = n; }
   uint64_t rejected_inputs() const { return status_.rejected_inputs; }
   void PublishStatus();
 
@@ -95,70 +98,5 @@ void CopyString(char (&dst)[N], std::string_view src) {
   for (size_t i = 0; i < n; ++i) dst[i] = src[i];
   for (size_t i = n; i < N; ++i) dst[i] = '\0';
 }
-
-// The lockstep tick discipline of a service that answers each input tick
-// once: a repeated tick (the chain re-sent it for a late joiner) is answered
-// again from the cached output, an older one is refused and counted.
-class TickGate {
- public:
-  enum class Verdict { kNew, kRepeat, kStale };
-  Verdict Check(uint64_t tick) const {
-    if (!have_ || tick > last_) return Verdict::kNew;
-    return tick == last_ ? Verdict::kRepeat : Verdict::kStale;
-  }
-  void Accept(uint64_t tick) {
-    have_ = true;
-    last_ = tick;
-  }
-  bool have() const { return have_; }
-  uint64_t last() const { return last_; }
-  std::string StaleReason(uint64_t tick) const {
-    return "tick: expected > " + std::to_string(last_) + ", got " + std::to_string(tick) + " (stale or out of order)";
-  }
-
- private:
-  bool have_ = false;
-  uint64_t last_ = 0;
-};
-
-// Samples kept by tick (header.tick), oldest first, in storage reserved once:
-// putting, finding and erasing never allocate. A sample of a tick already
-// held replaces it; when full, the oldest goes (or the new one, if older).
-template <class T>
-class TickBuffer {
- public:
-  explicit TickBuffer(size_t capacity) : capacity_(capacity) { items_.reserve(capacity); }
-  void Put(const T& sample) {
-    auto it = LowerBound(sample.header.tick);
-    if (it != items_.end() && it->header.tick == sample.header.tick) {
-      *it = sample;
-      return;
-    }
-    if (items_.size() == capacity_) {
-      if (it == items_.begin()) return;
-      items_.erase(items_.begin());
-      it = LowerBound(sample.header.tick);
-    }
-    items_.insert(it, sample);
-  }
-  const T* Find(uint64_t tick) const {
-    auto it = std::lower_bound(items_.begin(), items_.end(), tick, [](const T& a, uint64_t k) { return a.header.tick < k; });
-    return it != items_.end() && it->header.tick == tick ? &*it : nullptr;
-  }
-  void EraseBefore(uint64_t tick) { items_.erase(items_.begin(), LowerBound(tick)); }
-  bool empty() const { return items_.empty(); }
-  size_t size() const { return items_.size(); }
-  const T& oldest() const { return items_.front(); }
-  const T& newest() const { return items_.back(); }
-  void PopOldest() { items_.erase(items_.begin()); }
-  void clear() { items_.clear(); }
-
- private:
-  typename std::vector<T>::iterator LowerBound(uint64_t tick) {
-    return std::lower_bound(items_.begin(), items_.end(), tick, [](const T& a, uint64_t k) { return a.header.tick < k; });
-  }
-  size_t capacity_;
-  std::vector<T> items_;
-};
 
 }  // namespace toehold::services

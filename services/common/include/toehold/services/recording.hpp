@@ -1,0 +1,44 @@
+// What a Toehold recording is, independent of where the samples come from:
+// one omgidl schema per IDL type (the IDL text, flattened), one cdr channel
+// per topic with its QoS profile as metadata. toehold-recorder fills it with
+// the CDR it receives over DDS; toehold-sim with the CDR it encodes itself
+// (CdrEncoder), so every analysis and viewer reads both alike.
+#pragma once
+
+#include "toehold/mcap/mcap.hpp"
+#include "toehold/services/topics.hpp"
+
+#include <cstdint>
+#include <map>
+#include <string_view>
+#include <vector>
+
+namespace toehold::services {
+
+class RecordingChannels {
+ public:
+  // Adds the topic's schema (once per type) and its channel to `writer`.
+  uint16_t Add(mcap::Writer& writer, const TopicInfo& info, TimeMode mode);
+
+ private:
+  std::map<std::string_view, uint16_t> schema_of_;
+};
+
+// A sample of an IDL type -> the CDR a Cyclone DDS writer puts on the wire
+// for it (encapsulation header, little-endian body, XCDR1 as for these
+// final types), without DDS: for recordings written outside a DDS stack.
+class CdrEncoder {
+ public:
+  explicit CdrEncoder(const dds_topic_descriptor_t& descriptor);
+  ~CdrEncoder();
+  CdrEncoder(const CdrEncoder&) = delete;
+  CdrEncoder& operator=(const CdrEncoder&) = delete;
+  // The encoding of `sample` (a pointer to the type's C struct); valid until the next call.
+  const std::vector<uint8_t>& Encode(const void* sample);
+
+ private:
+  const dds_topic_descriptor_t& descriptor_;
+  std::vector<uint8_t> bytes_;
+};
+
+}  // namespace toehold::services

@@ -1,0 +1,54 @@
+#include "toehold/services/recording.hpp"
+
+#include "toehold/services/idl_schema.hpp"
+
+#include <dds/ddsi/ddsi_cdrstream.h>
+
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+namespace toehold::services {
+
+uint16_t RecordingChannels::Add(mcap::Writer& writer, const TopicInfo& info, TimeMode mode) {
+  auto it = schema_of_.find(info.type_name);
+  if (it == schema_of_.end()) {
+    const std::string name(info.type_name);
+    it = schema_of_.emplace(info.type_name, writer.AddSchema(name, "omgidl", IdlSchema::Builtin().Flattened(name))).first;
+  }
+  return writer.AddChannel(it->second, std::string(info.name), "cdr",
+                           {{"qos_profile", dds::ToString(ProfileFor(info.kind, mode))}});
+}
+
+namespace {
+constexpr uint32_t kXcdr1 = 1;                      // CDR_ENC_VERSION_1 (q_protocol.h)
+constexpr uint8_t kCdrLittleEndian[2] = {0x00, 0x01};  // encapsulation identifier CDR_LE, big-endian on the wire
+}  // namespace
+
+CdrEncoder::CdrEncoder(const dds_topic_descriptor_t& descriptor) : descriptor_(descriptor) {
+  if (dds_stream_minimum_xcdr_version(descriptor.m_ops) != kXcdr1) {
+    throw std::invalid_argument(std::string("CdrEncoder: ") + descriptor.m_typename +
+                                ": expected a type XCDR1 can encode (final, no optional members)");
+  }
+}
+
+CdrEncoder::~CdrEncoder() = default;
+
+const std::vector<uint8_t>& CdrEncoder::Encode(const void* sample) {
+  dds_ostreamLE_t os;
+  dds_ostreamLE_init(&os, descriptor_.m_size + 64, kXcdr1);
+  dds_stream_writeLE(&os, static_cast<const char*>(sample), descriptor_.m_ops);
+  const uint32_t body = os.x.m_index;
+  // Cyclone pads the serialized body to a multiple of 4 and says how many
+  // bytes it added in the low bits of the encapsulation options.
+  const uint32_t pad = (4 - body % 4) % 4;
+  bytes_.assign(4 + body + pad, 0);
+  bytes_[0] = kCdrLittleEndian[0];
+  bytes_[1] = kCdrLittleEndian[1];
+  bytes_[3] = static_cast<uint8_t>(pad);
+  std::memcpy(bytes_.data() + 4, os.x.m_buffer, body);
+  dds_ostreamLE_fini(&os);
+  return bytes_;
+}
+
+}  // namespace toehold::services
