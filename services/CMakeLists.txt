@@ -44,14 +44,16 @@ toehold_service(toehold-recorder mains/recorder_main.cpp)
 toehold_service(toehold-bridge-mock mains/bridge_mock_main.cpp)
 toehold_service(toehold-bag mains/bag_main.cpp)
 
-add_executable(services_test test/scenario_test.cpp test/robot_messages_test.cpp test/mcap_test.cpp
-                             test/idl_schema_test.cpp test/tick_buffer_test.cpp)
-target_link_libraries(services_test PRIVATE toehold_service_common GTest::gtest_main)
-toehold_warnings(services_test)
-gtest_discover_tests(services_test DISCOVERY_TIMEOUT 60)
-
 # The closed loop in one process (no DDS transport): the services' library steps in a loop.
 add_library(toehold_sim STATIC sim/sim.cpp)
 target_link_libraries(toehold_sim PUBLIC toehold_service_common)
 toehold_warnings(toehold_sim)
 toehold_service(toehold-sim mains/sim_main.cpp toehold_sim nlohmann_json::nlohmann_json)
+
+add_executable(services_test test/scenario_test.cpp test/robot_messages_test.cpp test/mcap_test.cpp
+                             test/idl_schema_test.cpp test/tick_buffer_test.cpp test/stack_steps_test.cpp)
+target_link_libraries(services_test PRIVATE toehold_service_common toehold_sim GTest::gtest_main)
+target_include_directories(services_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/fixtures)
+toehold_warnings(services_test)
+gtest_discover_tests(services_test DISCOVERY_TIMEOUT 60)
+

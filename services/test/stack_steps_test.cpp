@@ -1,0 +1,245 @@
+// The services' per-sample steps (EstimatorStep, PlannerStep,
+// ControllerStep), run without DDS on samples from the ODE plant: tick
+// discipline, refusals with what was expected and got, and outputs. Also
+// what toehold-sim builds on: CdrEncoder (against the test kit's own reading
+// of Cyclone's wire format), scenario overrides and controller gains by name.
+#include "toehold/services/recording.hpp"
+#include "toehold/services/stack_steps.hpp"
+#include "../sim/sim.hpp"
+
+#include "cdr.hpp"
+#include "sample_fill.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace toehold::services {
+namespace {
+
+const model::Model& Robot() {
+  static const model::Model m = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  return m;
+}
+
+template <class T>
+void ExpectEncodesAsCyclone(uint64_t seed) {
+  T sample{};
+  testkit::FillSample(sample, seed);
+  const dds_topic_descriptor_t& desc = *TopicOf<T>::kInfo.descriptor;
+  CdrEncoder encoder(desc);
+  const std::vector<uint8_t>& cdr = encoder.Encode(&sample);
+  SCOPED_TRACE(desc.m_typename);
+  ASSERT_GE(cdr.size(), 4u);
+  EXPECT_EQ(cdr[0], 0x00);
+  EXPECT_EQ(cdr[1], 0x01);  // CDR_LE
+  EXPECT_EQ(cdr.size() % 4, 0u);
+  const std::string_view bytes(reinterpret_cast<const char*>(cdr.data()), cdr.size());
+  EXPECT_EQ(std::string(testkit::RecordedPayload(bytes)), testkit::CdrPayload(&sample, &desc));
+}
+
+TEST(CdrEncoder, EveryWireTypeEncodesAsCycloneWritesIt) {
+  ExpectEncodesAsCyclone<toehold_msg_RobotState>(1);
+  ExpectEncodesAsCyclone<toehold_msg_GroundTruth>(2);
+  ExpectEncodesAsCyclone<toehold_msg_EstimatorState>(3);
+  ExpectEncodesAsCyclone<toehold_msg_PlannerReference>(4);
+  ExpectEncodesAsCyclone<toehold_msg_JointCommand>(5);
+  ExpectEncodesAsCyclone<toehold_msg_ControllerDiagnostics>(6);
+  ExpectEncodesAsCyclone<toehold_msg_OperatorCommand>(7);
+  ExpectEncodesAsCyclone<toehold_msg_ServiceStatus>(8);
+  ExpectEncodesAsCyclone<toehold_msg_Perturbation>(9);
+}
+
+std::string OverrideError(const std::string& yaml, const std::vector<std::string>& a) {
+  try {
+    OverrideScenario(yaml, a, "t.yaml");
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+TEST(ScenarioOverride, ReplacesAndAddsValuesAtKeyPathsAndListIndices) {
+  const std::string yaml = "name: t\nduration: 1\nworld: {ground: flat}\nlist: [{a: 1}, {a: 2}]\n";
+  const std::string out = OverrideScenario(yaml, {"duration=2.5", "world.ground=stairs", "list.1.a=7", "walking.steps=3"},
+                                           "t.yaml");
+  const Scenario s = LoadScenario(ScenarioPath("walk_flat"), Robot(), {"duration=2.5", "walking.steps=3"});
+  EXPECT_DOUBLE_EQ(s.duration, 2.5);
+  EXPECT_EQ(s.walking.steps, 3);
+  EXPECT_NE(out.find("ground: stairs"), std::string::npos) << out;
+  EXPECT_NE(out.find("a: 7"), std::string::npos) << out;
+}
+
+TEST(ScenarioOverride, RefusesMalformedAssignmentsSayingWhatWasExpected) {
+  const std::string yaml = "name: t\nduration: 1\nlist: [1, 2]\n";
+  EXPECT_NE(OverrideError(yaml, {"duration"}).find("expected key.path=value"), std::string::npos);
+  EXPECT_NE(OverrideError(yaml, {"=3"}).find("expected key.path=value"), std::string::npos);
+  EXPECT_NE(OverrideError(yaml, {"a..b=3"}).find("empty key"), std::string::npos);
+  EXPECT_NE(OverrideError(yaml, {"duration.x=3"}).find("is a value"), std::string::npos);
+  EXPECT_NE(OverrideError(yaml, {"list.5=3"}).find("index"), std::string::npos);
+  EXPECT_NE(OverrideError(yaml, {"list.x=3"}).find("expected a list index"), std::string::npos);
+  EXPECT_NE(OverrideError(yaml, {"duration=[1"}).find("not valid YAML"), std::string::npos);
+  // An unknown key passes the override and fails validation, as in a file.
+  try {
+    LoadScenario(ScenarioPath("walk_flat"), Robot(), {"walking.stpes=3"});
+    ADD_FAILURE() << "an unknown key was accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("stpes"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ControllerGains, SetByNameOrRefusedWithTheKnownNames) {
+  controller::Gains g;
+  SetControllerGain(g, "k_ic=5.5");
+  EXPECT_DOUBLE_EQ(g.k_ic, 5.5);
+  SetControllerGain(g, "kp_foot=650");
+  EXPECT_DOUBLE_EQ(g.kp_foot, 650);
+  auto error = [&](const std::string& a) {
+    try {
+      SetControllerGain(g, a);
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(error("k_icc=1").find("known: k_ic"), std::string::npos);
+  EXPECT_NE(error("k_ic=fast").find("expected a finite number, got 'fast'"), std::string::npos);
+  EXPECT_NE(error("k_ic=1x").find("expected a finite number"), std::string::npos);
+  EXPECT_NE(error("k_ic=nan").find("expected a finite number"), std::string::npos);
+  EXPECT_NE(error("k_ic").find("expected name=value"), std::string::npos);
+  EXPECT_GE(ControllerGainNames().size(), 20u);
+}
+
+// robot_state samples of the ODE plant standing (walk_flat's world), tick by tick.
+class PlantSamples {
+ public:
+  PlantSamples() : scenario_(LoadScenario(ScenarioPath("walk_flat"), Robot())), plant_(Robot(), scenario_.plant) {
+    plant::JointCommandIn damping;
+    damping.mode = plant::CommandMode::kDamping;
+    damping.damping = 8.0;
+    plant_.WriteCommand(damping);
+  }
+  toehold_msg_RobotState Next() {
+    if (tick_ > 0) plant_.Step();
+    plant_.ReadSensors(reading_);
+    toehold_msg_RobotState s{};
+    ToMessage(reading_, Robot().joint_name_hash(), s);
+    s.header.tick = tick_++;
+    return s;
+  }
+  const Scenario& scenario() const { return scenario_; }
+
+ private:
+  Scenario scenario_;
+  plant::OdePlant plant_;
+  plant::SensorReading reading_;
+  uint64_t tick_ = 0;
+};
+
+TEST(EstimatorStep, AnswersEachTickOnceRepeatsARepeatAndRefusesStaleOrForeignSamples) {
+  PlantSamples robot;
+  EstimatorStep step(Robot(), estimator::EstimatorConfig{});
+  toehold_msg_RobotState s0 = robot.Next(), s1 = robot.Next(), s2 = robot.Next();
+  EXPECT_EQ(step.Process(s0), StepOutcome::kPublish);
+  EXPECT_FALSE(step.output().valid) << "tick 0 has no loaded contact point yet to set the world frame on";
+  EXPECT_EQ(step.rejected(), 1u);
+  EXPECT_EQ(step.Process(s1), StepOutcome::kPublish);
+  EXPECT_TRUE(step.output().valid);
+  EXPECT_EQ(step.output().header.tick, 1u);
+  EXPECT_EQ(step.Process(s1), StepOutcome::kRepeat);
+  EXPECT_EQ(step.output().header.tick, 1u);
+  EXPECT_EQ(step.rejected(), 1u);
+  EXPECT_EQ(step.Process(s0), StepOutcome::kNone);  // stale: nothing goes out
+  EXPECT_EQ(step.rejected(), 2u);
+  s2.joint_name_hash ^= 1;  // another robot's joint list: an invalid state for this tick
+  EXPECT_EQ(step.Process(s2), StepOutcome::kPublish);
+  EXPECT_FALSE(step.output().valid);
+  EXPECT_EQ(step.output().header.tick, 2u);
+  EXPECT_EQ(step.rejected(), 3u);
+  toehold_msg_RobotState s3 = robot.Next();
+  s3.q[4] = std::nan("");
+  EXPECT_EQ(step.Process(s3), StepOutcome::kPublish);
+  EXPECT_FALSE(step.output().valid);
+  EXPECT_EQ(step.rejected(), 4u);
+}
+
+TEST(PlannerStep, AppliesOperatorCommandsAtTheirStampAndRefusesBadOnes) {
+  PlantSamples robot;
+  EstimatorStep estimator(Robot(), estimator::EstimatorConfig{});
+  planner::PlannerConfig cfg;
+  cfg.walking = robot.scenario().walking;
+  PlannerStep step(Robot(), cfg);
+  toehold_msg_OperatorCommand bad{};
+  bad.action = toehold_msg_OPERATOR_START;
+  bad.header.stamp_ns = -1;
+  step.Offer(bad);
+  EXPECT_EQ(step.rejected(), 1u);
+  for (const auto& c : MakeOperatorCommands(nullptr, 0.05, -1)) step.Offer(c);
+  // Before any valid estimator_state the planner has nothing to say.
+  toehold_msg_EstimatorState invalid{};
+  invalid.valid = false;
+  EXPECT_EQ(step.Process(invalid), StepOutcome::kNone);
+  EXPECT_EQ(step.rejected(), 2u);
+  int first_walking_tick = -1;
+  for (int k = 1; k <= 100; ++k) {
+    const toehold_msg_RobotState s = robot.Next();
+    if (estimator.Process(s) != StepOutcome::kPublish || !estimator.output().valid) continue;
+    ASSERT_EQ(step.Process(estimator.output()), StepOutcome::kPublish);
+    EXPECT_EQ(step.output().header.tick, s.header.tick);
+    if (first_walking_tick < 0 && step.planner().state() != planner::WalkingState::kHalt) {
+      first_walking_tick = static_cast<int>(s.header.tick);
+      EXPECT_TRUE(step.state_changed());
+    }
+  }
+  EXPECT_EQ(first_walking_tick, 50) << "START stamped 0.05 s takes effect at the tick stamped 0.05 s";
+  EXPECT_EQ(step.rejected(), 2u);
+}
+
+TEST(ControllerStep, LockstepWaitsForTheReferenceOfItsTickAndDampsAnInvalidTickAtOnce) {
+  PlantSamples robot;
+  EstimatorStep estimator(Robot(), estimator::EstimatorConfig{});
+  planner::PlannerConfig cfg;
+  PlannerStep planner(Robot(), cfg);
+  ControllerStep step(Robot(), controller::Gains{}, /*lockstep=*/true);
+  std::vector<ControllerStep::Output> outs;
+  auto collect = [&](const ControllerStep::Output& o) { outs.push_back(o); };
+  // Tick 0: the estimator has no loaded contact yet -> invalid -> damping at once.
+  estimator.Process(robot.Next());
+  step.OfferState(estimator.output());
+  step.Process(collect);
+  ASSERT_EQ(outs.size(), 1u);
+  EXPECT_EQ(outs[0].command->mode, toehold_msg_COMMAND_DAMPING);
+  EXPECT_TRUE(step.safe());
+  // A valid tick waits for its reference.
+  for (int k = 0; k < 5 && !(estimator.output().valid); ++k) estimator.Process(robot.Next());
+  ASSERT_TRUE(estimator.output().valid);
+  const uint64_t tick = estimator.output().header.tick;
+  outs.clear();
+  step.OfferState(estimator.output());
+  step.Process(collect);
+  EXPECT_TRUE(outs.empty()) << "answered without the planner's reference of tick " << tick;
+  ASSERT_EQ(planner.Process(estimator.output()), StepOutcome::kPublish);
+  step.OfferReference(planner.output());
+  step.Process(collect);
+  ASSERT_EQ(outs.size(), 1u);
+  EXPECT_EQ(outs[0].command->header.tick, tick);
+  EXPECT_EQ(outs[0].command->mode, toehold_msg_COMMAND_TORQUE);
+  ASSERT_NE(outs[0].diagnostics, nullptr);
+  for (double tau : outs[0].command->tau) EXPECT_TRUE(std::isfinite(tau));
+  EXPECT_FALSE(step.safe());
+  // The chain re-sends tick k: the same command again, no new diagnostics.
+  outs.clear();
+  step.OfferState(estimator.output());
+  step.Process(collect);
+  ASSERT_EQ(outs.size(), 1u);
+  EXPECT_EQ(outs[0].diagnostics, nullptr);
+  EXPECT_EQ(outs[0].command->header.tick, tick);
+  // An older tick is refused and counted.
+  toehold_msg_EstimatorState old = estimator.output();
+  old.header.tick = tick - 1;
+  step.OfferState(old);
+  EXPECT_EQ(step.rejected(), 1u);
+}
+
+}  // namespace
+}  // namespace toehold::services
