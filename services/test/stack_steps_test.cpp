@@ -4,6 +4,7 @@
 // what toehold-sim builds on: CdrEncoder (against the test kit's own reading
 // of Cyclone's wire format), scenario overrides and controller gains by name.
 #include "toehold/services/recording.hpp"
+#include "toehold/services/stack_messages.hpp"
 #include "toehold/services/stack_steps.hpp"
 #include "../sim/sim.hpp"
 
@@ -239,6 +240,22 @@ TEST(ControllerStep, LockstepWaitsForTheReferenceOfItsTickAndDampsAnInvalidTickA
   old.header.tick = tick - 1;
   step.OfferState(old);
   EXPECT_EQ(step.rejected(), 1u);
+}
+
+}  // namespace
+}  // namespace toehold::services
+
+namespace toehold::services {
+namespace {
+
+TEST(MidYaw, IsMidwayAlongTheShorterArc) {
+  EXPECT_EQ(MidYaw(0.0, 0.0), 0.0);
+  EXPECT_NEAR(MidYaw(0.1, 0.3), 0.2, 1e-15);
+  EXPECT_NEAR(MidYaw(-0.4, 0.2), -0.1, 1e-15);
+  // Feet at +179 and -179 degrees face 180 degrees, not 0 (the arithmetic mean).
+  const double deg = M_PI / 180;
+  EXPECT_NEAR(std::abs(std::remainder(MidYaw(179 * deg, -179 * deg), 2 * M_PI)), M_PI, 1e-12);
+  EXPECT_NEAR(std::remainder(MidYaw(-179 * deg, 177 * deg), 2 * M_PI), 179 * deg, 1e-12);
 }
 
 }  // namespace

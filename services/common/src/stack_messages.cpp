@@ -94,7 +94,7 @@ void ToMessage(const planner::Reference& in, toehold_msg_PlannerReference& out) 
   Put(in.icp_d, out.icp);
   Put(in.icp_velocity_d, out.icp_velocity);
   Put(in.pcmp_nominal, out.pcmp_nominal);
-  for (int k = 0; k < 14; ++k) {
+  for (int k = 0; k < kNumUpperBodyJoints; ++k) {
     out.upper_body_q[k] = k < in.q_u_d.size() ? in.q_u_d(k) : 0.0;
     out.upper_body_qd[k] = k < in.v_u_d.size() ? in.v_u_d(k) : 0.0;
   }
@@ -102,26 +102,26 @@ void ToMessage(const planner::Reference& in, toehold_msg_PlannerReference& out) 
   out.steps_completed = in.steps_completed;
 }
 
+double MidYaw(double a, double b) { return a + 0.5 * std::remainder(b - a, 2 * M_PI); }
+
 void FromMessage(const toehold_msg_PlannerReference& in, controller::Reference& out) {
   out.state = static_cast<controller::WalkingState>(in.state);
-  double yaw = 0;
   for (int f = 0; f < 2; ++f) {
     out.feet[f].constraint = static_cast<controller::FootConstraint>(in.feet[f].constraint);
     out.feet[f].X_d = Get(in.feet[f].pose);
     out.feet[f].V_d = Get(in.feet[f].twist);
     out.feet[f].A_ff = Get(in.feet[f].acceleration_ff);
-    yaw += 0.5 * model::Yaw(out.feet[f].X_d.R);
   }
-  out.pelvis_yaw_d = yaw;
+  out.pelvis_yaw_d = MidYaw(model::Yaw(out.feet[0].X_d.R), model::Yaw(out.feet[1].X_d.R));
   out.z_d = in.com_height;
   out.dz_dx = in.com_height_slope;
   out.d2z_dx2 = in.com_height_curvature;
   out.icp_d = Get(in.icp);
   out.icp_velocity_d = Get(in.icp_velocity);
   out.pcmp_nominal = Get(in.pcmp_nominal);
-  if (out.q_u_d.size() != 14) out.q_u_d.resize(14);
-  if (out.v_u_d.size() != 14) out.v_u_d.resize(14);
-  for (int k = 0; k < 14; ++k) {
+  if (out.q_u_d.size() != kNumUpperBodyJoints) out.q_u_d.resize(kNumUpperBodyJoints);
+  if (out.v_u_d.size() != kNumUpperBodyJoints) out.v_u_d.resize(kNumUpperBodyJoints);
+  for (int k = 0; k < kNumUpperBodyJoints; ++k) {
     out.q_u_d(k) = in.upper_body_q[k];
     out.v_u_d(k) = in.upper_body_qd[k];
   }

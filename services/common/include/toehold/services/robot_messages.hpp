@@ -12,6 +12,9 @@
 namespace toehold::services {
 
 constexpr int kNumJoints = 26;  // the IDL's fixed joint arrays
+static_assert(sizeof(toehold_msg_RobotState::q) == kNumJoints * sizeof(double));
+// The planner's upper-body reference (spine 3, neck 3, arms 2 x 4).
+constexpr int kNumUpperBodyJoints = sizeof(toehold_msg_PlannerReference::upper_body_q) / sizeof(double);
 
 void ToMessage(const plant::SensorReading& in, uint64_t joint_name_hash, toehold_msg_RobotState& out);
 void ToMessage(const plant::GroundTruthState& in, toehold_msg_GroundTruth& out);

@@ -15,6 +15,9 @@ void ToMessage(const estimator::EstimatorOutput& in, toehold_msg_EstimatorState&
 void FromMessage(const toehold_msg_EstimatorState& in, Eigen::VectorXd& q, Eigen::VectorXd& v);
 void FromMessage(const toehold_msg_EstimatorState& in, planner::PlannerInput& out);
 void ToMessage(const planner::Reference& in, toehold_msg_PlannerReference& out);
+// The pelvis yaw the controller holds is midway between the feet's yaws,
+// along the shorter arc (feet at +179 and -179 degrees face 180, not 0).
+double MidYaw(double a, double b);
 void FromMessage(const toehold_msg_PlannerReference& in, controller::Reference& out);
 void ToMessage(const controller::Diagnostics& in, toehold_msg_ControllerDiagnostics& out);
 
