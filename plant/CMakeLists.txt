@@ -1,7 +1,12 @@
+# The robot seam's and the plant's plain types (headers only, no ODE): what
+# the wire conversions and scenario files need without the simulation.
+add_library(toehold_plant_types INTERFACE)
+target_include_directories(toehold_plant_types INTERFACE include)
+target_link_libraries(toehold_plant_types INTERFACE toehold_model)
+
 # ODE world of the robot (no DDS): model and ODE only.
 add_library(toehold_plant STATIC src/ode_plant.cpp src/mock_robot.cpp)
-target_include_directories(toehold_plant PUBLIC include)
-target_link_libraries(toehold_plant PUBLIC toehold_model PRIVATE PkgConfig::ODE)
+target_link_libraries(toehold_plant PUBLIC toehold_plant_types PRIVATE PkgConfig::ODE)
 toehold_warnings(toehold_plant)
 
 add_executable(plant_test test/plant_test.cpp)

@@ -17,16 +17,29 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${TOEHOLD_IDL_FIL
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/toehold_idl_text.hpp
   "// Generated from idl/toehold.idl by CMake.\n#pragma once\ninline constexpr const char* kToeholdIdlText = R\"TOEHOLDIDL(${TOEHOLD_IDL_TEXT})TOEHOLDIDL\";\n")
 
-# What every service main shares: topic table, ServiceNode, logging.
-add_library(toehold_service_common STATIC common/src/service.cpp common/src/scenario.cpp
-            common/src/robot_messages.cpp common/src/robot_service.cpp common/src/idl_schema.cpp
-            common/src/stack_messages.cpp common/src/stack_steps.cpp common/src/recording.cpp recorder/recorder.cpp)
-target_include_directories(toehold_service_common PUBLIC common/include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(toehold_service_common PUBLIC toehold_dds toehold_idl toehold_plant toehold_estimator toehold_planner
-                      toehold_controller toehold_mcap spdlog::spdlog CLI11::CLI11
-                      PRIVATE yaml-cpp)
-target_compile_definitions(toehold_service_common PRIVATE TOEHOLD_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/deploy/scenarios")
+# Wire conversions, checks and the services' per-sample steps, scenario
+# files, schemas and recordings: no ODE (the estimator, planner and
+# controller binaries do not link the simulation) and no DDS entities (the
+# topic table's QoS profile names come from toehold_dds).
+add_library(toehold_service_core STATIC common/src/scenario.cpp common/src/robot_messages.cpp
+            common/src/idl_schema.cpp common/src/stack_messages.cpp common/src/stack_steps.cpp
+            common/src/recording.cpp)
+target_include_directories(toehold_service_core PUBLIC common/include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(toehold_service_core PUBLIC toehold_idl toehold_dds toehold_plant_types toehold_estimator toehold_planner
+                      toehold_controller toehold_mcap spdlog::spdlog PRIVATE yaml-cpp)
+target_compile_definitions(toehold_service_core PRIVATE TOEHOLD_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/deploy/scenarios")
+toehold_warnings(toehold_service_core)
+
+# What every service main shares: ServiceNode (participant, status, waitset
+# loop), logging, the recorder.
+add_library(toehold_service_common STATIC common/src/service.cpp recorder/recorder.cpp)
+target_link_libraries(toehold_service_common PUBLIC toehold_service_core CLI11::CLI11)
 toehold_warnings(toehold_service_common)
+
+# The robot side of the seam over DDS (toehold-plant, toehold-bridge-mock): links the ODE plant.
+add_library(toehold_robot_service STATIC common/src/robot_service.cpp)
+target_link_libraries(toehold_robot_service PUBLIC toehold_service_common toehold_plant)
+toehold_warnings(toehold_robot_service)
 
 function(toehold_service exe src)
   add_executable(${exe} ${src})
@@ -35,24 +48,24 @@ function(toehold_service exe src)
   set_target_properties(${exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 endfunction()
 
-toehold_service(toehold-plant mains/plant_main.cpp)
+toehold_service(toehold-plant mains/plant_main.cpp toehold_robot_service)
 toehold_service(toehold-estimator mains/estimator_main.cpp)
 toehold_service(toehold-planner mains/planner_main.cpp)
 toehold_service(toehold-operator mains/operator_main.cpp)
 toehold_service(toehold-controller mains/controller_main.cpp)
 toehold_service(toehold-recorder mains/recorder_main.cpp)
-toehold_service(toehold-bridge-mock mains/bridge_mock_main.cpp)
+toehold_service(toehold-bridge-mock mains/bridge_mock_main.cpp toehold_robot_service)
 toehold_service(toehold-bag mains/bag_main.cpp)
 
 # The closed loop in one process (no DDS transport): the services' library steps in a loop.
 add_library(toehold_sim STATIC sim/sim.cpp)
-target_link_libraries(toehold_sim PUBLIC toehold_service_common)
+target_link_libraries(toehold_sim PUBLIC toehold_service_core toehold_plant)
 toehold_warnings(toehold_sim)
 toehold_service(toehold-sim mains/sim_main.cpp toehold_sim nlohmann_json::nlohmann_json)
 
 add_executable(services_test test/scenario_test.cpp test/robot_messages_test.cpp test/mcap_test.cpp
                              test/idl_schema_test.cpp test/tick_buffer_test.cpp test/stack_steps_test.cpp)
-target_link_libraries(services_test PRIVATE toehold_service_common toehold_sim GTest::gtest_main)
+target_link_libraries(services_test PRIVATE toehold_service_common toehold_sim toehold_robot_service GTest::gtest_main)
 target_include_directories(services_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/fixtures)
 toehold_warnings(services_test)
 gtest_discover_tests(services_test DISCOVERY_TIMEOUT 60)
