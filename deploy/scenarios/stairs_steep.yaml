@@ -44,7 +44,8 @@ robot:
 walking:
   steps: 10
   start_time: 1.72            # s: the operator's start command (paper)
-  swing_time: 0.45            # s (paper)
+  swing_time: 0.45            # s (paper), the shortest swing
+  swing_speed_max: 1.12       # m/s, mean horizontal swing-foot speed: longer strides swing longer
   transfer_time: 0.25         # s, nominal ICP move in transfer
   height_profile: pitch_line  # z_d on the line through the toes (slope rise / tread), com_height above it
   com_height: 0.90            # m above the toe line (trailing knee almost stretched at lift-off)

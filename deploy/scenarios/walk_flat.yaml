@@ -33,7 +33,8 @@ walking:
   steps: 10
   start_time: 1.72        # s: the operator's start command
   step_length: 0.25       # m
-  swing_time: 0.45        # s
+  swing_time: 0.45        # s, the shortest swing
+  swing_speed_max: 1.12   # m/s, mean horizontal swing-foot speed: longer steps swing longer
   transfer_time: 0.3      # s
   com_height: 1.05        # m above the stance toe (flat: the halt height)
   pcmp_back_flat: 0.04    # m: nominal pseudo-CMP behind the stance toe line

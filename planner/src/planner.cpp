@@ -68,10 +68,11 @@ Planner::Planner(const model::Model& model, PlannerConfig config) : model_(model
   ref_.q_u_d = Eigen::VectorXd::Zero(static_cast<int>(hl.upper_body_joints.size()));
   ref_.v_u_d = ref_.q_u_d;
   const WalkingConfig& w = cfg_.walking;
-  if (!(w.swing_time > 0) || !(w.transfer_time > 0) || !(w.com_height > 0.3) || w.steps < 0 ||
+  nominal_swing_time_ = w.swing_time;
+  if (!(w.swing_time > 0) || !(w.transfer_time > 0) || !(w.com_height > 0.3) || w.steps < 0 || !(w.swing_speed_max >= 0) ||
       !(w.stance_knee_min >= 0 && w.stance_knee_min < 1.5) || !(w.toe_pitch_max > 0 && w.toe_pitch_max < 1.5)) {
     throw std::invalid_argument(
-        "Planner: expected swing_time > 0, transfer_time > 0, com_height > 0.3 m, steps >= 0, "
+        "Planner: expected swing_time > 0, transfer_time > 0, com_height > 0.3 m, steps >= 0, swing_speed_max >= 0, "
         "stance_knee_min in [0, 1.5) rad, toe_pitch_max in (0, 1.5) rad");
   }
   ref_.steps_planned = static_cast<uint32_t>(w.steps);
@@ -118,7 +119,7 @@ std::string Planner::SetFootsteps(std::vector<Footstep> plan, double swing_time)
     f.toe = f.sole + Eigen::AngleAxisd(f.yaw, Vector3d::UnitZ()) * Vector3d(toe_in_sole_[f.foot].x(), 0, 0);
     f.toes_only = false;
   }
-  if (swing_time > 0) cfg_.walking.swing_time = swing_time;
+  if (swing_time > 0) nominal_swing_time_ = swing_time;
   steps_ = std::move(plan);
   custom_plan_ = !steps_.empty();
   return "footstep plan of " + std::to_string(steps_.size()) + " steps accepted";
@@ -267,6 +268,14 @@ void Planner::PlanWalk(const PlannerInput& in) {
     }
   }
   height_ = HeightTrajectory();
+  // The swing time of this walk: long strides swing longer (swing_speed_max).
+  double stride = 0;
+  for (size_t j = 0; j < steps_.size(); ++j) {
+    const int f = steps_[j].foot;
+    const Vector3d from = j >= 2 ? steps_[j - 2].sole : in.feet[f].p;  // the foot's last foothold
+    stride = std::max(stride, Flat(steps_[j].sole - from).norm());
+  }
+  cfg_.walking.swing_time = w.swing_speed_max > 0 ? std::max(nominal_swing_time_, stride / w.swing_speed_max) : nominal_swing_time_;
   if (steps_.empty()) return;
   // Along the walk: on stairs the tread, on flat ground the step length.
   const Vector3d heading(std::cos(steps_[0].yaw), std::sin(steps_[0].yaw), 0);

@@ -203,3 +203,47 @@ TEST(Planner, StanceLegsKeepTheirKneeBentOnThePaperStairs) {
 
 }  // namespace
 }  // namespace toehold::planner
+
+namespace toehold::planner {
+namespace {
+
+// The walk's swing time once started from standing with feet side by side.
+double SwingTimeOfWalk(const model::Model& model, PlannerConfig cfg) {
+  Planner planner(model, cfg);
+  PlannerInput in;
+  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
+  in.foot_in_contact = {true, true};
+  in.com = Vector3d(0.0, 0, 1.05);
+  for (int k = 0; k < 3; ++k) {
+    in.time = k * 1e-3;
+    if (k == 1) planner.Start();
+    planner.Update(in);
+  }
+  EXPECT_NE(planner.state(), WalkingState::kHalt);
+  return planner.swing_time();
+}
+
+TEST(Planner, LongStridesSwingLongerAtTheSwingFootsSpeedLimit) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg;
+  cfg.walking.steps = 6;
+  cfg.walking.swing_time = 0.45;
+  cfg.walking.swing_speed_max = 1.12;
+  cfg.walking.step_length = 0.25;  // strides of 0.5 m: 0.446 s, the given 0.45 s stands
+  EXPECT_DOUBLE_EQ(SwingTimeOfWalk(model, cfg), 0.45);
+  cfg.walking.step_length = 0.35;  // strides of 0.7 m
+  EXPECT_NEAR(SwingTimeOfWalk(model, cfg), 0.70 / 1.12, 1e-9);
+  cfg.walking.swing_speed_max = 0;  // off: the given swing time
+  EXPECT_DOUBLE_EQ(SwingTimeOfWalk(model, cfg), 0.45);
+  // On stairs the stride is two treads.
+  cfg.walking.swing_speed_max = 1.12;
+  cfg.walking.stairs = true;
+  cfg.walking.stairs_geometry.tread = 0.30;
+  cfg.walking.stairs_geometry.rise = 0.20;
+  cfg.walking.stairs_geometry.count = 10;
+  cfg.walking.stairs_geometry.start_x = 0.20;
+  EXPECT_NEAR(SwingTimeOfWalk(model, cfg), 0.60 / 1.12, 1e-9);
+}
+
+}  // namespace
+}  // namespace toehold::planner

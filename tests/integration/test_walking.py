@@ -4,7 +4,8 @@ deploy/launch starts plant, estimator, planner, controller, operator and
 recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
 the plots from the recording alone, and the metrics are checked.
 
-    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsSteep | StairsSteepClimbs | StairsLowClimbs | Determinism
+    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsSteep | StairsSteepClimbs | StairsLowClimbs | StairsLong |
+                    Determinism
 """
 import json
 import os
@@ -114,6 +115,15 @@ class Walking(unittest.TestCase):
         self.check_walked(m, "stairs_steep", 10)
         self.check_papers_bounds(m)
 
+    def test_stairs_long(self):
+        # A long-tread staircase (30 cm tread, 20 cm rise), every link
+        # colliding, the paper's stairs' walking section (the swing lengthens
+        # with the stride by itself): the paper's bounds and no non-foot contact.
+        m, _ = run_scenario(self, "stairs_long", plots=False)
+        self.check_walked(m, "stairs_long", 10)
+        self.check_papers_bounds(m)
+        self.assertLessEqual(m["non_foot_penetration_max_mm"], 0.0, m)
+
     def check_climbed(self, m, scenario):
         # What the gait achieves today on a staircase it can physically climb
         # (every link colliding): all ten steps, no fall, no link but the feet
@@ -152,7 +162,7 @@ class Walking(unittest.TestCase):
 if __name__ == "__main__":
     which = {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
              "StairsSteep": "test_stairs_steep", "StairsSteepClimbs": "test_stairs_steep_climbs",
-             "StairsLowClimbs": "test_stairs_low_climbs", "Determinism": "test_determinism"}
+             "StairsLowClimbs": "test_stairs_low_climbs", "StairsLong": "test_stairs_long", "Determinism": "test_determinism"}
     if len(sys.argv) != 2 or sys.argv[1] not in which:
         print(f"usage: {sys.argv[0]} {' | '.join(which)}", file=sys.stderr)
         sys.exit(2)

@@ -441,6 +441,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       sc.start_time = w.Number("start_time", std::nullopt, 0, 3600);
       if (sc.start_time >= sc.duration) w.Fail(w.KeyPath("start_time"), "less than duration", std::to_string(sc.start_time));
       wc.swing_time = w.Number("swing_time", wc.swing_time, 0.1, 5);
+      wc.swing_speed_max = w.Number("swing_speed_max", wc.swing_speed_max, 0.0, 10.0);
       wc.transfer_time = w.Number("transfer_time", wc.transfer_time, 0.05, 5);
       wc.step_length = w.Number("step_length", wc.step_length, -0.6, 0.6);
       if (pc.stairs && w.Has("step_length")) w.Fail(w.KeyPath("step_length"), "no step_length on stairs (tread sets it)");
@@ -468,7 +469,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.stance_knee_min = w.Number("stance_knee_min", wc.stance_knee_min, 0.0, 1.4);
       wc.toe_pitch_max = w.Number("toe_pitch_max", wc.toe_pitch_max, 0.1, 1.4);
       wc.fall_height_error = w.Number("fall_height_error", wc.fall_height_error, 0.05, 2.0);
-      w.Done("steps, start_time, swing_time, transfer_time, step_length, step_width, com_height, height_start_fraction, "
+      w.Done("steps, start_time, swing_time, swing_speed_max, transfer_time, step_length, step_width, com_height, height_start_fraction, "
              "com_behind_toe, orbital_energy_limit, pcmp_back, pcmp_back_flat, swing_clearance, swing_waypoint_back, swing_pitch, "
              "trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs, height_profile, icp_gate_along, "
              "icp_gate_across, icp_gate_wait, toe_off_fraction, stance_knee_min, toe_pitch_max, fall_height_error");

@@ -75,7 +75,11 @@ struct WalkingConfig {
   int steps = 0;                   // footsteps planned at start (0: the robot only stands)
   double step_length = 0.25;       // flat ground, m
   double step_width = 0;           // m between the soles; 0 keeps the initial distance
-  double swing_time = 0.45;        // s (paper)
+  double swing_time = 0.45;        // s (paper): the shortest swing
+  // m/s: the swing foot's mean horizontal speed at most; a longer stride
+  // swings longer, T = max(swing_time, stride / swing_speed_max) for the walk
+  // (the paper's 0.45 s over 2 x 0.25 m is 1.11 m/s). 0: swing_time always.
+  double swing_speed_max = 1.12;
   double transfer_time = 0.3;      // s, nominal ICP move in transfer
   double com_height = 1.05;        // m above the stance toe: the constant parts z_j (flat: = halt height)
   double height_start_fraction = 0.5;  // x_final,j between the stance toe and the next toe (paper: halfway)
@@ -126,6 +130,8 @@ class Planner {
   // Replaces the plan (sole poses, alternating feet) and, if > 0, the swing
   // time; only in halt.
   std::string SetFootsteps(std::vector<Footstep> plan, double swing_time = 0);
+  // This walk's swing time (swing_time, longer for long strides: swing_speed_max).
+  double swing_time() const { return cfg_.walking.swing_time; }
   WalkingState state() const { return ref_.state; }
   const std::vector<Footstep>& footsteps() const { return steps_; }
   const HeightTrajectory& height() const { return height_; }
@@ -180,6 +186,7 @@ class Planner {
   std::array<bool, 2> toes_only_{};  // stance on the toes (the foot stands on a stair footstep)
   std::array<Transform, 2> stance_;  // latched stance poses, heading only: a toe-line foot's pitch turns about its toe
   double toe_spacing_ = 0.25;        // m between consecutive footsteps' toes along the walk
+  double nominal_swing_time_ = 0;    // s, the configured or plan's swing_time (cfg_.walking.swing_time: this walk's)
   // Toe-line stance pitch blend: from pitch_from_ with the CoM s_from_ past
   // the toe to trailing_pitch with it s_to_ past (at the next toe).
   std::array<double, 2> pitch_from_{}, s_from_{}, s_to_{};
