@@ -105,23 +105,28 @@ Vector6d MomentumController::FootAcceleration(int foot, const FootReference& r) 
   return a;
 }
 
+// One tick in the paper's stages (section IV): the support the planner's
+// constraints give, the total ground-reaction wrench and its distribution
+// over the feet (IV-A, IV-B), joint accelerations compatible with it (IV-C),
+// and the torques by inverse dynamics (IV-D).
 bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref) {
   diag_ = Diagnostics{};
   if (q.size() != model_.nq() || v.size() != model_.nv()) return Fail("state of the wrong size");
   if (!q.allFinite() || !v.allFinite()) return Fail("non-finite estimated state");
-  const auto& hl = model_.humanoid();
-  const Gains& G = gains_;
-  const double m = model_.total_mass();
-  const double g = -model_.gravity().z();
-
   // Kinematics once per tick, then A and Adot v (eq. 25).
   model::CalcForwardKinematics(model_, d_, q, v);
   model::CalcCentroidalMomentumMatrixFromKinematics(model_, d_, v);
-  const Vector3d r = d_.com, rd = d_.com_velocity;
+  if (!FindSupport(ref)) return Fail("no foot in support: the wrench is infeasible");
+  if (!GroundReactionWrench(q, v, ref)) return false;
+  CompatibleAccelerations(q, v, ref);
+  return InverseDynamics(v);
+}
 
-  // Support polygon from the feet the planner constrains.
-  Polygon foot_poly[2], all;
-  double foot_z[2] = {0, 0};
+bool MomentumController::FindSupport(const Reference& ref) {
+  const auto& hl = model_.humanoid();
+  const Gains& G = gains_;
+  Polygon all;
+  support_ = Support{};
   for (int f = 0; f < 2; ++f) {
     // Each contact point is the bottom of a sphere of contact_radius whose
     // bottom is the URDF point when the sole is flat: on a pitched foot (toes
@@ -143,14 +148,61 @@ bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd
       if (toe_line) p += G.toe_line_margin * (P2(contacts_[f][1 - c]) - p).normalized();
       pts.Add(p);
       all.Add(p);
-      foot_z[f] += contacts_[f][c].z() / n;
+      support_.foot_z[f] += contacts_[f][c].z() / n;
     }
-    foot_poly[f] = ConvexHull(pts);
+    support_.foot[f] = ConvexHull(pts);
   }
-  if (!diag_.support[0] && !diag_.support[1]) return Fail("no foot in support: the wrench is infeasible");
-  const Polygon support = ConvexHull(all);
+  if (!diag_.support[0] && !diag_.support[1]) return false;
+  support_.hull = ConvexHull(all);
+  return true;
+}
 
-  // (1) Total ground-reaction wrench.
+MomentumController::PseudoCmp MomentumController::DesiredPseudoCmp(const Reference& ref, const Vector3d& r,
+                                                                   const Vector3d& rd, double omega0, double height,
+                                                                   const Vec2& kdot_tilt) const {
+  const Gains& G = gains_;
+  const double m = model_.total_mass();
+  Vector3d r_ic = r + rd / omega0;  // eq. (13)
+  r_ic.z() = 0;
+  // ICP feedback, then (14) inverted: P r_PCMP = r_ic - rdot_ic,des / omega0.
+  const Vec2 ric_dot_des = P2(ref.icp_velocity_d) + G.k_ic * (P2(ref.icp_d) - P2(r_ic));
+  const Vec2 r_pcmp_des = P2(r_ic) - ric_dot_des / omega0;
+  Vec2 delta_tilt(kdot_tilt.y() / (m * omega0 * omega0 * height), -kdot_tilt.x() / (m * omega0 * omega0 * height));
+  if (delta_tilt.norm() > G.max_cmp_offset) delta_tilt *= G.max_cmp_offset / delta_tilt.norm();
+  // Pseudo-CoP inside the support polygon; the rest is the CMP offset (19).
+  PseudoCmp out;
+  out.pcop = Project(support_.hull, r_pcmp_des - delta_tilt);
+  out.delta = r_pcmp_des - out.pcop;
+  if (out.delta.norm() > G.max_cmp_offset) out.delta *= G.max_cmp_offset / out.delta.norm();
+  return out;
+}
+
+MomentumController::CopSplit MomentumController::DistributeOverFeet(const Vec2& r_pcop_2d) const {
+  // Fig. 3, eq. (12), (18).
+  Vec2 cop[2];
+  CopSplit out;
+  if (diag_.support[0] && diag_.support[1]) {
+    const CopDistribution dist = DistributeCop(support_.foot[0], support_.foot[1], r_pcop_2d);
+    cop[0] = dist.cop0;
+    cop[1] = dist.cop1;
+    out.w = dist.w;
+  } else {
+    const int s = diag_.support[0] ? 0 : 1;
+    cop[s] = r_pcop_2d;
+    cop[1 - s] = P2(contacts_[1 - s][0]);
+    out.w = s == 0 ? 1.0 : 0.0;
+  }
+  for (int f = 0; f < 2; ++f) out.r_cop[f] << cop[f], support_.foot_z[f];
+  out.r_pcop = out.w * out.r_cop[0] + (1 - out.w) * out.r_cop[1];  // eq. (18)
+  return out;
+}
+
+bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref) {
+  const Gains& G = gains_;
+  const double m = model_.total_mass();
+  const double g = -model_.gravity().z();
+  const Vector3d r = d_.com, rd = d_.com_velocity;
+  const double* foot_z = support_.foot_z;
   // Height: z_d = f(x), zdot_d = f' xdot, and the variable-height pendulum's
   // zddot_d = f' xddot + f'' xdot^2 with xddot = omega0^2 (x - x_PCMP) (the
   // horizontal row of (17)); its vertical row m (zddot_d + g + PD) =
@@ -176,36 +228,19 @@ bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd
   // The ICP, the desired pseudo-CMP and z_PCoP depend on omega0 and omega0 on
   // them: two passes, the first with last tick's omega0.
   double omega0 = omega_prev_, height = r.z() - z_pcop_prev_, f_z = 0, w = 0.5;
-  Vec2 cop[2], r_pcop_2d, delta;
+  Vec2 delta;
   Vector3d r_cop[2], r_pcop;
   for (int pass = 0; pass < 2; ++pass) {
     if (height < 0.2) return Fail("CoM too low above the support");
-    Vector3d r_ic = r + rd / omega0;  // eq. (13)
-    r_ic.z() = 0;
-    // ICP feedback, then (14) inverted: P r_PCMP = r_ic - rdot_ic,des / omega0.
-    const Vec2 ric_dot_des = P2(ref.icp_velocity_d) + G.k_ic * (P2(ref.icp_d) - P2(r_ic));
-    const Vec2 r_pcmp_des = P2(r_ic) - ric_dot_des / omega0;
-    Vec2 delta_tilt(kdot_tilt.y() / (m * omega0 * omega0 * height), -kdot_tilt.x() / (m * omega0 * omega0 * height));
-    if (delta_tilt.norm() > G.max_cmp_offset) delta_tilt *= G.max_cmp_offset / delta_tilt.norm();
-    // Pseudo-CoP inside the support polygon; the rest is the CMP offset (19).
-    r_pcop_2d = Project(support, r_pcmp_des - delta_tilt);
-    delta = r_pcmp_des - r_pcop_2d;
-    if (delta.norm() > G.max_cmp_offset) delta *= G.max_cmp_offset / delta.norm();
-
-    // (2) Distribution over the feet (Fig. 3, eq. 12, 18).
-    if (diag_.support[0] && diag_.support[1]) {
-      const CopDistribution dist = DistributeCop(foot_poly[0], foot_poly[1], r_pcop_2d);
-      cop[0] = dist.cop0;
-      cop[1] = dist.cop1;
-      w = dist.w;
-    } else {
-      const int s = diag_.support[0] ? 0 : 1;
-      cop[s] = r_pcop_2d;
-      cop[1 - s] = P2(contacts_[1 - s][0]);
-      w = s == 0 ? 1.0 : 0.0;
-    }
-    for (int f = 0; f < 2; ++f) r_cop[f] << cop[f], foot_z[f];
-    r_pcop = w * r_cop[0] + (1 - w) * r_cop[1];  // eq. (18)
+    // (A) The desired CMP from the ICP (13), (14), (19).
+    const PseudoCmp cmp = DesiredPseudoCmp(ref, r, rd, omega0, height, kdot_tilt);
+    delta = cmp.delta;
+    // (B) Its distribution over the feet.
+    const CopSplit split = DistributeOverFeet(cmp.pcop);
+    w = split.w;
+    r_cop[0] = split.r_cop[0];
+    r_cop[1] = split.r_cop[1];
+    r_pcop = split.r_pcop;
     height = r.z() - r_pcop.z();
     if (height < 0.2) return Fail("CoM too low above the support");
     const double D = std::max(height - ref.dz_dx * (r.x() - (r_pcop.x() + delta.x())), G.min_pendulum_length);
@@ -238,7 +273,14 @@ bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd
   diag_.icp.z() = 0;
   z_pcop_prev_ = r_pcop.z();
   have_prev_ = true;
+  return true;
+}
 
+void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref) {
+  const auto& hl = model_.humanoid();
+  const Gains& G = gains_;
+  const double m = model_.total_mass();
+  const double g = -model_.gravity().z();
   // (3) Compatible accelerations: A vdot = b = hdot_d - Adot v (25).
   Vector6d hdot_d = diag_.W_gr;
   hdot_d(5) -= m * g;  // + W_g (5)
@@ -288,12 +330,16 @@ bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd
     const Vector6d vdot_l = c_leg[f] - J_pinv[f] * vdot_p;
     for (int k = 0; k < 6; ++k) vdot_(Model::VelocityIndex(hl.leg_joints[f][k])) = vdot_l(k);
   }
+}
 
+bool MomentumController::InverseDynamics(const Eigen::VectorXd& v) {
+  const auto& hl = model_.humanoid();
+  const Vector3d r = d_.com;
   // (4) Inverse dynamics with the distributed foot wrenches (section IV-D).
   int n_ext = 0;
   for (int f = 0; f < 2; ++f) {
     if (!diag_.support[f]) continue;
-    f_ext_[static_cast<size_t>(n_ext++)] = {hl.foot_body[f], model::WrenchAtPointToWorld(r_cop[f], diag_.foot_wrench[f])};
+    f_ext_[static_cast<size_t>(n_ext++)] = {hl.foot_body[f], model::WrenchAtPointToWorld(diag_.foot_cop[f], diag_.foot_wrench[f])};
   }
   model::CalcInverseDynamicsFromKinematics(model_, d_, v, vdot_, std::span<const model::ExternalWrench>(f_ext_.data(), static_cast<size_t>(n_ext)));
   // The residual, moved to the CoM like the momenta.

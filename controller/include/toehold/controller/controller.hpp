@@ -95,6 +95,34 @@ class MomentumController {
   const model::Data& data() const { return d_; }
 
  private:
+  // What the planner's constraints support this tick: per-foot polygons (a
+  // toe line's ends moved in by toe_line_margin), their hull, their heights.
+  struct Support {
+    Polygon foot[2];
+    Polygon hull;
+    double foot_z[2] = {0, 0};
+  };
+  // The pseudo-CoP inside the support and the CMP offset, eq. (19).
+  struct PseudoCmp {
+    Vec2 pcop, delta;
+  };
+  // The pseudo-CoP split over the feet: each foot's CoP and w, eq. (12), (18).
+  struct CopSplit {
+    Vector3d r_cop[2], r_pcop;
+    double w = 0.5;
+  };
+
+  bool FindSupport(const Reference& ref);  // contacts_, support_, diag_.support; false: no foot supports
+  // Section IV-A and IV-B: the total ground-reaction wrench from the ICP,
+  // height and pelvis-tilt control, and its distribution over the feet (diag_).
+  bool GroundReactionWrench(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref);
+  PseudoCmp DesiredPseudoCmp(const Reference& ref, const Vector3d& r, const Vector3d& rd, double omega0,
+                             double height, const Vec2& kdot_tilt) const;
+  CopSplit DistributeOverFeet(const Vec2& r_pcop) const;
+  // Section IV-C: joint accelerations compatible with the wrench (vdot_).
+  void CompatibleAccelerations(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref);
+  // Section IV-D: torques by inverse dynamics with the feet's wrenches (tau_).
+  bool InverseDynamics(const Eigen::VectorXd& v);
   bool Fail(const char* reason);
   Vector6d FootAcceleration(int foot, const FootReference& r);
   void DampedInverse(const Matrix6d& J, Matrix6d& J_pinv, double& sigma_min, Vector6d& v_min);
@@ -109,6 +137,7 @@ class MomentumController {
   bool have_prev_ = false;
   std::array<model::ExternalWrench, 2> f_ext_{};
   std::array<std::array<Vector3d, 4>, 2> contacts_{};
+  Support support_;
 };
 
 // The paper's SE(3) PD with feed-forward, in world axes at the sole origin:
