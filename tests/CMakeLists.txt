@@ -99,6 +99,11 @@ endforeach()
 # at step 2 (plots/steps.png of `deploy/run`; issue 11's note). Run by hand:
 #   ctest -R walking_Stairs   (after removing the DISABLED property).
 set_tests_properties(walking_StairsPaper walking_StairsSteep PROPERTIES DISABLED TRUE)
+# The gait off its tuned point (other step lengths, swing times, staircases), on toehold-sim.
+foreach(case Flat Stairs)
+  toehold_mp_test(gait_envelope_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_gait_envelope.py ${case})
+  set_tests_properties(gait_envelope_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
+endforeach()
 # toehold-sim (one process, no DDS) against the DDS stack: the same run.
 foreach(case WalkFlat StairsPaper)
   toehold_mp_test(sim_matches_stack_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_sim.py ${case})
