@@ -111,7 +111,8 @@ def plot(axes, rows, scenario, path):
         for (i, j), rs in labels.items():
             done = sum((r.get("steps_completed") or 0) for r in rs)
             planned = sum((r.get("steps_planned") or 0) for r in rs)
-            ax.text(j, i, f"{done}/{planned}", ha="center", va="center", fontsize=9)
+            fell = sum(1 for r in rs if r.get("fell"))
+            ax.text(j, i, f"{done}/{planned}" + (" fell" if fell else ""), ha="center", va="center", fontsize=9)
         ax.set_xticks(range(len(v1)), v1)
         ax.set_yticks(range(len(v2)), v2)
         ax.set_xlabel(k1)
