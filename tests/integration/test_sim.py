@@ -19,26 +19,13 @@ BIN = os.environ["TOEHOLD_BIN_DIR"]
 sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import analyze  # noqa: E402
+import testkit  # noqa: E402
 from test_walking import run_scenario  # noqa: E402
 
 # Per-tick topics and the columns that are the wall clock, not the run.
 TOPICS = {"robot_state": (), "ground_truth": (), "estimator_state": (), "planner_reference": (),
           "joint_command": (), "controller_diagnostics": ("compute_time_us",)}
 TRANSPORT_COLUMNS = ("log_time_ns", "publish_time_ns")
-
-
-def run_sim(test, scenario):
-    run = tempfile.mkdtemp(prefix=f"toehold-sim-{scenario}-")
-    recording = os.path.join(run, "recording.mcap")
-    sim = subprocess.run([os.path.join(BIN, "toehold-sim"), "--scenario", scenario, "-o", recording, "--log-level", "warn"],
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
-    test.assertEqual(sim.returncode, 0, sim.stdout[-4000:])
-    env = dict(os.environ, TOEHOLD_BAG=os.path.join(BIN, "toehold-bag"))
-    a = subprocess.run([os.path.join(ROOT, "deploy", "analyze"), run, "--scenario", scenario, "--quiet", "--no-plots"],
-                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, timeout=240)
-    test.assertEqual(a.returncode, 0, a.stdout)
-    with open(os.path.join(run, "metrics.json")) as f:
-        return json.load(f), run
 
 
 def samples_by_tick(test, recording, topic, ignore, tmp):
@@ -64,7 +51,7 @@ def samples_by_tick(test, recording, topic, ignore, tmp):
 class SimMatchesStack(unittest.TestCase):
     def check(self, scenario):
         dds, dds_run = run_scenario(self, scenario, plots=False)
-        sim, sim_run = run_sim(self, scenario)
+        sim, sim_run = testkit.run_sim(self, scenario)
         for k in analyze.WALL_CLOCK_KEYS:
             dds.pop(k)
             sim.pop(k)
@@ -92,9 +79,4 @@ class SimMatchesStack(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    which = {"WalkFlat": "test_walk_flat", "StairsPaper": "test_stairs_paper"}
-    if len(sys.argv) != 2 or sys.argv[1] not in which:
-        print(f"usage: {sys.argv[0]} {' | '.join(which)}", file=sys.stderr)
-        sys.exit(2)
-    suite = unittest.TestSuite([SimMatchesStack(which[sys.argv[1]])])
-    sys.exit(0 if unittest.TextTestRunner(verbosity=2).run(suite).wasSuccessful() else 1)
+    testkit.main(SimMatchesStack, {"WalkFlat": "test_walk_flat", "StairsPaper": "test_stairs_paper"})

@@ -18,6 +18,8 @@ ROOT = os.environ["TOEHOLD_SOURCE_DIR"]
 BIN = os.environ["TOEHOLD_BIN_DIR"]
 sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
 import analyze  # noqa: E402  (for KEYS and WALL_CLOCK_KEYS)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import testkit  # noqa: E402
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -160,11 +162,7 @@ class Walking(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    which = {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
-             "StairsSteep": "test_stairs_steep", "StairsSteepClimbs": "test_stairs_steep_climbs",
-             "StairsLowClimbs": "test_stairs_low_climbs", "StairsLong": "test_stairs_long", "Determinism": "test_determinism"}
-    if len(sys.argv) != 2 or sys.argv[1] not in which:
-        print(f"usage: {sys.argv[0]} {' | '.join(which)}", file=sys.stderr)
-        sys.exit(2)
-    suite = unittest.TestSuite([Walking(which[sys.argv[1]])])
-    sys.exit(0 if unittest.TextTestRunner(verbosity=2).run(suite).wasSuccessful() else 1)
+    testkit.main(Walking, {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
+                           "StairsSteep": "test_stairs_steep", "StairsSteepClimbs": "test_stairs_steep_climbs",
+                           "StairsLowClimbs": "test_stairs_low_climbs", "StairsLong": "test_stairs_long",
+                           "Determinism": "test_determinism"})

@@ -1,0 +1,47 @@
+"""What the Python integration tests share: running a scenario on
+toehold-sim with deploy/analyze, and picking one test case from the command
+line (CTest runs each case as its own test)."""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+ROOT = os.environ["TOEHOLD_SOURCE_DIR"]
+BIN = os.environ["TOEHOLD_BIN_DIR"]
+
+
+def analyze_run(test, run, scenario):
+    """deploy/analyze on run/recording.mcap (no plots) -> metrics.json as a dict."""
+    env = dict(os.environ, TOEHOLD_BAG=os.path.join(BIN, "toehold-bag"))
+    a = subprocess.run([os.path.join(ROOT, "deploy", "analyze"), run, "--scenario", scenario, "--quiet", "--no-plots"],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, timeout=240)
+    test.assertEqual(a.returncode, 0, a.stdout)
+    with open(os.path.join(run, "metrics.json")) as f:
+        return json.load(f)
+
+
+def run_sim(test, scenario, sets=(), keep_recording=True):
+    """toehold-sim on `scenario` with --set overrides, analysed: (metrics, run dir)."""
+    run = tempfile.mkdtemp(prefix=f"toehold-sim-{scenario}-")
+    cmd = [os.path.join(BIN, "toehold-sim"), "--scenario", scenario, "-o", os.path.join(run, "recording.mcap"),
+           "--log-level", "error"]
+    for s in sets:
+        cmd += ["--set", s]
+    sim = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+    test.assertEqual(sim.returncode, 0, sim.stdout[-4000:])
+    m = analyze_run(test, run, scenario)
+    if not keep_recording:
+        os.remove(os.path.join(run, "recording.mcap"))
+    print(f"toehold-sim {scenario} {' '.join(sets)}: {json.dumps(m)}", flush=True)
+    return m, run
+
+
+def main(case_class, which):
+    """Runs the one case named on the command line: which = {ArgName: method name}."""
+    if len(sys.argv) != 2 or sys.argv[1] not in which:
+        print(f"usage: {sys.argv[0]} {' | '.join(which)}", file=sys.stderr)
+        sys.exit(2)
+    suite = unittest.TestSuite([case_class(which[sys.argv[1]])])
+    sys.exit(0 if unittest.TextTestRunner(verbosity=2).run(suite).wasSuccessful() else 1)
