@@ -1,14 +1,23 @@
 # The simulated stack in lockstep: plant (ODE) -> estimator -> planner ->
 # controller -> plant, and the recorder. deploy/run fills {scenario},
-# {recording} and {mode} (empty, or --realtime).
+# {recording} and {mode} (empty, or --realtime); without the recorder
+# (deploy/run --no-record): record=0, state_readers=1, truth_readers=0,
+# operator_readers=1.
 sigint_timeout: 3.0
 sigterm_timeout: 2.0
+defaults:
+  record: "1"
+  state_readers: "2"      # robot_state readers tick 0 waits for: estimator, recorder
+  truth_readers: "1"      # ground_truth readers: the recorder
+  operator_readers: "2"   # operator_command readers: planner, recorder
 services:
   - name: recorder
+    when: "{record}"
     command: [toehold-recorder, -o, "{recording}", "{mode}"]
   - name: plant
     # Tick 0 waits for the estimator and the recorder, so the recording starts at tick 0.
-    command: [toehold-plant, --scenario, "{scenario}", --wait-state-readers, "2", --wait-truth-readers, "1", "{mode}"]
+    command: [toehold-plant, --scenario, "{scenario}", --wait-state-readers, "{state_readers}",
+              --wait-truth-readers, "{truth_readers}", "{mode}"]
     ends_launch: true
   - name: estimator
     command: [toehold-estimator, "{mode}"]
@@ -16,6 +25,6 @@ services:
     command: [toehold-planner, --scenario, "{scenario}", "{mode}"]
   - name: operator
     # Sends once the planner and the recorder both listen.
-    command: [toehold-operator, --scenario, "{scenario}", --stay, --wait-readers, "2", "{mode}"]
+    command: [toehold-operator, --scenario, "{scenario}", --stay, --wait-readers, "{operator_readers}", "{mode}"]
   - name: controller
     command: [toehold-controller, "{mode}"]

@@ -106,6 +106,29 @@ services:
         self.assertNotIn("service 'plant' did not stop cleanly", out)
         self.assertEqual(group_members(set(pids.values())), [], "processes survived the launcher")
 
+    def test_defaults_and_when_switch_services_without_editing_the_file(self):
+        text = """
+defaults: {second: "1", word: hello}
+services:
+  - name: first
+    command: [/bin/sh, -c, "echo first says {word}"]
+    ends_launch: true
+  - name: second
+    when: "{second}"
+    command: [/bin/sh, -c, "echo second runs; sleep 30"]
+"""
+        out, _ = self.launch(text).communicate(timeout=30)
+        self.assertIn("first says hello", out)
+        self.assertIn("started second", out)
+        out, _ = self.launch(text, ("--set", "second=0", "--set", "word=bye")).communicate(timeout=30)
+        self.assertIn("first says bye", out)
+        self.assertNotIn("started second", out)
+        p = self.launch(text, ("--set", "second=maybe"))
+        out, _ = p.communicate(timeout=10)
+        self.assertEqual(p.returncode, 2, out)
+        self.assertIn("'when' expected one of", out)
+        self.assertIn("got 'maybe'", out)
+
     def test_malformed_launch_file_is_refused(self):
         p = self.launch("services:\n  - name: x\n    comand: [true]\n")
         out, _ = p.communicate(timeout=10)
