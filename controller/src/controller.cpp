@@ -223,7 +223,7 @@ bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Ei
                        G.tilt_inertia * G.k_tilt * tilt.y() - G.b_tilt * k_c.y());
   if (!have_prev_) {
     z_pcop_prev_ = diag_.support[0] && diag_.support[1] ? 0.5 * (foot_z[0] + foot_z[1]) : (diag_.support[0] ? foot_z[0] : foot_z[1]);
-    omega_prev_ = std::sqrt(g / std::max(r.z() - z_pcop_prev_, 0.2));
+    omega_prev_ = std::sqrt(g / std::max(r.z() - z_pcop_prev_, G.min_com_height));
   }
   // The ICP, the desired pseudo-CMP and z_PCoP depend on omega0 and omega0 on
   // them: two passes, the first with last tick's omega0.
@@ -231,7 +231,7 @@ bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Ei
   Vec2 delta;
   Vector3d r_cop[2], r_pcop;
   for (int pass = 0; pass < 2; ++pass) {
-    if (height < 0.2) return Fail("CoM too low above the support");
+    if (height < G.min_com_height) return Fail("CoM too low above the support");
     // (A) The desired CMP from the ICP (13), (14), (19).
     const PseudoCmp cmp = DesiredPseudoCmp(ref, r, rd, omega0, height, kdot_tilt);
     delta = cmp.delta;
@@ -242,7 +242,7 @@ bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Ei
     r_cop[1] = split.r_cop[1];
     r_pcop = split.r_pcop;
     height = r.z() - r_pcop.z();
-    if (height < 0.2) return Fail("CoM too low above the support");
+    if (height < G.min_com_height) return Fail("CoM too low above the support");
     const double D = std::max(height - ref.dz_dx * (r.x() - (r_pcop.x() + delta.x())), G.min_pendulum_length);
     f_z = std::clamp(m * height * std::max(zdd_free, 0.0) / D, G.f_z_min_fraction * m * g, G.f_z_max_fraction * m * g);
     omega0 = std::sqrt(f_z / (m * height));  // with this tick's z_PCoP: the wrench below sums exactly
@@ -306,7 +306,7 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
     c_leg[f].noalias() = J_pinv[f] * c;
     // Singularity escape for a swing leg with a stretched knee: accelerate
     // along the right-singular vector of the smallest singular value, signed to bend the knee.
-    const double knee = q(Model::PositionIndex(hl.leg_joints[f][3]));
+    const double knee = q(Model::PositionIndex(hl.leg_joints[f][model::HumanoidLayout::kKneeInLeg]));
     if (ref.feet[f].constraint == FootConstraint::kFree && sigma_min < G.dls_epsilon && knee < G.escape_knee_angle) {
       c_leg[f] += G.escape_gain * (1.0 - sigma_min / G.dls_epsilon) * (v_min(3) >= 0 ? 1.0 : -1.0) * v_min;
     }

@@ -162,7 +162,7 @@ int Play(const std::string& path, const std::vector<std::string>& topics, double
     return true;
   });
   for (auto& [id, o] : outs) {
-    dds_wait_for_acks(o.writer->handle(), DDS_SECS(5));
+    if (!o.writer->WaitForAcks(std::chrono::seconds(5))) spdlog::warn("{}: not every sample acknowledged within 5 s", o.topic->name());
     spdlog::info("played {:>8} samples on {}{}", o.sent, o.topic->name(),
                  o.refused ? " (" + std::to_string(o.refused) + " refused)" : "");
   }

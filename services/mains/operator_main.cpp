@@ -70,7 +70,10 @@ int main(int argc, char** argv) {
                                                                     : "footstep plan";
         spdlog::info("sent {} effective at t = {:.3f} s", what, 1e-9 * static_cast<double>(c.header.stamp_ns));
       }
-      dds::Check(dds_wait_for_acks(writer.handle(), DDS_SECS(5)), "dds_wait_for_acks", "operator_command");
+      if (!writer.WaitForAcks(std::chrono::seconds(5))) {
+        spdlog::error("operator_command: expected every reader to acknowledge within 5 s, got a timeout");
+        return 4;
+      }
     }
     node.SetState(toehold_msg_SERVICE_RUNNING, std::to_string(commands.size()) + " commands sent");
     if (stay) node.Run([](dds_attach_t) {});

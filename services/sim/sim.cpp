@@ -24,13 +24,14 @@ struct GainField {
   double controller::Gains::*field;
 };
 
-constexpr std::array<GainField, 27> kGainFields{{
+constexpr std::array<GainField, 28> kGainFields{{
     {"k_ic", &controller::Gains::k_ic},
     {"k_z", &controller::Gains::k_z},
     {"b_z", &controller::Gains::b_z},
     {"f_z_min_fraction", &controller::Gains::f_z_min_fraction},
     {"f_z_max_fraction", &controller::Gains::f_z_max_fraction},
     {"min_pendulum_length", &controller::Gains::min_pendulum_length},
+    {"min_com_height", &controller::Gains::min_com_height},
     {"max_cmp_offset", &controller::Gains::max_cmp_offset},
     {"toe_line_margin", &controller::Gains::toe_line_margin},
     {"contact_radius", &controller::Gains::contact_radius},

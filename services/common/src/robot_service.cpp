@@ -241,8 +241,10 @@ void RobotService::Run() {
   if (finished_) {
     // The scenario's end: let every reliable reader (the recorder above all)
     // acknowledge the last samples before the writers go away with us.
-    dds_wait_for_acks(state_writer_.handle(), DDS_SECS(2));
-    if (sim_) dds_wait_for_acks(truth_writer_.handle(), DDS_SECS(2));
+    constexpr auto kAckTimeout = std::chrono::seconds(2);
+    bool acked = state_writer_.WaitForAcks(kAckTimeout);
+    if (sim_) acked = truth_writer_.WaitForAcks(kAckTimeout) && acked;
+    if (!acked) spdlog::warn("the last robot_state/ground_truth samples were not acknowledged within 2 s (a reader is gone or slow)");
   }
   spdlog::info("stopped at tick {} (t = {:.3f} s); refused {} joint_command samples", tick_,
                static_cast<double>(robot_.Now()) * 1e-9, refused_.total());

@@ -71,7 +71,7 @@ ServiceNode::~ServiceNode() {
   try {
     SetState(toehold_msg_SERVICE_STOPPING, "shutting down");
     // Let the last status (with the final counters) reach its readers.
-    dds_wait_for_acks(status_writer_.handle(), DDS_MSECS(200));
+    if (!status_writer_.WaitForAcks(std::chrono::milliseconds(200))) spdlog::debug("{}: last status not acknowledged", name_);
   } catch (const std::exception& e) {
     spdlog::warn("{}: last status not sent: {}", name_, e.what());
   }

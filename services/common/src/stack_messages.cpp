@@ -22,6 +22,23 @@ bool Finite(const double* p, size_t n) {
   return true;
 }
 
+// The libraries' enums travel as the IDL's: the same values, checked here
+// where the static_casts between them are.
+template <class E>
+constexpr int Value(E e) { return static_cast<int>(e); }
+static_assert(Value(planner::WalkingState::kHalt) == toehold_msg_WALKING_HALT &&
+              Value(planner::WalkingState::kTransfer) == toehold_msg_WALKING_TRANSFER &&
+              Value(planner::WalkingState::kSingleSupport) == toehold_msg_WALKING_SINGLE_SUPPORT);
+static_assert(Value(controller::WalkingState::kHalt) == toehold_msg_WALKING_HALT &&
+              Value(controller::WalkingState::kTransfer) == toehold_msg_WALKING_TRANSFER &&
+              Value(controller::WalkingState::kSingleSupport) == toehold_msg_WALKING_SINGLE_SUPPORT);
+static_assert(Value(planner::FootConstraint::kFree) == toehold_msg_FOOT_FREE &&
+              Value(planner::FootConstraint::kFlat) == toehold_msg_FOOT_FLAT &&
+              Value(planner::FootConstraint::kToeLine) == toehold_msg_FOOT_TOE_LINE);
+static_assert(Value(controller::FootConstraint::kFree) == toehold_msg_FOOT_FREE &&
+              Value(controller::FootConstraint::kFlat) == toehold_msg_FOOT_FLAT &&
+              Value(controller::FootConstraint::kToeLine) == toehold_msg_FOOT_TOE_LINE);
+
 }  // namespace
 
 void FromMessage(const toehold_msg_RobotState& in, estimator::SensorInput& out) {

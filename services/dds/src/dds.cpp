@@ -196,6 +196,13 @@ uint32_t RawWriter::MatchedSubscriptions() const {
   return st.current_count;
 }
 
+bool RawWriter::WaitForAcks(std::chrono::milliseconds timeout) const {
+  const dds_return_t rc = dds_wait_for_acks(writer_.handle(), DDS_MSECS(timeout.count()));
+  if (rc == DDS_RETCODE_TIMEOUT) return false;
+  Check(rc, "dds_wait_for_acks", topic_name_);
+  return true;
+}
+
 bool RawWriter::WaitForSubscribers(uint32_t count, std::chrono::milliseconds timeout) const {
   // A waitset on the writer's publication-matched status: blocks, no polling.
   Check(dds_set_status_mask(writer_.handle(), DDS_PUBLICATION_MATCHED_STATUS), "dds_set_status_mask",

@@ -158,6 +158,10 @@ void Writer::Raw(const void* data, size_t size) {
   offset_ += size;
 }
 
+void Writer::Flush() {
+  if (std::fflush(file_) != 0) throw std::runtime_error(std::string("MCAP flush failed: ") + std::strerror(errno));
+}
+
 void Writer::Open(const std::string& path, const Options& options) {
   if (options.compression != "zstd" && !options.compression.empty()) {
     throw std::invalid_argument("MCAP compression: expected 'zstd' or '', got '" + options.compression + "'");
@@ -173,7 +177,7 @@ void Writer::Open(const std::string& path, const Options& options) {
   PutRecord(head, kHeader, h);
   data_crc_ = Crc32(head.data(), head.size());
   Raw(head.data(), head.size());
-  std::fflush(file_);
+  Flush();
 }
 
 uint16_t Writer::AddSchema(const std::string& name, const std::string& encoding, const std::string& data) {
@@ -269,7 +273,7 @@ void Writer::FlushChunk() {
   idx.message_index_length = offset_ + out.size() - index_start;
   data_crc_ = Crc32(out.data(), out.size(), data_crc_);
   Raw(out.data(), out.size());
-  std::fflush(file_);  // a complete chunk reaches the OS: it survives a SIGKILL
+  Flush();  // a complete chunk reaches the OS: it survives a SIGKILL
   chunk_indexes_.push_back(std::move(idx));
   ++stats_.chunk_count;
   chunk_.clear();
@@ -369,8 +373,9 @@ void Writer::Close() {
   PutU32(out, Crc32(out.data() + crc_from, crc_to - crc_from));
   out.append(reinterpret_cast<const char*>(kMagic), 8);
   Raw(out.data(), out.size());
-  std::fclose(file_);
+  FILE* f = file_;
   file_ = nullptr;
+  if (std::fclose(f) != 0) throw std::runtime_error(std::string("MCAP close failed: ") + std::strerror(errno));
 }
 
 // ------------------------------------------------------------------ Reader

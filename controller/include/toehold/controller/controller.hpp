@@ -45,6 +45,7 @@ struct Gains {
   double k_z = 100.0, b_z = 20.0;     // CoM height PD
   double f_z_min_fraction = 0.1, f_z_max_fraction = 2.5;  // of m g
   double min_pendulum_length = 0.2;   // m, lower bound of D = (z - z_PCoP) - f' (x - x_PCMP)
+  double min_com_height = 0.2;        // m, CoM above the pseudo-CoP below which the tick damps (fallen)
   double max_cmp_offset = 0.05;       // m
   double toe_line_margin = 0.015;     // m, a toe line's CoP stays this far inside its ends
   // m: the toe and heel rounding; contact points are the bottoms of spheres of

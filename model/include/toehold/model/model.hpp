@@ -66,7 +66,9 @@ struct HumanoidLayout {
   std::array<int, 2> sole_frame{};
   std::array<std::array<int, kContactsPerFoot>, 2> contact_frame{};
   int imu_frame = -1;
-  // Joint wire indices from the pelvis to each foot (the paper's v_{l,i}).
+  // Joint wire indices from the pelvis to each foot (the paper's v_{l,i}):
+  // hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll.
+  static constexpr int kKneeInLeg = 3;
   std::array<std::vector<int>, 2> leg_joints;
   // All other joints (spine, neck, arms): the paper's upper body q_u.
   std::vector<int> upper_body_joints;

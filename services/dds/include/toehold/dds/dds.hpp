@@ -145,6 +145,9 @@ class RawWriter {
   uint32_t MatchedSubscriptions() const;
   // Blocks until `count` readers are matched or the timeout passes (returns false).
   bool WaitForSubscribers(uint32_t count, std::chrono::milliseconds timeout) const;
+  // Blocks until every matched reliable reader acknowledged what was written,
+  // or the timeout passes (returns false); other failures throw DdsError.
+  bool WaitForAcks(std::chrono::milliseconds timeout) const;
 
  private:
   Entity writer_;

@@ -122,6 +122,7 @@ class Writer {
 
  private:
   void Raw(const void* data, size_t size);
+  void Flush();  // fflush, checked
   std::FILE* file_ = nullptr;
   Options opt_;
   uint64_t offset_ = 0;
