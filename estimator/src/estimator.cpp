@@ -15,7 +15,21 @@ Estimator::Estimator(const Model& model, EstimatorConfig config)
   model.humanoid();  // throws if the model lacks the frames the estimator needs
 }
 
+// One tick: the input's checks, the pelvis attitude from the IMU, the leg
+// kinematics to the contact spheres, the IMU prediction (or the world frame
+// on the first loaded tick), the correction from the loaded contact points,
+// and the output (configuration, CoM, momentum, feet, ICP).
 bool Estimator::Update(const SensorInput& s) {
+  if (!CheckInput(s)) return false;
+  Attitude(s);
+  LegKinematics(s);
+  if (!PredictOrInitialize(s)) return false;
+  CorrectFromContacts(s);
+  Output(s);
+  return true;
+}
+
+bool Estimator::CheckInput(const SensorInput& s) {
   const int nj = model_.nj();
   if (s.q.size() != nj || s.qd.size() != nj) {
     why_ = "joint arrays: expected " + std::to_string(nj) + ", got " + std::to_string(s.q.size());
@@ -37,21 +51,29 @@ bool Estimator::Update(const SensorInput& s) {
     why_ = "IMU orientation: expected a unit quaternion, got norm " + std::to_string(qn);
     return false;
   }
+  return true;
+}
+
+void Estimator::Attitude(const SensorInput& s) {
   const auto& hl = model_.humanoid();
   // Orientation and angular velocity of the pelvis from the IMU.
   const Transform& X_PI = model_.frames()[hl.imu_frame].X_body_frame;
-  const Eigen::Matrix3d R_WI = s.imu_orientation.normalized().toRotationMatrix();
-  const Eigen::Matrix3d R_WP = R_WI * X_PI.R.transpose();
-  const Vector3d omega_W = R_WI * s.imu_angular_velocity;
+  R_WI_ = s.imu_orientation.normalized().toRotationMatrix();
+  R_WP_ = R_WI_ * X_PI.R.transpose();
+  omega_W_ = R_WI_ * s.imu_angular_velocity;
+}
 
+void Estimator::LegKinematics(const SensorInput& s) {
+  const int nj = model_.nj();
+  const auto& hl = model_.humanoid();
   // Leg kinematics with the pelvis at the origin (measured orientation):
   // contact points relative to the pelvis, and their velocities when the
   // pelvis does not translate.
   Transform X0;
-  X0.R = R_WP;
+  X0.R = R_WP_;
   model::SetBasePose(q_rel_, X0);
   q_rel_.tail(nj) = s.q;
-  v_rel_.head<3>() = omega_W;
+  v_rel_.head<3>() = omega_W_;
   v_rel_.segment<3>(3).setZero();
   v_rel_.tail(nj) = s.qd;
   model::CalcForwardKinematics(model_, d_, q_rel_, v_rel_);
@@ -63,18 +85,21 @@ bool Estimator::Update(const SensorInput& s) {
   // to the base, u: its velocity from the joints with the base at rest,
   // roll: its velocity rolling on a horizontal surface.
   const double rho = cfg_.contact_radius;
-  std::array<std::array<Vector3d, 4>, 2> r{}, u{}, roll{};
   for (int f = 0; f < 2; ++f) {
     for (int c = 0; c < 4; ++c) {
       const int frame = hl.contact_frame[f][c];
       const Transform X = model::FramePose(model_, d_, frame);
       const model::Vector6d V = model::FrameVelocity(model_, d_, frame, model::ReferenceFrame::kWorldAligned);
       const Vector3d to_centre = rho * X.R.col(2);
-      r[f][c] = X.p + to_centre;
-      u[f][c] = V.tail<3>() + V.head<3>().cross(to_centre);
-      roll[f][c] = V.head<3>().cross(rho * Vector3d::UnitZ());
+      r_[f][c] = X.p + to_centre;
+      u_[f][c] = V.tail<3>() + V.head<3>().cross(to_centre);
+      roll_[f][c] = V.head<3>().cross(rho * Vector3d::UnitZ());
     }
   }
+}
+
+bool Estimator::PredictOrInitialize(const SensorInput& s) {
+  const double rho = cfg_.contact_radius;
   const double dt = cfg_.dt;
   const Vector3d g = model_.gravity();
   if (!initialized_) {
@@ -83,7 +108,7 @@ bool Estimator::Update(const SensorInput& s) {
     for (int f = 0; f < 2; ++f)
       for (int c = 0; c < 4; ++c)
         if (s.contact_normal_force[f][c] > cfg_.point_loaded) {
-          lowest = std::min(lowest, r[f][c].z());
+          lowest = std::min(lowest, r_[f][c].z());
           any = true;
         }
     if (!any) {
@@ -98,7 +123,7 @@ bool Estimator::Update(const SensorInput& s) {
     for (int f = 0; f < 2; ++f)
       for (int c = 0; c < 4; ++c)
         if (s.contact_normal_force[f][c] > cfg_.point_loaded) {
-          v_ += s.contact_normal_force[f][c] * (roll[f][c] - u[f][c]);
+          v_ += s.contact_normal_force[f][c] * (roll_[f][c] - u_[f][c]);
           w0 += s.contact_normal_force[f][c];
         }
     v_ /= w0;
@@ -107,10 +132,15 @@ bool Estimator::Update(const SensorInput& s) {
     initialized_ = true;
   } else {
     // Predict with the IMU: a = R f + g.
-    const Vector3d a = R_WI * s.imu_linear_acceleration + g;
+    const Vector3d a = R_WI_ * s.imu_linear_acceleration + g;
     p_ += v_ * dt + 0.5 * a * dt * dt;
     v_ += a * dt;
   }
+  return true;
+}
+
+void Estimator::CorrectFromContacts(const SensorInput& s) {
+  const double dt = cfg_.dt;
   // Kinematic measurement from the loaded contact points, each held where it
   // was when it became loaded.
   // A newly loaded point (a foot touching down) settles first: for
@@ -129,7 +159,7 @@ bool Estimator::Update(const SensorInput& s) {
       if (now && !was) {
         // A point that only flickered (reloads where it was anchored) keeps
         // its anchor; a new foothold gets one.
-        const Vector3d here = p_ + r[f][c];
+        const Vector3d here = p_ + r_[f][c];
         if (has_anchor_[f][c] && (here - anchor_[f][c]).norm() < cfg_.reanchor_distance) {
           loaded_ticks_[f][c] = settle_ticks;
         } else {
@@ -145,13 +175,13 @@ bool Estimator::Update(const SensorInput& s) {
     for (int c = 0; c < 4; ++c) {
       if (!loaded_[f][c]) continue;
       if (any_settled && loaded_ticks_[f][c] < settle_ticks) {
-        anchor_[f][c] = p_ + r[f][c];
+        anchor_[f][c] = p_ + r_[f][c];
         continue;
       }
       const double fn = s.contact_normal_force[f][c];
-      anchor_[f][c] += roll[f][c] * dt;
-      p_kin += fn * (anchor_[f][c] - r[f][c]);
-      v_kin += fn * (roll[f][c] - u[f][c]);
+      anchor_[f][c] += roll_[f][c] * dt;
+      p_kin += fn * (anchor_[f][c] - r_[f][c]);
+      v_kin += fn * (roll_[f][c] - u_[f][c]);
       wsum += fn;
     }
   }
@@ -161,17 +191,23 @@ bool Estimator::Update(const SensorInput& s) {
     v_ += std::min(1.0, cfg_.velocity_gain * dt) * (v_kin - v_);
     p_ += std::min(1.0, cfg_.position_gain * dt) * (p_kin - p_);
   }
+}
 
+void Estimator::Output(const SensorInput& s) {
+  const int nj = model_.nj();
+  const auto& hl = model_.humanoid();
+  const double rho = cfg_.contact_radius;
+  const Vector3d g = model_.gravity();
   // The estimate in the model's terms, then CoM, momentum, feet.
   Transform X_WP;
-  X_WP.R = R_WP;
+  X_WP.R = R_WP_;
   X_WP.p = p_;
   model::SetBasePose(out_.q, X_WP);
   out_.q.tail(nj) = s.q;
-  out_.v.head<3>() = omega_W;
-  out_.v.segment<3>(3) = v_ - omega_W.cross(p_);  // twist linear part: velocity at the world origin
+  out_.v.head<3>() = omega_W_;
+  out_.v.segment<3>(3) = v_ - omega_W_.cross(p_);  // twist linear part: velocity at the world origin
   out_.v.tail(nj) = s.qd;
-  out_.V_WP << omega_W, v_;
+  out_.V_WP << omega_W_, v_;
   model::CalcCentroidalMomentumMatrix(model_, d_, out_.q, out_.v);
   out_.com = d_.com;
   out_.com_velocity = d_.com_velocity;
@@ -200,7 +236,6 @@ bool Estimator::Update(const SensorInput& s) {
   out_.icp.z() = 0;
   out_.valid = true;
   why_.clear();
-  return true;
 }
 
 }  // namespace toehold::estimator

@@ -71,6 +71,13 @@ class Estimator {
   void Reset() { initialized_ = false; }
 
  private:
+  bool CheckInput(const SensorInput& s);           // sizes, finite values, a unit quaternion (why_)
+  void Attitude(const SensorInput& s);             // R_WI_, R_WP_, omega_W_ from the IMU
+  void LegKinematics(const SensorInput& s);        // contact sphere centres r_, u_, roll_ (pelvis at the origin)
+  bool PredictOrInitialize(const SensorInput& s);  // IMU prediction, or the world frame on the first loaded tick
+  void CorrectFromContacts(const SensorInput& s);  // loaded points, anchors, the kinematic correction
+  void Output(const SensorInput& s);               // out_: q, v, CoM, momentum, feet, omega0, ICP
+
   const model::Model& model_;
   EstimatorConfig cfg_;
   model::Data d_;
@@ -83,6 +90,10 @@ class Estimator {
   std::array<std::array<bool, 4>, 2> has_anchor_{};
   std::array<std::array<model::Vector3d, 4>, 2> anchor_{};
   Eigen::VectorXd q_rel_, v_rel_;  // pelvis at the origin with the measured orientation
+  // This tick's attitude and contact kinematics (see LegKinematics).
+  Eigen::Matrix3d R_WI_ = Eigen::Matrix3d::Identity(), R_WP_ = Eigen::Matrix3d::Identity();
+  model::Vector3d omega_W_ = model::Vector3d::Zero();
+  std::array<std::array<model::Vector3d, 4>, 2> r_{}, u_{}, roll_{};
 };
 
 // The paper's omega0 for a given CoM height above the support (eq. 10 with k0 + k1 = m g / (z - z_CoP)).
