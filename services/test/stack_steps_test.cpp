@@ -164,6 +164,25 @@ TEST(EstimatorStep, AnswersEachTickOnceRepeatsARepeatAndRefusesStaleOrForeignSam
   EXPECT_EQ(step.rejected(), 4u);
 }
 
+TEST(EstimatorStep, OneForgedHugeTickIsRefusedAndDoesNotStallTheChain) {
+  // The fuzzing report of issue 13: one robot_state with tick 2^64-1 made
+  // every later state stale. Now it is refused, nothing goes out for it, and
+  // the next real tick is answered.
+  PlantSamples robot;
+  EstimatorStep step(Robot(), estimator::EstimatorConfig{});
+  for (int k = 0; k < 5; ++k) ASSERT_EQ(step.Process(robot.Next()), StepOutcome::kPublish);
+  const uint64_t before = step.rejected();
+  toehold_msg_RobotState forged = robot.Next();
+  const uint64_t real_tick = forged.header.tick;
+  forged.header.tick = UINT64_MAX;
+  EXPECT_EQ(step.Process(forged), StepOutcome::kNone);
+  EXPECT_EQ(step.rejected(), before + 1);
+  forged.header.tick = real_tick;
+  ASSERT_EQ(step.Process(forged), StepOutcome::kPublish);
+  EXPECT_TRUE(step.output().valid);
+  EXPECT_EQ(step.output().header.tick, real_tick);
+}
+
 TEST(PlannerStep, AppliesOperatorCommandsAtTheirStampAndRefusesBadOnes) {
   PlantSamples robot;
   EstimatorStep estimator(Robot(), estimator::EstimatorConfig{});

@@ -30,6 +30,10 @@ EstimatorStep::EstimatorStep(const model::Model& model, const estimator::Estimat
 
 StepOutcome EstimatorStep::Process(const toehold_msg_RobotState& s) {
   const TickGate::Verdict verdict = gate_.Check(s.header.tick);
+  if (verdict == TickGate::Verdict::kJump && !gate_.ConfirmJump(s.header.tick)) {
+    refused_.Report(gate_.JumpReason(s.header.tick));
+    return StepOutcome::kNone;  // nothing goes out: downstream gates stay where they are
+  }
   if (verdict == TickGate::Verdict::kRepeat) return StepOutcome::kRepeat;  // the robot re-sent this tick: so do we
   if (verdict == TickGate::Verdict::kStale) {
     refused_.Report(gate_.StaleReason(s.header.tick));
@@ -177,6 +181,10 @@ void PlannerStep::Apply(const toehold_msg_OperatorCommand& c) {
 StepOutcome PlannerStep::Process(const toehold_msg_EstimatorState& s) {
   state_changed_ = progress_due_ = false;
   const TickGate::Verdict verdict = gate_.Check(s.header.tick);
+  if (verdict == TickGate::Verdict::kJump && !gate_.ConfirmJump(s.header.tick)) {
+    refused_.Report("estimator_state " + gate_.JumpReason(s.header.tick));
+    return StepOutcome::kNone;
+  }
   if (verdict == TickGate::Verdict::kRepeat) return have_plan_ ? StepOutcome::kRepeat : StepOutcome::kNone;
   if (verdict == TickGate::Verdict::kStale) {
     refused_.Report("estimator_state " + gate_.StaleReason(s.header.tick));
@@ -228,8 +236,13 @@ ControllerStep::ControllerStep(const model::Model& model, const controller::Gain
       v_(Eigen::VectorXd::Zero(model.nv())) {}
 
 void ControllerStep::OfferState(const toehold_msg_EstimatorState& s) {
-  if (done_.Check(s.header.tick) == TickGate::Verdict::kStale) {
+  const TickGate::Verdict verdict = done_.Check(s.header.tick);
+  if (verdict == TickGate::Verdict::kStale) {
     refused_.Report("estimator_state " + done_.StaleReason(s.header.tick));
+    return;
+  }
+  if (verdict == TickGate::Verdict::kJump && !done_.ConfirmJump(s.header.tick)) {
+    refused_.Report("estimator_state " + done_.JumpReason(s.header.tick));
     return;
   }
   states_.Put(s);
@@ -302,7 +315,8 @@ bool ControllerStep::Next() {
   if (!refs_.empty() && refs_.newest().header.tick + static_cast<uint64_t>(max_reference_age_) >= s.header.tick) {
     r = &refs_.newest();
   }
-  const bool fresh = done_.Check(s.header.tick) == TickGate::Verdict::kNew;
+  const TickGate::Verdict verdict = done_.Check(s.header.tick);  // a kJump here was confirmed in OfferState
+  const bool fresh = verdict == TickGate::Verdict::kNew || verdict == TickGate::Verdict::kJump;
   if (fresh) Answer(s, r);
   states_.clear();
   return fresh;

@@ -12,27 +12,53 @@ namespace toehold::services {
 
 // The lockstep tick discipline of a service that answers each input tick
 // once: a repeated tick (the chain re-sent it for a late joiner) is answered
-// again from the cached output, an older one is refused and counted.
+// again from the cached output, an older one is refused and counted. A tick
+// more than max_jump ahead of the last is refused too (kJump: one forged or
+// corrupt sample with a huge tick must not make every later one stale),
+// unless the source really moved on: ConfirmJump takes the jump after
+// kJumpConfirmations increasing ticks in a row, each within max_jump of the
+// one before, with no regular tick accepted in between.
 class TickGate {
  public:
-  enum class Verdict { kNew, kRepeat, kStale };
+  enum class Verdict { kNew, kRepeat, kStale, kJump };
+  static constexpr uint64_t kDefaultMaxJump = 1000;  // ticks (1 s at 1 kHz)
+  static constexpr int kJumpConfirmations = 10;
+  explicit TickGate(uint64_t max_jump = kDefaultMaxJump) : max_jump_(max_jump) {}
   Verdict Check(uint64_t tick) const {
-    if (!have_ || tick > last_) return Verdict::kNew;
+    if (!have_) return Verdict::kNew;
+    if (tick > last_) return tick - last_ > max_jump_ ? Verdict::kJump : Verdict::kNew;
     return tick == last_ ? Verdict::kRepeat : Verdict::kStale;
+  }
+  // Call on every kJump; true: take this tick as new (the jump is confirmed).
+  bool ConfirmJump(uint64_t tick) {
+    jumps_ = jumps_ > 0 && tick > jump_last_ && tick - jump_last_ <= max_jump_ ? jumps_ + 1 : 1;
+    jump_last_ = tick;
+    if (jumps_ < kJumpConfirmations) return false;
+    jumps_ = 0;
+    return true;
   }
   void Accept(uint64_t tick) {
     have_ = true;
     last_ = tick;
+    jumps_ = 0;
   }
   bool have() const { return have_; }
   uint64_t last() const { return last_; }
   std::string StaleReason(uint64_t tick) const {
     return "tick: expected > " + std::to_string(last_) + ", got " + std::to_string(tick) + " (stale or out of order)";
   }
+  std::string JumpReason(uint64_t tick) const {
+    return "tick: expected <= " + std::to_string(last_) + " + " + std::to_string(max_jump_) + ", got " +
+           std::to_string(tick) + " (a jump: another source or a forged sample; taken after " +
+           std::to_string(kJumpConfirmations) + " consistent ticks)";
+  }
 
  private:
+  uint64_t max_jump_;
   bool have_ = false;
   uint64_t last_ = 0;
+  int jumps_ = 0;
+  uint64_t jump_last_ = 0;
 };
 
 // Samples kept by tick (header.tick), oldest first, in storage reserved once:
