@@ -20,35 +20,34 @@ import testkit  # noqa: E402
 
 
 class GaitEnvelope(unittest.TestCase):
-    def check_walked(self, m, what):
-        self.assertFalse(m["fell"], what)
-        self.assertEqual(m["steps_completed"], m["steps_planned"], what)
-        self.assertEqual(m["steps_planned"], 10, what)
-        self.assertEqual(m["non_foot_contacts"], 0, what)
-        self.assertEqual(m["missed_ticks"], 0, what)
+    def check_runs(self, scenario, cases, check):
+        """Each case a {key: value} of --set overrides; `check(metrics, case, what)` adds its bounds."""
+        for case in cases:
+            with self.subTest(**case):
+                m, _ = testkit.run_sim(self, scenario, [f"{k}={v}" for k, v in case.items()], keep_recording=False)
+                what = f"{case}: {m}"
+                self.assertFalse(m["fell"], what)
+                self.assertEqual(m["steps_completed"], m["steps_planned"], what)
+                self.assertEqual(m["steps_planned"], 10, what)
+                self.assertEqual(m["non_foot_contacts"], 0, what)
+                self.assertEqual(m["missed_ticks"], 0, what)
+                self.assertLessEqual(m["com_height_error_max_m"], 0.01, what)
+                check(m, case, what)
 
     def test_flat(self):
-        for length in (0.15, 0.25, 0.30, 0.35):
-            for swing in (0.35, 0.60):
-                with self.subTest(step_length=length, swing_time=swing):
-                    m, _ = testkit.run_sim(self, "walk_flat", [f"walking.step_length={length}", f"walking.swing_time={swing}"],
-                                           keep_recording=False)
-                    what = f"step {length} m, swing {swing} s: {m}"
-                    self.check_walked(m, what)
-                    self.assertLessEqual(m["com_height_error_max_m"], 0.01, what)
-                    if length <= 0.30:
-                        self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, what)
+        def check(m, case, what):
+            if case["walking.step_length"] <= 0.30:
+                self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, what)
+        self.check_runs("walk_flat", [{"walking.step_length": length, "walking.swing_time": swing}
+                                      for length in (0.15, 0.25, 0.30, 0.35) for swing in (0.35, 0.60)], check)
 
     def test_stairs(self):
-        for tread, rise in ((0.20, 0.15), (0.20, 0.20), (0.25, 0.15), (0.30, 0.15), (0.30, 0.20)):
-            with self.subTest(tread=tread, rise=rise):
-                m, _ = testkit.run_sim(self, "stairs_steep", [f"world.stairs.tread={tread}", f"world.stairs.rise={rise}"],
-                                       keep_recording=False)
-                what = f"tread {tread} m, rise {rise} m: {m}"
-                self.check_walked(m, what)
-                self.assertLessEqual(m["com_height_error_max_m"], 0.01, what)
-                self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, what)
-                self.assertLessEqual(m["non_foot_penetration_max_mm"], 0.0, what)
+        def check(m, case, what):
+            self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, what)
+            self.assertLessEqual(m["non_foot_penetration_max_mm"], 0.0, what)
+        self.check_runs("stairs_steep", [{"world.stairs.tread": tread, "world.stairs.rise": rise}
+                                         for tread, rise in ((0.20, 0.15), (0.20, 0.20), (0.25, 0.15), (0.30, 0.15),
+                                                             (0.30, 0.20))], check)
 
 
 if __name__ == "__main__":

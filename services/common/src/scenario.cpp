@@ -1,6 +1,7 @@
 #include "toehold/services/scenario.hpp"
 
 #include "toehold/model/algorithms.hpp"
+#include "toehold/services/robot_messages.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -200,40 +201,31 @@ std::string OverrideScenario(const std::string& text, const std::vector<std::str
     } catch (const YAML::ParserException& e) {
       throw ScenarioError(source + ": override '" + a + "': the value is not valid YAML: " + e.what());
     }
+    // A list entry by its index in the path (the key as a number, inside the list).
+    auto index_in = [&](const YAML::Node& list, const std::string& key) {
+      size_t index = 0;
+      try {
+        index = std::stoul(key);
+      } catch (const std::exception&) {
+        throw ScenarioError(source + ": override '" + a + "': expected a list index at '" + key + "'");
+      }
+      if (index >= list.size()) {
+        throw ScenarioError(source + ": override '" + a + "': index " + key + " past the list's " +
+                            std::to_string(list.size()) + " entries");
+      }
+      return index;
+    };
     // Walk down with fresh handles (yaml-cpp's operator[] on a held node rebinds it).
     std::vector<YAML::Node> chain{root};
     for (size_t i = 0; i + 1 < keys.size(); ++i) {
       YAML::Node parent = chain.back();
       if (parent.IsScalar()) throw ScenarioError(source + ": override '" + a + "': no section to find '" + keys[i] + "' in (a value)");
-      YAML::Node child;
-      if (parent.IsSequence()) {
-        size_t index = 0;
-        try {
-          index = std::stoul(keys[i]);
-        } catch (const std::exception&) {
-          throw ScenarioError(source + ": override '" + a + "': expected a list index at '" + keys[i] + "'");
-        }
-        if (index >= parent.size()) {
-          throw ScenarioError(source + ": override '" + a + "': index " + keys[i] + " past the list's " +
-                              std::to_string(parent.size()) + " entries");
-        }
-        child = parent[index];
-      } else {
-        child = parent[keys[i]];
-      }
-      chain.push_back(child);
+      chain.push_back(parent.IsSequence() ? parent[index_in(parent, keys[i])] : parent[keys[i]]);
     }
     YAML::Node parent = chain.back();
     if (parent.IsScalar()) throw ScenarioError(source + ": override '" + a + "': the parent of '" + keys.back() + "' is a value");
     if (parent.IsSequence()) {
-      size_t index = 0;
-      try {
-        index = std::stoul(keys.back());
-      } catch (const std::exception&) {
-        throw ScenarioError(source + ": override '" + a + "': expected a list index at '" + keys.back() + "'");
-      }
-      if (index >= parent.size()) throw ScenarioError(source + ": override '" + a + "': index past the list's end");
-      parent[index] = value;
+      parent[index_in(parent, keys.back())] = value;
     } else {
       parent[keys.back()] = value;
     }
@@ -259,8 +251,8 @@ FootstepPlan ParseFootstepPlan(const std::string& text, const std::string& sourc
   FootstepPlan plan;
   plan.swing_time = top.Number("swing_time", 0.0, 0.0, 5.0);
   YAML::Node list = top.Raw("footsteps");
-  if (!Section::Present(list) || !list.IsSequence() || list.size() == 0 || list.size() > 32) {
-    top.Fail("footsteps", "a list of 1 to 32 footsteps");
+  if (!Section::Present(list) || !list.IsSequence() || list.size() == 0 || list.size() > kMaxFootsteps) {
+    top.Fail("footsteps", "a list of 1 to " + std::to_string(kMaxFootsteps) + " footsteps");
   }
   for (size_t i = 0; i < list.size(); ++i) {
     Section f(list[i], source, "footsteps[" + std::to_string(i) + "]");

@@ -25,19 +25,18 @@ bool Finite(const double* p, size_t n) {
 // The libraries' enums travel as the IDL's: the same values, checked here
 // where the static_casts between them are.
 template <class E>
-constexpr int Value(E e) { return static_cast<int>(e); }
-static_assert(Value(planner::WalkingState::kHalt) == toehold_msg_WALKING_HALT &&
-              Value(planner::WalkingState::kTransfer) == toehold_msg_WALKING_TRANSFER &&
-              Value(planner::WalkingState::kSingleSupport) == toehold_msg_WALKING_SINGLE_SUPPORT);
-static_assert(Value(controller::WalkingState::kHalt) == toehold_msg_WALKING_HALT &&
-              Value(controller::WalkingState::kTransfer) == toehold_msg_WALKING_TRANSFER &&
-              Value(controller::WalkingState::kSingleSupport) == toehold_msg_WALKING_SINGLE_SUPPORT);
-static_assert(Value(planner::FootConstraint::kFree) == toehold_msg_FOOT_FREE &&
-              Value(planner::FootConstraint::kFlat) == toehold_msg_FOOT_FLAT &&
-              Value(planner::FootConstraint::kToeLine) == toehold_msg_FOOT_TOE_LINE);
-static_assert(Value(controller::FootConstraint::kFree) == toehold_msg_FOOT_FREE &&
-              Value(controller::FootConstraint::kFlat) == toehold_msg_FOOT_FLAT &&
-              Value(controller::FootConstraint::kToeLine) == toehold_msg_FOOT_TOE_LINE);
+constexpr bool WalkingStateIsTheIdls() {
+  return static_cast<int>(E::kHalt) == toehold_msg_WALKING_HALT &&
+         static_cast<int>(E::kTransfer) == toehold_msg_WALKING_TRANSFER &&
+         static_cast<int>(E::kSingleSupport) == toehold_msg_WALKING_SINGLE_SUPPORT;
+}
+template <class E>
+constexpr bool FootConstraintIsTheIdls() {
+  return static_cast<int>(E::kFree) == toehold_msg_FOOT_FREE && static_cast<int>(E::kFlat) == toehold_msg_FOOT_FLAT &&
+         static_cast<int>(E::kToeLine) == toehold_msg_FOOT_TOE_LINE;
+}
+static_assert(WalkingStateIsTheIdls<planner::WalkingState>() && WalkingStateIsTheIdls<controller::WalkingState>());
+static_assert(FootConstraintIsTheIdls<planner::FootConstraint>() && FootConstraintIsTheIdls<controller::FootConstraint>());
 
 }  // namespace
 

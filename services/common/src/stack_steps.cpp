@@ -15,7 +15,6 @@ namespace toehold::services {
 
 namespace {
 constexpr size_t kMaxPendingOperatorCommands = 16;
-constexpr uint32_t kMaxFootsteps = 32;      // the IDL's footsteps[] bound
 constexpr double kMaxSwingTime = 5.0;       // s, an operator plan's longest swing
 constexpr int64_t kProgressPeriodNs = 500'000'000;
 constexpr const char* kWalkingStateNames[] = {"halt", "transfer", "single support"};
@@ -227,9 +226,7 @@ StepOutcome PlannerStep::Process(const toehold_msg_EstimatorState& s) {
 
 ControllerStep::ControllerStep(const model::Model& model, const controller::Gains& gains, bool lockstep,
                                int max_reference_age)
-    : model_(model),
-      gains_(gains),
-      ctrl_(model, gains),
+    : ctrl_(model, gains),
       lockstep_(lockstep),
       max_reference_age_(max_reference_age),
       q_(model.NeutralConfiguration()),
@@ -270,10 +267,10 @@ void ControllerStep::Answer(const toehold_msg_EstimatorState& s, const toehold_m
   const double compute_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   cmd_.header = s.header;
   cmd_.header.seq = ++seq_;
-  cmd_.joint_name_hash = model_.joint_name_hash();
+  cmd_.joint_name_hash = ctrl_.model().joint_name_hash();
   if (reason) {
     cmd_.mode = toehold_msg_COMMAND_DAMPING;
-    cmd_.damping = gains_.damping;
+    cmd_.damping = ctrl_.gains().damping;
     safe_warning_.Report(std::string(reason) + (detail.empty() ? "" : ": " + detail));
     safe_reason_ = reason;
     was_safe_ = true;

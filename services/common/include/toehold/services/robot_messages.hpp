@@ -15,6 +15,8 @@ constexpr int kNumJoints = 26;  // the IDL's fixed joint arrays
 static_assert(sizeof(toehold_msg_RobotState::q) == kNumJoints * sizeof(double));
 // The planner's upper-body reference (spine 3, neck 3, arms 2 x 4).
 constexpr int kNumUpperBodyJoints = sizeof(toehold_msg_PlannerReference::upper_body_q) / sizeof(double);
+// An operator footstep plan's longest (the IDL's footsteps[] bound).
+constexpr uint32_t kMaxFootsteps = sizeof(toehold_msg_OperatorCommand::footsteps) / sizeof(toehold_msg_Footstep);
 
 void ToMessage(const plant::SensorReading& in, uint64_t joint_name_hash, toehold_msg_RobotState& out);
 void ToMessage(const plant::GroundTruthState& in, toehold_msg_GroundTruth& out);

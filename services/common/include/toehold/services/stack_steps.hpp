@@ -127,8 +127,6 @@ class ControllerStep {
   bool Next();  // one more output in cmd_/diag_ (resent_: a repeat of the last command)
   void Answer(const toehold_msg_EstimatorState& s, const toehold_msg_PlannerReference* r);
 
-  const model::Model& model_;
-  controller::Gains gains_;
   controller::MomentumController ctrl_;
   bool lockstep_;
   int max_reference_age_;
