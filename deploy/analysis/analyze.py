@@ -238,7 +238,9 @@ def analyze(recording, scenario):
         "scenario": scenario,
         "fell": fell,
         "fall_time_s": rounded(t[fall_k]) if fell else None,
-        "fall_step": len(landed_ticks) + 1 if fell else None,  # the step being taken when the robot fell
+        # The step being taken when the robot fell; steps_planned + 1 when it
+        # fell after its last step (in the final halt).
+        "fall_step": len(landed_ticks) + 1 if fell else None,
         "fall_state": STATE_NAMES[state[fall_k]] if fell else None,
         "steps_planned": planned,
         "steps_completed": len(landed_ticks),
@@ -270,6 +272,12 @@ def analyze(recording, scenario):
                   cmp_offset=np.stack([diag["cmp_offset.x"][di], diag["cmp_offset.y"][di]], axis=1),
                   height_err=com[:, 2] - z_d)
     return metrics, series
+
+
+def fall_step_text(m):
+    if m["fall_step"] > m["steps_planned"]:
+        return f"after the last of {m['steps_planned']} steps"
+    return f"step {m['fall_step']}"
 
 
 def plot(series, metrics, out_dir):
@@ -382,7 +390,7 @@ def plot_steps(series, metrics, out_dir):
     if series["fall_k"] is not None:
         for a in ax:
             a.axvline(t[series["fall_k"]], color="tab:red", lw=1.5)
-        ax[0].text(t[series["fall_k"]], 1.0, f" fall: step {metrics['fall_step']}, {metrics['fall_state']}", color="tab:red",
+        ax[0].text(t[series["fall_k"]], 1.0, f" fall: {fall_step_text(metrics)}, {metrics['fall_state']}", color="tab:red",
                    fontsize=9)
     for a in ax:
         a.grid(alpha=0.3)
@@ -402,7 +410,7 @@ def table(m):
         return f"{v:.{digits}g}{unit}" if isinstance(v, float) else f"{v}{unit}"
     rows = [
         ("scenario", m["scenario"]),
-        ("fell", fmt(m["fell"]) + (f" (t = {m['fall_time_s']} s, step {m['fall_step']}, {m['fall_state']})" if m["fell"] else "")),
+        ("fell", fmt(m["fell"]) + (f" (t = {m['fall_time_s']} s, {fall_step_text(m)}, {m['fall_state']})" if m["fell"] else "")),
         ("steps", f"{m['steps_completed']}/{m['steps_planned']}"),
         ("s per 10 steps", fmt(m["seconds_per_10_steps"], " s")),
         ("CoM height error max / rms", f"{fmt(m['com_height_error_max_m'], ' m')} / {fmt(m['com_height_error_rms_m'], ' m')}"),

@@ -89,7 +89,7 @@ def plot(axes, rows, scenario, path):
         steps = [(r.get("steps_completed") or 0) / max(1, r.get("steps_planned") or 1) for r in rows]
         ax.bar(x, steps, color=["tab:green" if o else "tab:red" for o in ok], label="landed steps / planned")
         for xi, h, r in zip(x, steps, rows):
-            text = "ok" if r["success"] else ("error" if r.get("error") else f"fell at step {r.get('fall_step')}"
+            text = "ok" if r["success"] else ("error" if r.get("error") else "fell: " + analyze.fall_step_text(r)
                                               if r.get("fell") else f"{r.get('steps_completed')} steps")
             ax.text(xi, min(h, 0.8) + 0.02, text, ha="center", va="bottom", rotation=90, fontsize=9)
         ax.set_xticks(x, vals)
@@ -149,7 +149,7 @@ def main(argv):
             row["success"] = succeeded(m) and not m.get("error")
             rows.append(row)
             what = ("ok" if row["success"] else f"error: {m['error']}" if m.get("error") else
-                    f"fell at step {m.get('fall_step')}" if m.get("fell") else f"{m.get('steps_completed')} steps")
+                    "fell: " + analyze.fall_step_text(m) if m.get("fell") else f"{m.get('steps_completed')} steps")
             print(f"  [{i + 1}/{len(combos)}] {' '.join(f'{k}={v}' for k, v in c)}: {what}", flush=True)
     keys = [k for k, _ in axes]
     columns = keys + ["success", "error"] + analyze.KEYS + ["run_seconds"]
