@@ -16,8 +16,16 @@ Proportions (human-like, 1.8 m class): pelvis 1.08 m above the soles when
 straight, thigh and shin 0.45 m each, ankle 0.08 m above the sole, foot 0.22 m
 (toes 0.15 m ahead of the ankle so a toes-only stance on a 15 cm tread keeps the
 ankle over the step), step width 0.20 m. With a 35 cm rise and a 15 cm tread
-the leading hip flexes to about -1.6 rad and the knee to about 1.9 rad, inside
-the limits below; the trailing leg is nearly straight at the end of transfer.
+the leading hip flexes to about -1.4 rad at the end of transfer; the trailing
+leg is nearly straight then.
+
+Knee flexion to 2.65 rad (152 deg, a human's passive range): the swing leg
+that lifts its toes over a 35 cm riser onto a 15 cm tread folds tightest in
+mid-swing, 2.46 rad with the CoM 0.90 m above the toe line
+(deploy/analysis/stair_reach.py -hip-below-com 0.19); with the earlier
+2.45 rad stop the knee sat on it and the second step's foot landed late and
+bounced (stairs_paper fell at step 3), at 2.65 rad it peaks at 2.64 and lands
+2.5 mm from its target. A robot built for steep stairs has this range.
 
 Effort limits: stepping up 35 cm on one leg carries 100.51 kg * 9.81 m/s^2 =
 986 N through the stance leg; with the CoM up to 0.3 m in front of a bent knee
@@ -243,7 +251,7 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
     <child link="l_shin"/>
     <origin xyz="0 0 -0.45" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="0.0" upper="2.45" effort="500" velocity="12"/>
+    <limit lower="0.0" upper="2.65" effort="500" velocity="12"/>
   </joint>
   <joint name="l_ankle_pitch" type="revolute">
     <parent link="l_shin"/>
@@ -285,7 +293,7 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
     <child link="r_shin"/>
     <origin xyz="0 0 -0.45" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="0.0" upper="2.45" effort="500" velocity="12"/>
+    <limit lower="0.0" upper="2.65" effort="500" velocity="12"/>
   </joint>
   <joint name="r_ankle_pitch" type="revolute">
     <parent link="r_shin"/>

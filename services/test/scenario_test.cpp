@@ -78,7 +78,7 @@ TEST(Scenario, RefusesMissingFields) {
 }
 
 TEST(Scenario, RefusesBadValues) {
-  EXPECT_NE(ErrorOf(std::string(kMinimal) + "robot: {joints: {l_knee: 3.0}}\n").find("robot.joints.l_knee: expected a finite number in [0, 2.45], got 3.0"),
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "robot: {joints: {l_knee: 3.0}}\n").find("robot.joints.l_knee: expected a finite number in [0, 2.65], got 3.0"),
             std::string::npos);
   EXPECT_NE(ErrorOf(std::string(kMinimal) + "robot: {joints: {l_kneee: 0.3}}\n").find("unknown joint 'l_kneee'"),
             std::string::npos);
