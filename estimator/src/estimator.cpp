@@ -103,12 +103,14 @@ bool Estimator::PredictOrInitialize(const SensorInput& s) {
   const double dt = cfg_.dt;
   const Vector3d g = model_.gravity();
   if (!initialized_) {
+    // The lowest loaded sphere centre, raised by how far its load sinks it.
     double lowest = INFINITY;
     bool any = false;
     for (int f = 0; f < 2; ++f)
       for (int c = 0; c < 4; ++c)
         if (s.contact_normal_force[f][c] > cfg_.point_loaded) {
-          lowest = std::min(lowest, r_[f][c].z());
+          const double sunk = cfg_.sole_stiffness > 0 ? s.contact_normal_force[f][c] / cfg_.sole_stiffness : 0.0;
+          lowest = std::min(lowest, r_[f][c].z() + sunk);
           any = true;
         }
     if (!any) {
@@ -148,6 +150,8 @@ void Estimator::CorrectFromContacts(const SensorInput& s) {
   // it) and it does not count, as long as settled points carry the estimate.
   Vector3d p_kin = Vector3d::Zero(), v_kin = Vector3d::Zero();
   double wsum = 0;
+  // How far a point's sphere centre sits below its unloaded height.
+  auto sink = [&](double fn) { return Vector3d(0, 0, cfg_.sole_stiffness > 0 ? std::max(fn, 0.0) / cfg_.sole_stiffness : 0.0); };
   const int settle_ticks = static_cast<int>(std::lround(cfg_.settle_time / dt));
   bool any_settled = false;
   for (int f = 0; f < 2; ++f) {
@@ -159,7 +163,7 @@ void Estimator::CorrectFromContacts(const SensorInput& s) {
       if (now && !was) {
         // A point that only flickered (reloads where it was anchored) keeps
         // its anchor; a new foothold gets one.
-        const Vector3d here = p_ + r_[f][c];
+        const Vector3d here = p_ + r_[f][c] + sink(fn);
         if (has_anchor_[f][c] && (here - anchor_[f][c]).norm() < cfg_.reanchor_distance) {
           loaded_ticks_[f][c] = settle_ticks;
         } else {
@@ -174,13 +178,13 @@ void Estimator::CorrectFromContacts(const SensorInput& s) {
   for (int f = 0; f < 2; ++f) {
     for (int c = 0; c < 4; ++c) {
       if (!loaded_[f][c]) continue;
+      const double fn = s.contact_normal_force[f][c];
       if (any_settled && loaded_ticks_[f][c] < settle_ticks) {
-        anchor_[f][c] = p_ + r_[f][c];
+        anchor_[f][c] = p_ + r_[f][c] + sink(fn);
         continue;
       }
-      const double fn = s.contact_normal_force[f][c];
       anchor_[f][c] += roll_[f][c] * dt;
-      p_kin += fn * (anchor_[f][c] - r_[f][c]);
+      p_kin += fn * (anchor_[f][c] - sink(fn) - r_[f][c]);
       v_kin += fn * (roll_[f][c] - u_[f][c]);
       wsum += fn;
     }

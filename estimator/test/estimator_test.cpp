@@ -57,6 +57,46 @@ Errors RunStanding(const plant::SensorNoiseConfig& noise) {
   return e;
 }
 
+// Standing while pressed down (1000 N on the pelvis from 0.5 s): every
+// loaded point sinks another 1000 / 8 / k into the ground after it was
+// anchored. How much the pelvis height error grew from before the press to
+// once it has settled (t = 1.4 s), the estimator's sole compliance set to
+// `sole_stiffness`.
+double PressedPelvisHeightError(double sole_stiffness) {
+  const Model& m = Robot();
+  plant::PlantConfig cfg;
+  const Eigen::VectorXd q = testkit::StandingPose(m, 0.4, testkit::StaticPenetration(m));
+  cfg.initial_q = q;
+  cfg.perturbations.push_back({"pelvis", 0.5, 1.0, (model::Vector6d() << 0, 0, 0, 0, 0, -1000).finished()});
+  plant::OdePlant sim(m, cfg);
+  const testkit::StandingController standing(m, q);
+  EstimatorConfig ec;
+  ec.sole_stiffness = sole_stiffness;
+  Estimator est(m, ec);
+  plant::SensorReading s;
+  double err = 0, before = 0;
+  for (int k = 0; k <= 1400; ++k) {
+    sim.ReadSensors(s);
+    est.Update(testkit::ToSensorInput(s));
+    const auto& g = sim.ground_truth();
+    err = est.output().q(2) - g.X_WP.p.z();
+    if (k == 490) before = err;
+    sim.WriteCommand({plant::CommandMode::kTorque, standing.Torque(g.q.tail(m.nj()), g.v.tail(m.nj())), 0});
+    sim.Step();
+  }
+  std::printf("  sole stiffness %g: height error before the press %+.4f mm, pressed %+.4f mm\n", sole_stiffness, before * 1e3, err * 1e3);
+  return err - before;
+}
+
+TEST(Estimator, SoleComplianceKeepsTheHeightWhenTheFeetSink) {
+  const double sink = 1000.0 / 8 / plant::PlantConfig{}.contact.stiffness;  // 0.125 mm
+  const double rigid = PressedPelvisHeightError(0), compliant = PressedPelvisHeightError(plant::PlantConfig{}.contact.stiffness);
+  std::printf("pelvis height error pressed: rigid soles %+.4f mm, compliant %+.4f mm (sink %.4f mm)\n", rigid * 1e3,
+              compliant * 1e3, sink * 1e3);
+  EXPECT_GT(rigid, 0.6 * sink) << "a rigid-sole estimate stays up by what the feet sank";
+  EXPECT_LT(std::abs(compliant), 0.25 * sink);
+}
+
 TEST(Estimator, NoiseFreeCoMWithinOneMillimetre) {
   const Errors e = RunStanding({});
   std::printf("noise-free: CoM error max %.3f mm rms %.3f mm, CoM velocity %.2f mm/s, ICP %.3f mm\n", e.com_max * 1e3,

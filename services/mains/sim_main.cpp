@@ -33,6 +33,9 @@ int main(int argc, char** argv) {
   app.add_option("--plan", opt.plan, "operator footstep plan (YAML, as toehold-operator --plan)");
   app.add_option("--start-at", opt.start_at, "start walking at this simulated time, s")->check(CLI::Range(0.0, 1e6));
   app.add_option("--stop-at", opt.stop_at, "stop walking at this simulated time, s")->check(CLI::Range(0.0, 1e6));
+  app.add_option("--sole-stiffness", opt.sole_stiffness,
+                 "N/m per contact point: the estimator's sole compliance (0: rigid; as toehold-estimator)")
+      ->check(CLI::Range(0.0, 1e12));
   app.add_option("--summary", summary_path, "write the run's summary as JSON here");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));

@@ -149,7 +149,9 @@ SimSummary RunSim(const SimOptions& opt) {
   plant::OdePlant robot(model, scenario.plant);
   planner::PlannerConfig planner_config;
   planner_config.walking = scenario.walking;
-  EstimatorStep estimator(model, estimator::EstimatorConfig{});
+  estimator::EstimatorConfig estimator_config;
+  estimator_config.sole_stiffness = opt.sole_stiffness;
+  EstimatorStep estimator(model, estimator_config);
   PlannerStep planner(model, planner_config);
   ControllerStep controller(model, gains, /*lockstep=*/true);
   std::unique_ptr<SimRecording> recording;

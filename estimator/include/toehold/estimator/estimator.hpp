@@ -36,6 +36,13 @@ struct EstimatorConfig {
   // The contact points are the bottoms of spheres of this radius (m) on the
   // soles: the robot's toe and heel rounding (the ODE plant's contact.sphere_radius).
   double contact_radius = 0.01;
+  // N/m per contact point: the sole's compliance against the ground (a
+  // loaded point sinks f_n / k). An anchor is kept as the unloaded sphere
+  // centre, so a foot that sinks as it takes the load after touchdown does
+  // not lift the estimate with it (0.3 mm a step on stairs without it).
+  // 0: rigid (the default: see the README on stairs_steep's shin margin);
+  // the ODE plant's contact.stiffness is 1e6 (toehold-estimator --sole-stiffness).
+  double sole_stiffness = 0;
   // Complementary filter: crossover frequencies (rad/s) at which the leg
   // kinematics take over from integrating the IMU acceleration.
   double position_gain = 2 * M_PI * 5.0;
