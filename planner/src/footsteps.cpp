@@ -23,6 +23,24 @@ std::vector<Footstep> StairFootsteps(const StairsGeometry& s, int steps, double 
   return out;
 }
 
+std::vector<Footstep> ClosingFootsteps(const StairsGeometry& s, const Footstep& last, double toe_ahead, double heel_behind,
+                                       double toe_margin) {
+  if (!(heel_behind >= 0) || !(toe_ahead > 0)) {
+    throw std::invalid_argument("ClosingFootsteps: expected the heel behind and the toe ahead of the sole");
+  }
+  std::vector<Footstep> out(2);
+  for (int i = 0; i < 2; ++i) {
+    Footstep& f = out[static_cast<size_t>(i)];
+    f.foot = i == 0 ? 1 - last.foot : last.foot;
+    f.yaw = last.yaw;
+    const double y = i == 0 ? -last.sole.y() : last.sole.y();
+    f.sole = Eigen::Vector3d(s.start_x + (s.count - 1) * s.tread + toe_margin + heel_behind, y, s.count * s.rise);
+    f.toe = f.sole + Eigen::Vector3d(toe_ahead, 0, 0);
+    f.toes_only = false;
+  }
+  return out;
+}
+
 std::vector<Footstep> FlatFootsteps(int steps, double length, double step_width, double toe_ahead, double start_x) {
   std::vector<Footstep> out;
   for (int j = 1; j <= steps; ++j) {

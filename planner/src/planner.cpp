@@ -12,7 +12,8 @@ namespace toehold::planner {
 namespace {
 
 constexpr double kFar = 1e6;     // m: the open ends of the height trajectory
-constexpr double kStepUp = 0.05;  // m: a leading foot this much higher makes the trailing one rise onto its toes
+constexpr double kStepUp = 0.05;
+constexpr double kPassesToe = 0.05;  // m: a next toe this far ahead of the stance toe needs the CoM to pass over it  // m: a leading foot this much higher makes the trailing one rise onto its toes
 constexpr double kNever = std::numeric_limits<double>::infinity();  // no toe-off pending
 // s: the reach looks this far ahead along the CoM velocity (the foot's
 // tracking lags its reference by about this much).
@@ -253,11 +254,17 @@ void Planner::PlanWalk(const PlannerInput& in) {
   const double toe_ahead = toe_in_sole_[0].x();
   if (!custom_plan_) {
     if (w.stairs) {
-      steps_ = StairFootsteps(w.stairs_geometry, std::min(w.steps, w.stairs_geometry.count), width, toe_ahead, w.toe_margin);
+      const StairsGeometry& g = w.stairs_geometry;
+      steps_ = StairFootsteps(g, std::min(w.steps, g.count), width, toe_ahead, w.toe_margin);
+      for (Footstep& f : steps_) f.toes_only = w.toes_only_on_stairs;
+      if (w.close_at_top && w.steps >= g.count && !steps_.empty()) {
+        for (const Footstep& f : ClosingFootsteps(g, steps_.back(), toe_ahead, -contact_in_sole_[0][2].x(), w.toe_margin)) {
+          steps_.push_back(f);
+        }
+      }
       // Only the steps still ahead of the feet (a second start continues the climb).
       const double front = std::max(ToeCentre(0, in.feet[0]).x(), ToeCentre(1, in.feet[1]).x());
       std::erase_if(steps_, [&](const Footstep& f) { return f.toe.x() < front + 0.02; });
-      for (Footstep& f : steps_) f.toes_only = w.toes_only_on_stairs;
     } else {
       steps_ = FlatFootsteps(w.steps, w.step_length, width, toe_ahead, mid.x());
       for (Footstep& f : steps_) f.sole.z() = f.toe.z() = mid.z();
@@ -301,15 +308,43 @@ void Planner::PlanTouchdownIcp() {
   const size_t n = steps_.size();
   touchdown_icp_.assign(n, Vector3d::Zero());
   if (n == 0) return;
-  touchdown_icp_[n - 1] = Flat(steps_[n - 1].toe);
-  for (size_t j = n - 1; j >= 1; --j) {
-    const Footstep& stance = steps_[j - 1];
-    const double omega = OmegaAt(stance.toe);
+  auto waypoint = [&](const Footstep& stance, const Vector3d& r_next) {
     const Vector3d forward(std::cos(stance.yaw), std::sin(stance.yaw), 0);
     const Vector3d c = Flat(stance.toe) - (stance.toes_only ? w.pcmp_back : w.pcmp_back_flat) * forward;
-    const Vector3d W = c + std::exp(-omega * w.swing_time) * (touchdown_icp_[j] - c);
-    touchdown_icp_[j - 1] = stance.toes_only ? Vector3d(c + std::exp(-omega * w.transfer_time) * (W - c)) : Flat(stance.toe);
+    return std::pair<Vector3d, Vector3d>(c, c + std::exp(-OmegaAt(stance.toe) * w.swing_time) * (r_next - c));
+  };
+  // The closing steps on a stair's top landing: the last lands its ICP where
+  // the halt holds it, the centre of both feet side by side, and each before
+  // it where the next single support starts, inside its flat foot (at a toe,
+  // the front edge of the support, no CoP could bring it back). The flight's
+  // own plan stays as if it ended at its last stair.
+  const size_t n_flight = FlightSteps();
+  if (n - n_flight >= 2) {
+    Vector3d centre = Vector3d::Zero();
+    for (size_t k = n - 2; k < n; ++k) {
+      const Vector3d forward(std::cos(steps_[k].yaw), std::sin(steps_[k].yaw), 0);
+      centre += steps_[k].sole + 0.5 * (toe_in_sole_[0].x() + contact_in_sole_[0][2].x()) * forward;
+    }
+    touchdown_icp_[n - 1] = Flat(0.5 * centre);
+    for (size_t j = n - 1; j > n_flight; --j) touchdown_icp_[j - 1] = waypoint(steps_[j - 1], touchdown_icp_[j]).second;
+  } else {
+    for (size_t j = n_flight; j < n; ++j) touchdown_icp_[j] = Flat(steps_[j].toe);
   }
+  touchdown_icp_[n_flight - 1] = Flat(steps_[n_flight - 1].toe);
+  for (size_t j = n_flight - 1; j >= 1; --j) {
+    const Footstep& stance = steps_[j - 1];
+    const auto [c, W] = waypoint(stance, touchdown_icp_[j]);
+    touchdown_icp_[j - 1] = stance.toes_only ? Vector3d(c + std::exp(-OmegaAt(stance.toe) * w.transfer_time) * (W - c)) : Flat(stance.toe);
+  }
+}
+
+// Footsteps of the flight: all but the closing ones a stair walk ends with
+// on the top landing (flat footsteps after toes-only ones).
+size_t Planner::FlightSteps() const {
+  size_t n = steps_.size();
+  if (!cfg_.walking.stairs || steps_.empty() || !steps_.front().toes_only) return n;
+  while (n > 1 && !steps_[n - 1].toes_only) --n;
+  return n;
 }
 
 void Planner::PaperHeight(const PlannerInput& in) {
@@ -338,7 +373,11 @@ void Planner::PitchLine(const PlannerInput& in) {
   const WalkingConfig& w = cfg_.walking;
   const StairsGeometry& g = w.stairs_geometry;
   const Footstep& first = steps_.front();
-  const Footstep& last = steps_.back();
+  // The flight ends at the last toes-only footstep; closing steps onto the
+  // top landing (close_at_top) follow it flat, the CoM level there.
+  const size_t n_flight = FlightSteps();
+  const bool closing = n_flight < steps_.size();
+  const Footstep& last = steps_[n_flight - 1];
   const double slope = g.rise / g.tread, z_c = w.com_height, half = toe_spacing_;
   const double z0 = ref_.z_d;
   auto line = [&](double x) { return first.toe.z() + z_c + slope * (x - first.toe.x()); };
@@ -348,6 +387,12 @@ void Planner::PitchLine(const PlannerInput& in) {
   const double blend_end = std::max(x_meet + half, blend_start + 0.05);
   height_.Add(-kFar, blend_start, z0);
   height_.AddLine(blend_end, last.toe.x(), first.toe.x(), first.toe.z() + z_c, slope);
+  if (closing) {
+    // Level at com_height above the top step from half a tread past its toe:
+    // the closing feet land flat and neither leg reaches down a step.
+    height_.Add(last.toe.x() + half, kFar, line(last.toe.x()));
+    return;
+  }
   // Off the flight: over 2 half lengths to the line's mean height there.
   height_.Add(last.toe.x() + 2 * half, kFar, line(last.toe.x()) + slope * half);
 }
@@ -445,12 +490,15 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   const Footstep& target = steps_.at(static_cast<size_t>(sm_->steps_completed()));
   const Vector3d p0 = in.feet[swing].p;
   // The sole's target: a foot landing on its toes with swing_pitch puts its toe line on the footstep's.
-  const Eigen::Matrix3d R1 = YawPitch(target.yaw, w.swing_pitch);
+  // A flat footstep lands flat (the closing step onto a stair's top landing).
+  const Eigen::Matrix3d R1 = YawPitch(target.yaw, target.toes_only ? w.swing_pitch : 0.0);
   const Vector3d p1 = target.toes_only ? Vector3d(target.toe - R1 * toe_in_sole_[swing]) : target.sole;
   swing_R0_ = in.feet[swing].R;
   swing_rotation_ = model::LogSO3(R1 * swing_R0_.transpose());
   std::vector<SwingTrajectory::Waypoint> waypoints;
-  if (!target.toes_only) {
+  const Vector3d toe0 = in.feet[swing].Apply(toe_in_sole_[swing]);
+  const bool flat_step_up = !target.toes_only && target.toe.z() > toe0.z() + kStepUp;
+  if (!target.toes_only && !flat_step_up) {
     Vector3d way = 0.5 * (p0 + p1);
     way.z() = std::max(p0.z(), p1.z()) + w.swing_clearance;
     if (w.swing_waypoint_back > 0) way.x() = std::max(p0.x(), p1.x() - w.swing_waypoint_back);
@@ -461,8 +509,8 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
     // higher of the lift-off and target heights and swing_waypoint_back
     // behind the target toe; a step edge in between (step-over-step on
     // stairs) gets one more, the toe swing_clearance above that edge
-    // before it reaches it: lift, then reach.
-    const Vector3d toe0 = in.feet[swing].Apply(toe_in_sole_[swing]);
+    // before it reaches it: lift, then reach. A flat footstep a step up
+    // (the closing step onto the top landing) takes the same path.
     auto sole_at = [&](double fraction, const Vector3d& toe) {
       return Vector3d(toe - model::ExpSO3(Smooth(fraction).s * swing_rotation_) * swing_R0_ * toe_in_sole_[swing]);
     };
@@ -473,19 +521,25 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
       return p;
     };
     const double top = std::max(toe0.z(), target.toe.z()) + w.swing_clearance;
-    const double last_x = std::max(toe0.x(), target.toe.x() - w.swing_waypoint_back);
+    // A flat target's toes come down from above their footstep (the heel
+    // last), a toes-only target's from behind its nosing.
+    const double last_x = std::max(toe0.x(), target.toe.x() - (target.toes_only ? w.swing_waypoint_back : 0.0));
     waypoints = {{0.5, sole_at(0.5, toe_at(0.5, last_x, top))}};
     if (w.stairs) {
       const StairsGeometry& g = w.stairs_geometry;
-      double edge_x = 0, edge_z = -kFar;  // the highest step edge strictly between lift-off and the target's riser
+      // The highest step edge strictly between lift-off and the target's
+      // riser (a toes-only target) or its heel (a flat one: the edge of the
+      // step it lands on counts).
+      const double before_x = target.toes_only ? target.toe.x() - w.toe_margin : target.sole.x() + contact_in_sole_[swing][2].x();
+      double edge_x = 0, edge_z = -kFar;
       for (int k = 1; k <= g.count; ++k) {
         const double x = g.start_x + (k - 1) * g.tread;
-        if (x > toe0.x() + 1e-3 && x < target.toe.x() - w.toe_margin - 1e-3 && k * g.rise > edge_z) {
+        if (x > toe0.x() + 1e-3 && x < before_x - 1e-3 && k * g.rise > edge_z) {
           edge_x = x;
           edge_z = k * g.rise;
         }
       }
-      if (edge_z > toe0.z() + 1e-3 && edge_z < target.toe.z()) {
+      if (edge_z > toe0.z() + 1e-3 && edge_z < target.toe.z() + (target.toes_only ? 0.0 : 1e-3)) {
         constexpr double kBefore = 0.03;  // m: the toe is above the edge this far before it
         waypoints = {{1.0 / 3, sole_at(1.0 / 3, toe_at(1.0 / 3, std::max(toe0.x(), edge_x - kBefore), edge_z + w.swing_clearance))},
                      {2.0 / 3, sole_at(2.0 / 3, toe_at(2.0 / 3, last_x, top))}};
@@ -568,6 +622,9 @@ const Reference& Planner::Update(const PlannerInput& in) {
       const double z_toe = ToeCentre(stance, stance_[stance]).z();
       energy_ = height_.OrbitalEnergy(x_toe, z_toe, in.com.x(), in.com_velocity.x(), -model_.gravity().z());
       tick.orbital_energy = energy_;
+      const Footstep& next = steps_[static_cast<size_t>(j)];
+      const Vector3d stance_forward = Flat(stance_[stance].R.col(0)).normalized();
+      tick.passes_stance_toe = (next.toe - ToeCentre(stance, stance_[stance])).dot(stance_forward) > kPassesToe;
       tick.stance_loaded = in.foot_in_contact[stance];
       // The gate waits at most icp_gate_wait past the transfer's nominal ICP
       // move, and not once the trailing leg is out of reach (its toes at

@@ -26,6 +26,27 @@ TEST(Footsteps, OneStepPerStairWithTheToesJustPastEachNosing) {
   EXPECT_THROW(StairFootsteps(stairs, 11, 0.2, 0.15), std::invalid_argument);
 }
 
+TEST(Footsteps, ClosingStepsPutBothFeetFlatOnTheTopLanding) {
+  const StairsGeometry stairs{0.25, 0.25, 0.20, 10};
+  const auto climb = StairFootsteps(stairs, 10, 0.20, 0.15);
+  const auto close = ClosingFootsteps(stairs, climb.back(), 0.15, 0.07);
+  ASSERT_EQ(close.size(), 2u);
+  const double top_nosing = 0.20 + 0.25 * 9, top = 0.25 * 10;
+  EXPECT_EQ(close[0].foot, 1 - climb.back().foot) << "the trailing foot first, then the one on the top step";
+  EXPECT_EQ(close[1].foot, climb.back().foot);
+  for (const Footstep& f : close) {
+    EXPECT_FALSE(f.toes_only);
+    EXPECT_NEAR(f.sole.z(), top, 1e-12);
+    EXPECT_NEAR(f.toe.z(), top, 1e-12);
+    // The whole foot on the landing: the heel 2 cm past the top step's nosing.
+    EXPECT_NEAR(f.sole.x() - 0.07, top_nosing + 0.02, 1e-12);
+    EXPECT_NEAR(f.toe.x(), f.sole.x() + 0.15, 1e-12);
+  }
+  EXPECT_NEAR(close[0].sole.y(), -climb.back().sole.y(), 1e-12) << "side by side at the step width";
+  EXPECT_NEAR(close[1].sole.y(), climb.back().sole.y(), 1e-12);
+  EXPECT_THROW(ClosingFootsteps(stairs, climb.back(), 0.15, -0.07), std::invalid_argument);
+}
+
 TEST(Footsteps, FlatGroundStepsAlternate) {
   const auto steps = FlatFootsteps(4, 0.25, 0.2, 0.15);
   ASSERT_EQ(steps.size(), 4u);

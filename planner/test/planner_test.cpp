@@ -163,6 +163,44 @@ TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
   EXPECT_NEAR(planner.OmegaOn(0), std::sqrt(9.81 / 1.05), 0.2) << "the first stance is on the ground";
 }
 
+TEST(Planner, AClimbToTheTopClosesWithBothFeetFlatOnTheLanding) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg = PitchLineStairs();
+  cfg.walking.steps = cfg.walking.stairs_geometry.count;  // to the top
+  const WalkLog run = Walk(model, cfg);
+  EXPECT_EQ(run.completed.back(), 12u) << "ten stairs and two closing steps";
+  EXPECT_EQ(run.states.back(), WalkingState::kHalt);
+  EXPECT_LT(run.max_z_jump, 5e-3);
+  Planner planner(model, cfg);
+  PlannerInput in;
+  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
+  in.foot_in_contact = {true, true};
+  in.com = Vector3d(0.02, 0, 1.05);
+  planner.Update(in);
+  planner.Start();
+  planner.Update(in);
+  const auto& steps = planner.footsteps();
+  ASSERT_EQ(steps.size(), 12u);
+  const Footstep& last_stair = steps[9];
+  EXPECT_TRUE(last_stair.toes_only);
+  for (size_t j = 10; j < 12; ++j) {
+    EXPECT_FALSE(steps[j].toes_only) << j;
+    EXPECT_NEAR(steps[j].sole.z(), 10 * 0.35, 1e-12) << j;
+  }
+  EXPECT_NE(steps[10].foot, steps[11].foot);
+  // Level at com_height above the top from half a tread past the last stair's toe on.
+  for (double dx : {0.15, 0.25, 1.0}) {
+    EXPECT_NEAR(planner.height().F(last_stair.toe.x() + dx), 10 * 0.35 + 0.9, 1e-9) << dx;
+  }
+  // A walk that stops short of the top has no closing steps.
+  cfg.walking.steps = 6;
+  Planner part(model, cfg);
+  part.Update(in);
+  part.Start();
+  part.Update(in);
+  EXPECT_EQ(part.footsteps().size(), 6u);
+}
+
 TEST(Planner, StopInTransferReturnsToHaltWithoutAnotherStep) {
   const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
   PlannerConfig cfg;

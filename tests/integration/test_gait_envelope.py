@@ -20,15 +20,16 @@ import testkit  # noqa: E402
 
 
 class GaitEnvelope(unittest.TestCase):
-    def check_runs(self, scenario, cases, check):
-        """Each case a {key: value} of --set overrides; `check(metrics, case, what)` adds its bounds."""
+    def check_runs(self, scenario, cases, check, steps):
+        """Each case a {key: value} of --set overrides; `check(metrics, case, what)` adds its bounds;
+        `steps` the footsteps planned (a climb of ten stairs: ten and the two closing ones on the top)."""
         for case in cases:
             with self.subTest(**case):
                 m, _ = testkit.run_sim(self, scenario, [f"{k}={v}" for k, v in case.items()], keep_recording=False)
                 what = f"{case}: {m}"
                 self.assertFalse(m["fell"], what)
                 self.assertEqual(m["steps_completed"], m["steps_planned"], what)
-                self.assertEqual(m["steps_planned"], 10, what)
+                self.assertEqual(m["steps_planned"], steps, what)
                 self.assertEqual(m["non_foot_contacts"], 0, what)
                 self.assertEqual(m["missed_ticks"], 0, what)
                 self.assertLessEqual(m["com_height_error_max_m"], 0.01, what)
@@ -39,7 +40,7 @@ class GaitEnvelope(unittest.TestCase):
             if case["walking.step_length"] <= 0.30:
                 self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, what)
         self.check_runs("walk_flat", [{"walking.step_length": length, "walking.swing_time": swing}
-                                      for length in (0.15, 0.25, 0.30, 0.35) for swing in (0.35, 0.60)], check)
+                                      for length in (0.15, 0.25, 0.30, 0.35) for swing in (0.35, 0.60)], check, 10)
 
     def test_stairs(self):
         def check(m, case, what):
@@ -47,7 +48,7 @@ class GaitEnvelope(unittest.TestCase):
             self.assertLessEqual(m["non_foot_penetration_max_mm"], 0.0, what)
         self.check_runs("stairs_steep", [{"world.stairs.tread": tread, "world.stairs.rise": rise}
                                          for tread, rise in ((0.20, 0.15), (0.20, 0.20), (0.25, 0.15), (0.30, 0.15),
-                                                             (0.30, 0.20))], check)
+                                                             (0.30, 0.20))], check, 12)
 
 
 if __name__ == "__main__":

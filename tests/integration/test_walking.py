@@ -57,6 +57,11 @@ def run_scenario(test, scenario, plots=True, operator_args=()):
     return metrics, run
 
 
+# A climb of the ten stairs: ten footsteps up and two closing ones, both feet
+# flat on the top landing (walking.close_at_top).
+CLIMB_STEPS = 12
+
+
 class Walking(unittest.TestCase):
     def check_walked(self, m, scenario, steps):
         self.assertEqual(m["scenario"], scenario)
@@ -106,7 +111,8 @@ class Walking(unittest.TestCase):
         m, _ = run_scenario(self, "stairs_paper", plots=False)
         self.assertEqual(m["scenario"], "stairs_paper")
         self.assertFalse(m["fell"], m)
-        self.assertEqual(m["steps_completed"], 10, m)
+        self.assertEqual(m["steps_planned"], CLIMB_STEPS, m)
+        self.assertEqual(m["steps_completed"], CLIMB_STEPS, m)
         self.assertEqual(m["missed_ticks"], 0, m)
         self.check_papers_bounds(m)
 
@@ -114,7 +120,7 @@ class Walking(unittest.TestCase):
         # A staircase the robot can physically climb (25 cm / 25 cm), every
         # link colliding: the paper's bounds and no non-foot contact.
         m, _ = run_scenario(self, "stairs_steep", plots=False)
-        self.check_walked(m, "stairs_steep", 10)
+        self.check_walked(m, "stairs_steep", CLIMB_STEPS)
         self.check_papers_bounds(m)
 
     def test_stairs_long(self):
@@ -122,16 +128,16 @@ class Walking(unittest.TestCase):
         # colliding, the paper's stairs' walking section (the swing lengthens
         # with the stride by itself): the paper's bounds and no non-foot contact.
         m, _ = run_scenario(self, "stairs_long", plots=False)
-        self.check_walked(m, "stairs_long", 10)
+        self.check_walked(m, "stairs_long", CLIMB_STEPS)
         self.check_papers_bounds(m)
         self.assertLessEqual(m["non_foot_penetration_max_mm"], 0.0, m)
 
     def check_climbed(self, m, scenario):
         # What the gait achieves today on a staircase it can physically climb
-        # (every link colliding): all ten steps, no fall, no link but the feet
+        # (every link colliding): all ten steps and the two closing ones, no fall, no link but the feet
         # on the stairs, on the toes, at the paper's pace. The paper's other
         # bounds are in test_stairs_steep (disabled until they are met).
-        self.check_walked(m, scenario, 10)
+        self.check_walked(m, scenario, CLIMB_STEPS)
         self.assertLessEqual(m["seconds_per_10_steps"], 7.9, m)
         self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
         self.assertLessEqual(m["non_foot_penetration_max_mm"], 0.0, m)

@@ -451,6 +451,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.toe_margin = w.Number("toe_margin", wc.toe_margin, 0, 0.1);
       wc.touchdown_min_fraction = w.Number("touchdown_min_fraction", wc.touchdown_min_fraction, 0, 1);
       wc.toes_only_on_stairs = w.Bool("toes_only_on_stairs", wc.toes_only_on_stairs);
+      wc.close_at_top = w.Bool("close_at_top", wc.close_at_top);
       const std::string profile = w.String("height_profile", "paper");
       if (profile != "paper" && profile != "pitch_line") w.Fail(w.KeyPath("height_profile"), "'paper' or 'pitch_line'", "'" + profile + "'");
       wc.height_profile = profile == "pitch_line" ? planner::HeightProfile::kPitchLine : planner::HeightProfile::kPaper;
@@ -463,7 +464,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.fall_height_error = w.Number("fall_height_error", wc.fall_height_error, 0.05, 2.0);
       w.Done("steps, start_time, swing_time, swing_speed_max, transfer_time, step_length, step_width, com_height, height_start_fraction, "
              "com_behind_toe, orbital_energy_limit, pcmp_back, pcmp_back_flat, swing_clearance, swing_waypoint_back, swing_pitch, "
-             "trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs, height_profile, icp_gate_along, "
+             "trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs, close_at_top, height_profile, icp_gate_along, "
              "icp_gate_across, icp_gate_wait, toe_off_fraction, stance_knee_min, toe_pitch_max, fall_height_error");
     }
   }

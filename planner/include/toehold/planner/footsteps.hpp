@@ -30,6 +30,14 @@ struct StairsGeometry {
 // `toe_ahead` is how far the toe line lies ahead of the sole origin.
 std::vector<Footstep> StairFootsteps(const StairsGeometry& stairs, int steps, double step_width, double toe_ahead,
                                      double toe_margin = 0.02);
+// The two steps that close a climb to the top of the stairs: the other foot
+// onto the top landing, flat, its heel `toe_margin` past the top step's
+// nosing (`heel_behind`: how far the heel lies behind the sole origin), then
+// `last`'s foot (the climb's last footstep, on its toes at that nosing)
+// beside it. The robot halts with both feet flat on the top, as on flat
+// ground: no foot left on a toe line, no leg stretched down a step.
+std::vector<Footstep> ClosingFootsteps(const StairsGeometry& stairs, const Footstep& last, double toe_ahead,
+                                       double heel_behind, double toe_margin = 0.02);
 // Flat ground: steps of `length`, alternating feet from the right.
 std::vector<Footstep> FlatFootsteps(int steps, double length, double step_width, double toe_ahead, double start_x = 0.0);
 

@@ -98,6 +98,10 @@ struct WalkingConfig {
   double toe_margin = 0.02;        // m, toes past the nosing
   double touchdown_min_fraction = 0.5;  // of the swing time before contact counts as touchdown
   bool toes_only_on_stairs = true; // stance on a stair footstep is on the toes (FOOT_TOE_LINE)
+  // A climb that reaches the top step ends with two more footsteps, both
+  // feet flat on the top landing (ClosingFootsteps): the robot halts as on
+  // flat ground, no leg stretched down to the step below.
+  bool close_at_top = true;
   HeightProfile height_profile = HeightProfile::kPaper;
   // Transfer -> single support also waits for the ICP to be within this
   // ellipse about its reference (stance foot axes, m): on a toe line single
@@ -151,6 +155,7 @@ class Planner {
   void EnterSingleSupport(const PlannerInput& in);
   void EnterHalt(const PlannerInput& in);
   void StanceFoot(int foot, double pitch);
+  size_t FlightSteps() const;
   void StancePitch(const PlannerInput& in);
   void BeginPitchBlend(int foot, double pitch, const Vector3d& com, const Vector3d& next_toe);
   Vector3d Hip(int foot, const PlannerInput& in) const;

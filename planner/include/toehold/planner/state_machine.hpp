@@ -15,6 +15,10 @@ enum class FootConstraint { kFree, kFlat, kToeLine };
 struct TickInput {
   bool start = false, stop = false;      // operator commands this tick
   double orbital_energy = 0;             // of the upcoming polynomial part (31)
+  // The next step passes over the stance toe (it lands ahead of it), so the
+  // CoM needs the orbital energy to get there; a step that ends the walk
+  // beside the stance foot (a climb's closing step) does not.
+  bool passes_stance_toe = true;
   double swing_elapsed = 0;              // s since lift-off
   bool swing_touchdown = false;          // swing foot contact detected
   bool stance_loaded = true;             // the foot that will stand alone is in contact
