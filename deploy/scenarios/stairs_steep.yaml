@@ -60,3 +60,4 @@ walking:
   swing_pitch: 0.5            # rad, toes down: the foot lands heel up (the ankle cannot dorsiflex below the bent knee)
   trailing_pitch: 0.8         # rad, toes down: the heel rises as the trailing leg stretches
   toe_margin: 0.02            # m past the nosing
+  close_at_top: true          # the climb ends with both feet flat on the top landing (two closing footsteps)

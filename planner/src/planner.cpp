@@ -76,7 +76,9 @@ Planner::Planner(const model::Model& model, PlannerConfig config) : model_(model
         "Planner: expected swing_time > 0, transfer_time > 0, com_height > 0.3 m, steps >= 0, swing_speed_max >= 0, "
         "stance_knee_min in [0, 1.5) rad, toe_pitch_max in (0, 1.5) rad");
   }
-  ref_.steps_planned = static_cast<uint32_t>(w.steps);
+  // Before the walk is planned: the scenario's steps, and a climb to the top its two closing ones.
+  const bool closes = w.stairs && w.close_at_top && w.steps >= w.stairs_geometry.count && w.steps > 0;
+  ref_.steps_planned = static_cast<uint32_t>(w.steps + (closes ? 2 : 0));
 }
 
 Vector3d Planner::ToeCentre(int foot, const Transform& sole) const { return sole.Apply(toe_in_sole_[foot]); }

@@ -48,7 +48,7 @@ class GaitEnvelope(unittest.TestCase):
             self.assertLessEqual(m["non_foot_penetration_max_mm"], 0.0, what)
         self.check_runs("stairs_steep", [{"world.stairs.tread": tread, "world.stairs.rise": rise}
                                          for tread, rise in ((0.20, 0.15), (0.20, 0.20), (0.25, 0.15), (0.30, 0.15),
-                                                             (0.30, 0.20))], check, 12)
+                                                             (0.30, 0.20), (0.30, 0.25))], check, 12)
 
 
 if __name__ == "__main__":
