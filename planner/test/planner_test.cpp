@@ -133,6 +133,18 @@ PlannerConfig PitchLineStairs() {
   return cfg;
 }
 
+// Both feet on the ground 20 cm apart, the CoM above them: a start command,
+// so the walk is planned.
+void StartStanding(Planner& planner) {
+  PlannerInput in;
+  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
+  in.foot_in_contact = {true, true};
+  in.com = Vector3d(0.02, 0, 1.05);
+  planner.Update(in);
+  planner.Start();
+  planner.Update(in);
+}
+
 TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
   const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
   PlannerConfig cfg = PitchLineStairs();
@@ -147,13 +159,7 @@ TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
   // (on flat ground the gate would let it go as soon as the orbital energy does).
   EXPECT_GE(run.min_transfer, cfg.walking.transfer_time - 2e-3);
   // f(x) = z_toe + z_c on every toe of the flight (the line through them), slope rise / tread.
-  PlannerInput in;
-  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
-  in.foot_in_contact = {true, true};
-  in.com = Vector3d(0.02, 0, 1.05);
-  planner.Update(in);
-  planner.Start();
-  planner.Update(in);
+  StartStanding(planner);
   ASSERT_EQ(planner.footsteps().size(), 4u);
   for (size_t j = 1; j + 1 < planner.footsteps().size(); ++j) {
     const Footstep& f = planner.footsteps()[j];
@@ -172,13 +178,7 @@ TEST(Planner, AClimbToTheTopClosesWithBothFeetFlatOnTheLanding) {
   EXPECT_EQ(run.states.back(), WalkingState::kHalt);
   EXPECT_LT(run.max_z_jump, 5e-3);
   Planner planner(model, cfg);
-  PlannerInput in;
-  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
-  in.foot_in_contact = {true, true};
-  in.com = Vector3d(0.02, 0, 1.05);
-  planner.Update(in);
-  planner.Start();
-  planner.Update(in);
+  StartStanding(planner);
   const auto& steps = planner.footsteps();
   ASSERT_EQ(steps.size(), 12u);
   const Footstep& last_stair = steps[9];
@@ -195,9 +195,7 @@ TEST(Planner, AClimbToTheTopClosesWithBothFeetFlatOnTheLanding) {
   // A walk that stops short of the top has no closing steps.
   cfg.walking.steps = 6;
   Planner part(model, cfg);
-  part.Update(in);
-  part.Start();
-  part.Update(in);
+  StartStanding(part);
   EXPECT_EQ(part.footsteps().size(), 6u);
 }
 
