@@ -48,8 +48,12 @@ std::map<uint64_t, Tick> RunStack(const std::string& scenario, double duration) 
   ChildProcess est({BinaryPath("toehold-estimator")}, {}, tmp + "estimator.log");
   ChildProcess plan({BinaryPath("toehold-planner")}, {}, tmp + "planner.log");
   ChildProcess ctrl({BinaryPath("toehold-controller")}, {}, tmp + "controller.log");
-  ChildProcess plant({BinaryPath("toehold-plant"), "--scenario", scenario, "--duration", std::to_string(duration)}, {},
-                     tmp + "plant.log");
+  // The plant starts only once this test's ground_truth reader and the
+  // estimator are matched: on a loaded machine discovery can take longer
+  // than the other services' start, and the first ticks were lost (8262 of 9000).
+  ChildProcess plant({BinaryPath("toehold-plant"), "--scenario", scenario, "--duration", std::to_string(duration),
+                      "--wait-truth-readers", "1", "--wait-state-readers", "1"},
+                     {}, tmp + "plant.log");
   std::map<uint64_t, Tick> ticks;
   auto drain = [&] {
     toehold_msg_GroundTruth g;
