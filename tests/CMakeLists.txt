@@ -52,6 +52,7 @@ toehold_mp_gtest(plant_service_test
   PlantService.LockstepRerunsGiveByteIdenticalRobotStateStreams
   PlantService.RefusesEveryMalformedCommandAndKeepsRunning
   PlantService.RealtimeWatchdogGoesSafeWhenCommandsStop
+  PlantService.RealtimeRefusesOldCommandsAndRearmsAfterAStreak
   PlantService.PerturbationTopicPushesTheRobot
   BridgeMock.EmitsEveryFaultItOffers)
 

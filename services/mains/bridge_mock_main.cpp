@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   app.add_option("--urdf", urdf, "robot description");
   app.add_option("--duration", opt.duration_s, "seconds to run (0: until SIGINT)");
   app.add_option("--safe-timeout", opt.safe_timeout_s, "realtime: seconds without a valid command before damping");
+  AddCommandGateOptions(app, opt);
   AddSensorFaultOptions(app, faults);
   CLI11_PARSE(app, argc, argv);
   SetUpLogging("bridge-mock", common.log_level);

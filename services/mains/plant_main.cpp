@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   app.add_option("--urdf", urdf, "robot description");
   app.add_option("--duration", duration, "simulated seconds (default: the scenario's)");
   app.add_option("--safe-timeout", opt.safe_timeout_s, "realtime: seconds without a valid command before damping");
+  AddCommandGateOptions(app, opt);
   app.add_option("--wait-state-readers", opt.wait_state_readers,
                  "before tick 0, wait for this many robot_state readers (e.g. estimator and recorder)");
   app.add_option("--wait-truth-readers", opt.wait_truth_readers, "before tick 0, wait for this many ground_truth readers (the recorder)");

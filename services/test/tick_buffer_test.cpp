@@ -1,4 +1,4 @@
-// TickGate and TickBuffer: the lockstep tick discipline the service mains share.
+// TickGate, RealtimeCommandGate and TickBuffer: the tick discipline the service mains and the robot seam share.
 #include "toehold/services/service.hpp"
 
 #include <gtest/gtest.h>
@@ -59,6 +59,32 @@ TEST(TickGate, AHugeJumpIsRefusedUntilTheSourceConfirmsIt) {
     EXPECT_FALSE(g2.ConfirmJump(forged));
     g2.Accept(11 + static_cast<uint64_t>(k));
   }
+}
+
+TEST(RealtimeCommandGate, RefusesOldCommandsAndRearmsOnlyAfterAStreak) {
+  RealtimeCommandGate gate(20, 10);
+  // The robot at tick 100: a command for tick 79 is 21 ticks behind.
+  EXPECT_EQ(gate.MinTick(100), 80u);
+  EXPECT_NE(gate.Reason(79, 100).find("expected >= 80"), std::string::npos) << gate.Reason(79, 100);
+  EXPECT_NE(gate.Reason(79, 100).find("at most 20 ticks behind the robot's 100"), std::string::npos);
+  EXPECT_EQ(gate.MinTick(5), 0u) << "no underflow near the start";
+  // Disarmed at the start (safe mode until a controller speaks): ten in a row arm it.
+  EXPECT_FALSE(gate.armed());
+  for (uint64_t k = 100; k < 109; ++k) EXPECT_FALSE(gate.Admit(k)) << k;
+  EXPECT_TRUE(gate.Admit(109));
+  EXPECT_TRUE(gate.armed());
+  EXPECT_EQ(gate.MinTick(110), 110u) << "newer than the last admitted";
+  EXPECT_EQ(gate.MinTick(200), 180u) << "and at most 20 behind";
+  // Safe mode disarms; a refusal during re-arming restarts the streak.
+  gate.Disarm();
+  for (uint64_t k = 200; k < 205; ++k) EXPECT_FALSE(gate.Admit(k));
+  gate.Refuse();
+  EXPECT_EQ(gate.streak(), 0);
+  for (uint64_t k = 205; k < 214; ++k) EXPECT_FALSE(gate.Admit(k)) << k;
+  EXPECT_TRUE(gate.Admit(214));
+  // Once armed, a refused sample does not disarm (the watchdog does).
+  gate.Refuse();
+  EXPECT_TRUE(gate.armed());
 }
 
 TEST(TickBuffer, KeepsTicksOrderedReplacesRepeatsAndDropsTheOldestWhenFull) {

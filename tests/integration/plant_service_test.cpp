@@ -173,6 +173,36 @@ TEST(PlantService, RealtimeWatchdogGoesSafeWhenCommandsStop) {
   EXPECT_TRUE(ExitedCleanly(controller.Wait(std::chrono::seconds(5))));
 }
 
+// Realtime admission at the robot seam: a command that arrives 50 ms late
+// (older than the last one and more than --max-command-age 20 ticks behind
+// the robot) is refused with the reason, and torque resumes after safe mode
+// only after ten valid commands in a row (the plant starts in safe mode,
+// before any command).
+TEST(PlantService, RealtimeRefusesOldCommandsAndRearmsAfterAStreak) {
+  // The late command is the controller's last word (it stops after tick
+  // 1510): on the wall clock a newer command would replace it in the plant's
+  // keep-last-1 reader before it is read.
+  ChildProcess controller({BinaryPath("toehold-test-controller"), "--realtime", "--gravity-comp", "--fault", "delay@1500",
+                           "--delay-ms", "50", "--stop-after", "1510"},
+                          {}, TempPath("rt-age-controller.log"));
+  ChildProcess plant({BinaryPath("toehold-plant"), "--realtime", "--scenario", "quiet_stand", "--duration", "3",
+                      "--max-command-age", "20", "--rearm-commands", "10"},
+                     {}, TempPath("rt-age-plant.log"));
+  std::optional<int> st;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!(st = plant.Wait(std::chrono::milliseconds(20))) && std::chrono::steady_clock::now() < deadline) {
+  }
+  const std::string log = plant.ReadLog();
+  EXPECT_TRUE(ExitedCleanly(st)) << log;
+  EXPECT_NE(log.find("newer than the last command and at most 20 ticks behind the robot's"), std::string::npos) << log;
+  const auto rearm = log.find("torque after 10 valid joint_command in a row"), leave = log.find("leaving safe mode");
+  EXPECT_NE(rearm, std::string::npos) << "the first commands re-arm the robot before torque: " << log;
+  EXPECT_NE(leave, std::string::npos) << log;
+  EXPECT_LT(rearm, leave) << log;
+  controller.Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(controller.Wait(std::chrono::seconds(5))));
+}
+
 // A push sent on sim/perturbation while the robot stands reaches the plant:
 // 200 N forward on the pelvis for 0.1 s moves it by centimetres, against
 // sub-millimetre drift without it.

@@ -48,9 +48,15 @@ std::map<uint64_t, Tick> RunStack(const std::string& scenario, double duration) 
   ChildProcess est({BinaryPath("toehold-estimator")}, {}, tmp + "estimator.log");
   ChildProcess plan({BinaryPath("toehold-planner")}, {}, tmp + "planner.log");
   ChildProcess ctrl({BinaryPath("toehold-controller")}, {}, tmp + "controller.log");
-  // The plant starts only once this test's ground_truth reader and the
-  // estimator are matched: on a loaded machine discovery can take longer
-  // than the other services' start, and the first ticks were lost (8262 of 9000).
+  // Every tick is needed from tick 0: the plant starts once this test's
+  // readers hear the estimator, planner and controller (and it waits for the
+  // ground_truth reader and the estimator itself). On a loaded machine
+  // discovery can take longer than the services' start (738 ticks were lost).
+  const auto matched = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while ((r_est.MatchedPublications() < 1 || r_ref.MatchedPublications() < 1 || r_diag.MatchedPublications() < 1) &&
+         std::chrono::steady_clock::now() < matched) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
   ChildProcess plant({BinaryPath("toehold-plant"), "--scenario", scenario, "--duration", std::to_string(duration),
                       "--wait-truth-readers", "1", "--wait-state-readers", "1"},
                      {}, tmp + "plant.log");
@@ -81,6 +87,19 @@ std::map<uint64_t, Tick> RunStack(const std::string& scenario, double duration) 
 
 double Norm2(double x, double y) { return std::sqrt(x * x + y * y); }
 
+// Which ticks of 0..last the test never heard of, as ranges (for a failure message).
+std::string MissingTicks(const std::map<uint64_t, Tick>& ticks, uint64_t last) {
+  std::string out;
+  uint64_t k = 0;
+  while (k <= last) {
+    if (ticks.count(k)) { ++k; continue; }
+    const uint64_t from = k;
+    while (k <= last && !ticks.count(k)) ++k;
+    out += (out.empty() ? "" : ", ") + std::to_string(from) + (k - 1 > from ? "-" + std::to_string(k - 1) : "");
+  }
+  return out.empty() ? "none" : out;
+}
+
 // The ICP from the true CoM and velocity with the controller's omega0.
 double IcpError(const Tick& t) {
   const double w = t.diag.omega0;
@@ -90,7 +109,7 @@ double IcpError(const Tick& t) {
 
 TEST(Stack, StandsAndSettlesFromInitialErrors) {
   const auto ticks = RunStack("stand", 5.0);
-  ASSERT_GE(ticks.size(), 5000u);
+  ASSERT_GE(ticks.size(), 5000u) << "missing ticks: " << MissingTicks(ticks, 5000);
   double com_err = 0, height_err = 0, icp_err = 0, est_err = 0, est_err_landing = 0, residual = 0, initial_icp_err = 0;
   uint32_t non_foot = 0;
   int counted = 0;
@@ -129,7 +148,7 @@ TEST(Stack, StandsAndSettlesFromInitialErrors) {
 
 TEST(Stack, SurvivesPushesAtThePelvis) {
   const auto ticks = RunStack("push_stand", 9.0);
-  ASSERT_GE(ticks.size(), 9000u);
+  ASSERT_GE(ticks.size(), 9000u) << "missing ticks: " << MissingTicks(ticks, 9000);
   uint32_t non_foot = 0;
   double worst_excursion = 0, final_err = 0;
   for (const auto& [k, t] : ticks) {

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <vector>
 #include <optional>
 
 using namespace toehold;
@@ -138,9 +139,14 @@ int main(int argc, char** argv) {
         }
       }
       bool send = true;
-      auto [lo, hi] = faults.equal_range(tick);
-      for (auto it = lo; it != hi; ++it) {
-        const std::string& kind = it->second;
+      // Each fault fires once, on the first command at or after its tick (on
+      // the wall clock a controller that lags may never see that very tick).
+      std::vector<std::string> due;
+      while (!faults.empty() && faults.begin()->first <= tick) {
+        due.push_back(faults.begin()->second);
+        faults.erase(faults.begin());
+      }
+      for (const std::string& kind : due) {
         toehold_msg_JointCommand bad = cmd;
         if (kind == "nan") bad.tau[3] = std::nan("");
         else if (kind == "inf") bad.tau[0] = INFINITY;

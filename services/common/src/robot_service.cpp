@@ -14,6 +14,15 @@ constexpr dds_attach_t kCommandToken = 1, kPerturbationToken = 2;
 constexpr auto kPeriod = std::chrono::milliseconds(1);
 }  // namespace
 
+void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options) {
+  app.add_option("--max-command-age", options.max_command_age,
+                 "realtime: refuse a joint_command more than this many ticks behind the robot's tick")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{1000000}));
+  app.add_option("--rearm-commands", options.rearm_commands,
+                 "realtime: valid joint_command samples in a row before torque resumes after safe mode")
+      ->check(CLI::Range(1, 100000));
+}
+
 void AddSensorFaultOptions(CLI::App& app, SensorFaults& f) {
   app.add_option("--drop-every", f.drop_every, "fault: drop every N-th robot_state")->check(CLI::NonNegativeNumber);
   app.add_option("--duplicate-every", f.duplicate_every, "fault: send every N-th robot_state twice")
@@ -41,7 +50,8 @@ RobotService::RobotService(ServiceNode& node, plant::RobotInterface& robot, uint
       state_writer_(node.participant(), state_topic_),
       truth_writer_(node.participant(), truth_topic_),
       command_reader_(node.participant(), command_topic_),
-      perturbation_reader_(node.participant(), perturbation_topic_) {
+      perturbation_reader_(node.participant(), perturbation_topic_),
+      gate_(options.max_command_age, options.rearm_commands) {
   if (robot.num_joints() != kNumJoints) {
     throw std::invalid_argument("robot: expected " + std::to_string(kNumJoints) + " joints (the wire contract), got " +
                                 std::to_string(robot.num_joints()));
@@ -115,6 +125,7 @@ void RobotService::EnterSafe(const std::string& why) {
     spdlog::warn("entering safe mode (joint damping {} N m s/rad): {}", opt_.safe_damping, why);
     safe_ = true;
   }
+  gate_.Disarm();
   node_.SetState(toehold_msg_SERVICE_SAFE, why);
 }
 
@@ -122,12 +133,15 @@ void RobotService::OnCommands() {
   toehold_msg_JointCommand cmd;
   const bool lockstep = node_.mode() == TimeMode::kLockstep;
   while (!finished_ && command_reader_.Take(cmd)) {
-    // Lockstep wants exactly the pending tick; realtime anything newer than
-    // the last accepted command and not ahead of the plant.
-    const uint64_t min_tick = lockstep ? tick_ : (have_command_ ? last_command_tick_ + 1 : 0);
+    // Lockstep wants exactly the pending tick; realtime a command newer than
+    // the last admitted one, at most max_command_age behind the robot and not
+    // ahead of it (RealtimeCommandGate).
+    const uint64_t min_tick = lockstep ? tick_ : gate_.MinTick(tick_);
     std::string why = CheckJointCommand(cmd, hash_, min_tick, lockstep);
-    if (why.empty() && !lockstep && cmd.header.tick > tick_) {
+    if (!lockstep && why.empty() && cmd.header.tick > tick_) {
       why = "tick: expected <= " + std::to_string(tick_) + ", got " + std::to_string(cmd.header.tick) + " (from the future)";
+    } else if (!lockstep && cmd.header.tick < min_tick && why.rfind("tick:", 0) == 0) {
+      why = gate_.Reason(cmd.header.tick, tick_);
     }
     if (!why.empty()) {
       node_.CountRejected();
@@ -136,12 +150,23 @@ void RobotService::OnCommands() {
         EnterSafe("refused joint_command for tick " + std::to_string(tick_) + ": " + why);
         Advance();
       }
+      if (!lockstep) gate_.Refuse();
       continue;
     }
-    robot_.WriteCommand(FromMessage(cmd));
     have_command_ = true;
     last_command_tick_ = cmd.header.tick;
     last_valid_command_ = std::chrono::steady_clock::now();
+    if (!lockstep && !gate_.Admit(cmd.header.tick)) {
+      // Re-arming after safe mode: the robot stays in damping until the
+      // commands have been admissible rearm_commands times in a row.
+      if (gate_.streak() == 1) {
+        spdlog::info("re-arming at tick {}: torque after {} valid joint_command in a row", cmd.header.tick, gate_.rearm());
+      }
+      node_.SetState(toehold_msg_SERVICE_SAFE, "re-arming: " + std::to_string(gate_.streak()) + " of " +
+                                                   std::to_string(gate_.rearm()) + " valid joint_command in a row");
+      continue;
+    }
+    robot_.WriteCommand(FromMessage(cmd));
     if (safe_) {
       spdlog::info("valid joint_command again at tick {}: leaving safe mode", cmd.header.tick);
       safe_ = false;

@@ -169,8 +169,10 @@ uint64_t RawReader::SamplesLost() const {
 }
 
 uint32_t RawReader::MatchedPublications() const {
-  dds_publication_matched_status_t st;
-  Check(dds_get_publication_matched_status(reader_.handle(), &st), "dds_get_publication_matched_status",
+  // A reader's matched writers: the subscription-matched status (the
+  // publication-matched one is a writer's and fails on a reader).
+  dds_subscription_matched_status_t st;
+  Check(dds_get_subscription_matched_status(reader_.handle(), &st), "dds_get_subscription_matched_status",
         topic_name_);
   return st.current_count;
 }

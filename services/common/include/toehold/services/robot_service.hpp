@@ -16,6 +16,7 @@
 #include "toehold/plant/ode_plant.hpp"
 #include "toehold/services/robot_messages.hpp"
 #include "toehold/services/service.hpp"
+#include "toehold/services/tick.hpp"
 
 #include <deque>
 
@@ -24,6 +25,10 @@ namespace toehold::services {
 struct RobotServiceOptions {
   double duration_s = 0;           // sim/run length; 0 = until SIGINT
   double safe_timeout_s = 0.020;   // realtime watchdog
+  // Realtime: a command at most this many ticks behind the robot's tick, and
+  // this many admissible commands in a row before torque resumes after safe mode.
+  uint64_t max_command_age = RealtimeCommandGate::kDefaultMaxAge;
+  int rearm_commands = RealtimeCommandGate::kDefaultRearm;
   double safe_damping = 8.0;       // N m s/rad in safe mode
   double republish_s = 0.1;        // lockstep: re-send the pending state
   // Before the first state: wait (up to wait_timeout_s) for this many
@@ -45,6 +50,8 @@ struct SensorFaults {
   }
 };
 void AddSensorFaultOptions(CLI::App& app, SensorFaults& faults);
+// --max-command-age, --rearm-commands (realtime command admission).
+void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options);
 
 class RobotService {
  public:
@@ -91,6 +98,7 @@ class RobotService {
   RateLimitedWarning bad_perturbation_{"sim/perturbation refused"};
   bool safe_ = false;
   bool finished_ = false;
+  RealtimeCommandGate gate_;
 };
 
 }  // namespace toehold::services

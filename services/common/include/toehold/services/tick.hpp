@@ -101,4 +101,52 @@ class TickBuffer {
   std::vector<T> items_;
 };
 
+// Realtime admission of joint commands at the robot seam. A command must be
+// newer than the last admitted one and at most max_age ticks behind the
+// robot's own tick (an old command, however newer than the last, is a
+// command for a state the robot has left). After safe mode the robot is
+// disarmed: torque resumes only after `rearm` admissible commands in a row
+// (one valid sample, from a late or a forged writer, does not leave safe
+// mode); a refused command restarts the count.
+class RealtimeCommandGate {
+ public:
+  static constexpr uint64_t kDefaultMaxAge = 20;  // ticks (20 ms at 1 kHz)
+  static constexpr int kDefaultRearm = 10;
+  explicit RealtimeCommandGate(uint64_t max_age = kDefaultMaxAge, int rearm = kDefaultRearm)
+      : max_age_(max_age), rearm_(std::max(rearm, 1)) {}
+  // The oldest command tick admissible while the robot is at robot_tick.
+  uint64_t MinTick(uint64_t robot_tick) const {
+    const uint64_t oldest = robot_tick > max_age_ ? robot_tick - max_age_ : 0;
+    return have_ ? std::max(oldest, last_ + 1) : oldest;
+  }
+  std::string Reason(uint64_t tick, uint64_t robot_tick) const {
+    return "tick: expected >= " + std::to_string(MinTick(robot_tick)) + " (newer than the last command and at most " +
+           std::to_string(max_age_) + " ticks behind the robot's " + std::to_string(robot_tick) + "), got " +
+           std::to_string(tick) + " (stale or out of order)";
+  }
+  // An admissible command (every other check passed): true when it may drive
+  // the robot, false while the gate is re-arming.
+  bool Admit(uint64_t tick) {
+    have_ = true;
+    last_ = tick;
+    if (!armed_ && ++streak_ >= rearm_) armed_ = true;
+    return armed_;
+  }
+  void Refuse() { if (!armed_) streak_ = 0; }
+  void Disarm() {
+    armed_ = false;
+    streak_ = 0;
+  }
+  bool armed() const { return armed_; }
+  int streak() const { return streak_; }
+  int rearm() const { return rearm_; }
+
+ private:
+  uint64_t max_age_;
+  int rearm_;
+  bool have_ = false, armed_ = false;
+  uint64_t last_ = 0;
+  int streak_ = 0;
+};
+
 }  // namespace toehold::services
