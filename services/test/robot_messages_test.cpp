@@ -38,6 +38,11 @@ TEST(JointCommandCheck, RefusesEachMalformedField) {
   c = Valid(5);
   c.damping = -1;
   EXPECT_NE(CheckJointCommand(c, 42, 5, true).find("damping"), std::string::npos);
+  c.damping = 1e4;
+  EXPECT_NE(CheckJointCommand(c, 42, 5, true).find("damping: expected a finite value in [0, 200"), std::string::npos)
+      << CheckJointCommand(c, 42, 5, true);
+  c.damping = kMaxJointDamping;
+  EXPECT_EQ(CheckJointCommand(c, 42, 5, true), "");
   c = Valid(5);
   c.mode = static_cast<toehold_msg_CommandMode>(9);
   EXPECT_NE(CheckJointCommand(c, 42, 5, true).find("mode: expected OFF, TORQUE or DAMPING, got 9"), std::string::npos);

@@ -199,6 +199,8 @@ TEST(PlantService, RealtimeRefusesOldCommandsAndRearmsAfterAStreak) {
   EXPECT_NE(rearm, std::string::npos) << "the first commands re-arm the robot before torque: " << log;
   EXPECT_NE(leave, std::string::npos) << log;
   EXPECT_LT(rearm, leave) << log;
+  EXPECT_NE(log.find("robot left in joint damping (8 N m s/rad): the run is over"), std::string::npos)
+      << "the robot is left in damping: " << log;
   controller.Signal(SIGINT);
   EXPECT_TRUE(ExitedCleanly(controller.Wait(std::chrono::seconds(5))));
 }

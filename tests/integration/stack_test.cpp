@@ -117,7 +117,7 @@ TEST(Stack, StandsAndSettlesFromInitialErrors) {
     if (t.have != 15) continue;
     non_foot = std::max(non_foot, t.gt.non_foot_contact_count);
     if (t.diag.mode != toehold_msg_COMMAND_TORQUE) continue;
-    if (k == 5) initial_icp_err = IcpError(t);
+    if (initial_icp_err == 0 && k >= 5) initial_icp_err = IcpError(t);  // the first complete tick from 5 on
     if (t.est.valid) {
       const double e = std::sqrt(std::pow(t.est.com.x - t.gt.com.x, 2) + std::pow(t.est.com.y - t.gt.com.y, 2) +
                                  std::pow(t.est.com.z - t.gt.com.z, 2));

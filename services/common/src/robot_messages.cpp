@@ -72,8 +72,9 @@ std::string CheckJointCommand(const toehold_msg_JointCommand& cmd, uint64_t expe
   for (int j = 0; j < kNumJoints; ++j) {
     if (!std::isfinite(cmd.tau[j])) return "tau[" + std::to_string(j) + "]: expected a finite torque, got " + std::to_string(cmd.tau[j]);
   }
-  if (!std::isfinite(cmd.damping) || cmd.damping < 0) {
-    return "damping: expected a finite value >= 0, got " + std::to_string(cmd.damping);
+  if (!std::isfinite(cmd.damping) || cmd.damping < 0 || cmd.damping > kMaxJointDamping) {
+    return "damping: expected a finite value in [0, " + std::to_string(static_cast<long>(kMaxJointDamping)) + "] N m s/rad, got " +
+           std::to_string(cmd.damping);
   }
   return {};
 }

@@ -263,6 +263,11 @@ void RobotService::Run() {
         return std::max(std::chrono::nanoseconds(0), wait);
       });
   Flush(true);
+  // Leaving: the robot is held in joint damping, not in the last torque
+  // (a bridge's hardware keeps applying what it was told last).
+  EnterSafe(finished_ ? "the run is over" : "shutting down");
+  spdlog::info("robot left in joint damping ({} N m s/rad): {}", opt_.safe_damping,
+               finished_ ? "the run is over" : "shutting down");
   if (finished_) {
     // The scenario's end: let every reliable reader (the recorder above all)
     // acknowledge the last samples before the writers go away with us.

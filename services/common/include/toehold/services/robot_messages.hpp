@@ -21,6 +21,11 @@ constexpr uint32_t kMaxFootsteps = sizeof(toehold_msg_OperatorCommand::footsteps
 void ToMessage(const plant::SensorReading& in, uint64_t joint_name_hash, toehold_msg_RobotState& out);
 void ToMessage(const plant::GroundTruthState& in, toehold_msg_GroundTruth& out);
 
+// N m s/rad: the most joint damping a command may ask for. A joint damped
+// harder than this at 1 kHz is no longer a damper but a stiff lock
+// (b dt / I > 1 on the lightest joints); the controller's safe damping is 8.
+constexpr double kMaxJointDamping = 200.0;
+
 // Why a joint_command was refused; empty when it is acceptable.
 // `expected_tick` is the tick the receiver is waiting for (lockstep) or the
 // lowest tick it still accepts (realtime: anything newer than the last one).
