@@ -109,8 +109,7 @@ bool Estimator::PredictOrInitialize(const SensorInput& s) {
     for (int f = 0; f < 2; ++f)
       for (int c = 0; c < 4; ++c)
         if (s.contact_normal_force[f][c] > cfg_.point_loaded) {
-          const double sunk = cfg_.sole_stiffness > 0 ? s.contact_normal_force[f][c] / cfg_.sole_stiffness : 0.0;
-          lowest = std::min(lowest, r_[f][c].z() + sunk);
+          lowest = std::min(lowest, r_[f][c].z() + Sink(s.contact_normal_force[f][c]));
           any = true;
         }
     if (!any) {
@@ -150,8 +149,7 @@ void Estimator::CorrectFromContacts(const SensorInput& s) {
   // it) and it does not count, as long as settled points carry the estimate.
   Vector3d p_kin = Vector3d::Zero(), v_kin = Vector3d::Zero();
   double wsum = 0;
-  // How far a point's sphere centre sits below its unloaded height.
-  auto sink = [&](double fn) { return Vector3d(0, 0, cfg_.sole_stiffness > 0 ? std::max(fn, 0.0) / cfg_.sole_stiffness : 0.0); };
+  auto sink = [&](double fn) { return Vector3d(0, 0, Sink(fn)); };
   const int settle_ticks = static_cast<int>(std::lround(cfg_.settle_time / dt));
   bool any_settled = false;
   for (int f = 0; f < 2; ++f) {
@@ -195,6 +193,11 @@ void Estimator::CorrectFromContacts(const SensorInput& s) {
     v_ += std::min(1.0, cfg_.velocity_gain * dt) * (v_kin - v_);
     p_ += std::min(1.0, cfg_.position_gain * dt) * (p_kin - p_);
   }
+}
+
+// The sole's compliance: a point loaded with fn sinks fn / sole_stiffness (0: rigid).
+double Estimator::Sink(double fn) const {
+  return cfg_.sole_stiffness > 0 ? std::max(fn, 0.0) / cfg_.sole_stiffness : 0.0;
 }
 
 void Estimator::Output(const SensorInput& s) {

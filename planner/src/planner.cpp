@@ -12,8 +12,8 @@ namespace toehold::planner {
 namespace {
 
 constexpr double kFar = 1e6;     // m: the open ends of the height trajectory
-constexpr double kStepUp = 0.05;
-constexpr double kPassesToe = 0.05;  // m: a next toe this far ahead of the stance toe needs the CoM to pass over it  // m: a leading foot this much higher makes the trailing one rise onto its toes
+constexpr double kStepUp = 0.05;  // m: a leading foot this much higher makes the trailing one rise onto its toes
+constexpr double kPassesToe = 0.05;  // m: a next toe this far ahead of the stance toe needs the CoM to pass over it
 constexpr double kNever = std::numeric_limits<double>::infinity();  // no toe-off pending
 // s: the reach looks this far ahead along the CoM velocity (the foot's
 // tracking lags its reference by about this much).
@@ -35,6 +35,11 @@ Eigen::Matrix3d YawPitch(double yaw, double pitch) {
 }
 
 Vector3d Flat(const Vector3d& v) { return Vector3d(v.x(), v.y(), 0); }
+
+// A stair walk to the top step ends with the two closing footsteps.
+bool ClosesAtTop(const WalkingConfig& w) {
+  return w.stairs && w.close_at_top && w.steps > 0 && w.steps >= w.stairs_geometry.count;
+}
 
 // Pitch of R = Rz(yaw) Ry(pitch) Rx(roll) (toes down +).
 double Pitch(const Eigen::Matrix3d& R) { return std::atan2(-R(2, 0), std::hypot(R(0, 0), R(1, 0))); }
@@ -77,8 +82,7 @@ Planner::Planner(const model::Model& model, PlannerConfig config) : model_(model
         "stance_knee_min in [0, 1.5) rad, toe_pitch_max in (0, 1.5) rad");
   }
   // Before the walk is planned: the scenario's steps, and a climb to the top its two closing ones.
-  const bool closes = w.stairs && w.close_at_top && w.steps >= w.stairs_geometry.count && w.steps > 0;
-  ref_.steps_planned = static_cast<uint32_t>(w.steps + (closes ? 2 : 0));
+  ref_.steps_planned = static_cast<uint32_t>(w.steps + (ClosesAtTop(w) ? 2 : 0));
 }
 
 Vector3d Planner::ToeCentre(int foot, const Transform& sole) const { return sole.Apply(toe_in_sole_[foot]); }
@@ -259,7 +263,7 @@ void Planner::PlanWalk(const PlannerInput& in) {
       const StairsGeometry& g = w.stairs_geometry;
       steps_ = StairFootsteps(g, std::min(w.steps, g.count), width, toe_ahead, w.toe_margin);
       for (Footstep& f : steps_) f.toes_only = w.toes_only_on_stairs;
-      if (w.close_at_top && w.steps >= g.count && !steps_.empty()) {
+      if (ClosesAtTop(w)) {
         for (const Footstep& f : ClosingFootsteps(g, steps_.back(), toe_ahead, -contact_in_sole_[0][2].x(), w.toe_margin)) {
           steps_.push_back(f);
         }

@@ -154,7 +154,6 @@ void RobotService::OnCommands() {
       continue;
     }
     have_command_ = true;
-    last_command_tick_ = cmd.header.tick;
     last_valid_command_ = std::chrono::steady_clock::now();
     if (!lockstep && !gate_.Admit(cmd.header.tick)) {
       // Re-arming after safe mode: the robot stays in damping until the

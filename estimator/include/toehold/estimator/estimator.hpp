@@ -84,6 +84,7 @@ class Estimator {
   bool PredictOrInitialize(const SensorInput& s);  // IMU prediction, or the world frame on the first loaded tick
   void CorrectFromContacts(const SensorInput& s);  // loaded points, anchors, the kinematic correction
   void Output(const SensorInput& s);               // out_: q, v, CoM, momentum, feet, omega0, ICP
+  double Sink(double fn) const;                    // m a point loaded with fn sits below its unloaded height
 
   const model::Model& model_;
   EstimatorConfig cfg_;

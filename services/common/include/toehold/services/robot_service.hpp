@@ -89,7 +89,6 @@ class RobotService {
   toehold_msg_GroundTruth truth_msg_{};
   toehold_msg_RobotState frozen_{};
   uint64_t tick_ = 0;
-  uint64_t last_command_tick_ = 0;
   bool have_command_ = false;
   uint64_t samples_ = 0;
   std::deque<std::pair<std::chrono::steady_clock::time_point, toehold_msg_RobotState>> delayed_;
