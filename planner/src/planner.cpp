@@ -15,6 +15,7 @@ constexpr double kFar = 1e6;     // m: the open ends of the height trajectory
 constexpr double kStepUp = 0.05;  // m: a leading foot this much higher makes the trailing one rise onto its toes
 constexpr double kPassesToe = 0.05;  // m: a next toe this far ahead of the stance toe needs the CoM to pass over it
 constexpr double kNever = std::numeric_limits<double>::infinity();  // no toe-off pending
+constexpr const char* kSpinePitchJoint = "spine_pitch";  // the torso lean (torso_lean_fraction) turns this joint
 // s: the reach looks this far ahead along the CoM velocity (the foot's
 // tracking lags its reference by about this much).
 constexpr double kReachPreview = 0.05;
@@ -73,13 +74,17 @@ Planner::Planner(const model::Model& model, PlannerConfig config) : model_(model
   }
   ref_.q_u_d = Eigen::VectorXd::Zero(static_cast<int>(hl.upper_body_joints.size()));
   ref_.v_u_d = ref_.q_u_d;
+  for (size_t k = 0; k < hl.upper_body_joints.size(); ++k) {
+    if (model.joints()[hl.upper_body_joints[k]].name == kSpinePitchJoint) spine_pitch_ = static_cast<int>(k);
+  }
   const WalkingConfig& w = cfg_.walking;
   nominal_swing_time_ = w.swing_time;
   if (!(w.swing_time > 0) || !(w.transfer_time > 0) || !(w.com_height > 0.3) || w.steps < 0 || !(w.swing_speed_max >= 0) ||
-      !(w.stance_knee_min >= 0 && w.stance_knee_min < 1.5) || !(w.toe_pitch_max > 0 && w.toe_pitch_max < 1.5)) {
+      !(w.stance_knee_min >= 0 && w.stance_knee_min < 1.5) || !(w.toe_pitch_max > 0 && w.toe_pitch_max < 1.5) ||
+      !(w.torso_lean_fraction >= 0 && w.torso_lean_fraction <= 1)) {
     throw std::invalid_argument(
         "Planner: expected swing_time > 0, transfer_time > 0, com_height > 0.3 m, steps >= 0, swing_speed_max >= 0, "
-        "stance_knee_min in [0, 1.5) rad, toe_pitch_max in (0, 1.5) rad");
+        "stance_knee_min in [0, 1.5) rad, toe_pitch_max in (0, 1.5) rad, torso_lean_fraction in [0, 1]");
   }
   // Before the walk is planned: the scenario's steps, and a climb to the top its two closing ones.
   ref_.steps_planned = static_cast<uint32_t>(w.steps + (ClosesAtTop(w) ? 2 : 0));
@@ -299,6 +304,26 @@ void Planner::PlanWalk(const PlannerInput& in) {
     PaperHeight(in);
   }
   PlanTouchdownIcp();
+  // Climbing a flight: the torso leans toward it over the first step.
+  if (w.stairs && FlightSteps() > 0 && steps_.front().toes_only) {
+    const StairsGeometry& g = w.stairs_geometry;
+    BeginLean(w.torso_lean_fraction * std::atan2(g.rise, g.tread), in.time);
+  }
+}
+
+void Planner::BeginLean(double to, double time) {
+  if (spine_pitch_ < 0 || to == lean_.to) return;
+  lean_.from = ref_.q_u_d(spine_pitch_);
+  lean_.to = to;
+  lean_.t0 = time;
+  lean_.T = cfg_.walking.transfer_time + cfg_.walking.swing_time;  // one step
+}
+
+void Planner::UpdateLean(double time) {
+  if (spine_pitch_ < 0) return;
+  const Blend b = Smooth((time - lean_.t0) / lean_.T);
+  ref_.q_u_d(spine_pitch_) = lean_.from + b.s * (lean_.to - lean_.from);
+  ref_.v_u_d(spine_pitch_) = b.ds / lean_.T * (lean_.to - lean_.from);
 }
 
 // Where the ICP should be at each touchdown, from the last step back: a
@@ -417,6 +442,7 @@ Vector3d Planner::SingleSupportWaypoint(int stance, const Vector3d& next_toe, Ve
 
 void Planner::EnterHalt(const PlannerInput& in) {
   toe_off_at_.fill(kNever);
+  BeginLean(0, in.time);
   Latch(in);
   // ICP to the centre of the support polygon (its contact points).
   Vector3d centre = Vector3d::Zero();
@@ -434,6 +460,7 @@ void Planner::EnterHalt(const PlannerInput& in) {
 void Planner::EnterTransfer(const PlannerInput& in) {
   const int swing = sm_->swing_foot(), stance = 1 - swing;
   const int j = sm_->steps_completed();
+  if (static_cast<size_t>(j) >= FlightSteps()) BeginLean(0, in.time);  // the flight's last stair has landed
   if (j > 0) {
     // The foot that just landed: its target pose is kept as the reference
     // (position unused by the stance constraints; the touchdown error is measured against it).
@@ -678,6 +705,7 @@ const Reference& Planner::Update(const PlannerInput& in) {
   }
   StancePitch(in);
   UpdateHeight(in);
+  UpdateLean(in.time);
   return ref_;
 }
 

@@ -19,6 +19,11 @@ struct WalkLog {
   int touchdowns = 0;
   double max_stance_leg = 0;  // m, hip-ankle distance of a stance foot (a pelvis following the CoM)
   double min_transfer = 1e9;  // s, the shortest transfer that ended in single support
+  // The torso lean (spine pitch reference): its largest value, its value at
+  // the end of each count of completed steps, its largest change in a tick,
+  // and how far its rate reference is from the change of its position.
+  double max_lean = 0, max_lean_jump = 0, max_lean_rate_error = 0;
+  std::vector<double> lean_after;
 };
 
 // The "robot"'s pelvis, upright, this far below the CoM (as in a stair climb).
@@ -35,6 +40,11 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
   double transfer_start = 0;
   Reference prev;
   bool have_prev = false;
+  int spine = -1;
+  const auto& upper = model.humanoid().upper_body_joints;
+  for (size_t k = 0; k < upper.size(); ++k) {
+    if (model.joints()[upper[k]].name == "spine_pitch") spine = static_cast<int>(k);
+  }
   for (int k = 0; k < 12000; ++k) {
     in.time = k * dt;
     if (k == 500) planner.Start();
@@ -48,6 +58,12 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
         const Footstep& target = planner.footsteps().at(r.steps_completed - 1);
         run.max_touchdown_error = std::max(run.max_touchdown_error, (r.feet[target.foot].X_d.p - target.sole).norm());
       }
+      const double lean = r.q_u_d(spine), change = lean - prev.q_u_d(spine);
+      run.max_lean = std::max(run.max_lean, lean);
+      run.max_lean_jump = std::max(run.max_lean_jump, std::abs(change));
+      run.max_lean_rate_error = std::max(run.max_lean_rate_error, std::abs(change / dt - r.v_u_d(spine)));
+      run.lean_after.resize(r.steps_completed + 1);
+      run.lean_after[r.steps_completed] = lean;
     }
     if (run.states.empty() || run.states.back() != r.state) {
       if (r.state == WalkingState::kTransfer) transfer_start = in.time;
@@ -197,6 +213,35 @@ TEST(Planner, AClimbToTheTopClosesWithBothFeetFlatOnTheLanding) {
   Planner part(model, cfg);
   StartStanding(part);
   EXPECT_EQ(part.footsteps().size(), 6u);
+}
+
+TEST(Planner, TheTorsoLeansIntoTheStairsByHalfTheirSlopeAndStraightensOnTheLanding) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg = PitchLineStairs();
+  cfg.walking.steps = cfg.walking.stairs_geometry.count;  // to the top: ten stairs, two closing steps
+  const WalkLog run = Walk(model, cfg);
+  ASSERT_EQ(run.completed.back(), 12u);
+  const double lean = 0.5 * std::atan2(0.35, 0.15);  // the paper's stairs: 0.58 rad
+  EXPECT_NEAR(cfg.walking.torso_lean_fraction, 0.5, 0);
+  ASSERT_EQ(run.lean_after.size(), 13u);
+  // Leaned in after the first step, held up the flight, upright again once
+  // the last stair has landed and the closing steps are done; no overshoot.
+  for (size_t j = 1; j <= 9; ++j) EXPECT_NEAR(run.lean_after[j], lean, 1e-9) << j;
+  EXPECT_NEAR(run.lean_after[12], 0, 1e-9);
+  EXPECT_NEAR(run.max_lean, lean, 1e-9);
+  // Smooth: the quintic blend over one step (transfer + swing, 0.70 s) moves
+  // at most 1.875 lean / T per second, and the rate reference is the
+  // position's derivative (a backward difference is off by dt/2 times the
+  // acceleration, at most 5.77 lean / T^2).
+  const double T = cfg.walking.transfer_time + cfg.walking.swing_time, dt = 1e-3;
+  EXPECT_LE(run.max_lean_jump, 1.875 * lean / T * dt * 1.001);
+  EXPECT_LT(run.max_lean_rate_error, 0.5 * dt * 5.78 * lean / (T * T));
+  // Flat ground: upright all the way.
+  PlannerConfig flat;
+  flat.walking.steps = 6;
+  const WalkLog walk = Walk(model, flat);
+  EXPECT_EQ(walk.max_lean, 0);
+  EXPECT_EQ(walk.max_lean_jump, 0);
 }
 
 TEST(Planner, StopInTransferReturnsToHaltWithoutAnotherStep) {

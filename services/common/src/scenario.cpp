@@ -462,10 +462,11 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.stance_knee_min = w.Number("stance_knee_min", wc.stance_knee_min, 0.0, 1.4);
       wc.toe_pitch_max = w.Number("toe_pitch_max", wc.toe_pitch_max, 0.1, 1.4);
       wc.fall_height_error = w.Number("fall_height_error", wc.fall_height_error, 0.05, 2.0);
+      wc.torso_lean_fraction = w.Number("torso_lean_fraction", wc.torso_lean_fraction, 0.0, 1.0);
       w.Done("steps, start_time, swing_time, swing_speed_max, transfer_time, step_length, step_width, com_height, height_start_fraction, "
              "com_behind_toe, orbital_energy_limit, pcmp_back, pcmp_back_flat, swing_clearance, swing_waypoint_back, swing_pitch, "
              "trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs, close_at_top, height_profile, icp_gate_along, "
-             "icp_gate_across, icp_gate_wait, toe_off_fraction, stance_knee_min, toe_pitch_max, fall_height_error");
+             "icp_gate_across, icp_gate_wait, toe_off_fraction, stance_knee_min, toe_pitch_max, fall_height_error, torso_lean_fraction");
     }
   }
   top.Done("name, description, duration, world, contact, solver, robot, sensors, perturbations, model_mismatch, walking");

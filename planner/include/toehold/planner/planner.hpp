@@ -117,6 +117,19 @@ struct WalkingConfig {
   double stance_knee_min = 0.2;
   double toe_pitch_max = 1.0;      // rad, toes down: what the reach may ask of a toes-only stance foot
   double fall_height_error = 0.25; // m: |z_CoM - z_d| beyond this is a fall: walking ends in halt
+  // Climbing, the torso leans forward (spine pitch, toward the stairs) by
+  // this fraction of the flight's slope angle atan(rise / tread), the same
+  // fraction for every staircase: its mass ahead of the hips puts the hips,
+  // for the same CoM, nearer the trailing foot on the step below, whose leg
+  // runs out of length as the CoM climbs (upright, the torso also pitched
+  // back as the legs swung under it: stairs_paper fell at step 3). The lean
+  // blends in over the first step and back to upright once the flight's
+  // last stair has landed. 0: upright; flat ground: none. Half the slope
+  // (0.58 rad on the paper's stairs) climbs 10 of 12 staircases of tread
+  // 0.15-0.30 m x rise 0.25-0.35 m under the paper's ground model (upright:
+  // 4) and 10 of 20 with every link colliding (upright: 8); a third fell on
+  // stairs_low (issue 11's note has the sweeps).
+  double torso_lean_fraction = 0.5;
 };
 
 struct PlannerConfig {
@@ -168,6 +181,8 @@ class Planner {
   void BlendIcp(double t);
   void FollowIcp(const IcpPingPong& p, double t);
   void UpdateHeight(const PlannerInput& in);
+  void BeginLean(double to, double time);
+  void UpdateLean(double time);
   double Omega() const;
 
   const model::Model& model_;
@@ -209,6 +224,12 @@ class Planner {
   std::optional<SwingTrajectory> swing_;
   Eigen::Matrix3d swing_R0_ = Eigen::Matrix3d::Identity();
   Vector3d swing_rotation_ = Vector3d::Zero();  // log(R_target R0^T), world
+  // Torso lean (torso_lean_fraction): the spine pitch's index in q_u_d (-1:
+  // the model has none) and its blend from `from` at t0 to `to` over T.
+  int spine_pitch_ = -1;
+  struct LeanBlend {
+    double from = 0, to = 0, t0 = 0, T = 1;
+  } lean_;
 };
 
 }  // namespace toehold::planner
