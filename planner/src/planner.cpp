@@ -531,6 +531,7 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   std::vector<SwingTrajectory::Waypoint> waypoints;
   const Vector3d toe0 = in.feet[swing].Apply(toe_in_sole_[swing]);
   const bool flat_step_up = !target.toes_only && target.toe.z() > toe0.z() + kStepUp;
+  swing_turn_time_ = w.swing_time;
   if (!target.toes_only && !flat_step_up) {
     Vector3d way = 0.5 * (p0 + p1);
     way.z() = std::max(p0.z(), p1.z()) + w.swing_clearance;
@@ -544,8 +545,30 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
     // stairs) gets one more, the toe swing_clearance above that edge
     // before it reaches it: lift, then reach. A flat footstep a step up
     // (the closing step onto the top landing) takes the same path.
+    // The highest step edge strictly between lift-off and the target's
+    // riser (a toes-only target) or its heel (a flat one: the edge of the
+    // step it lands on counts), if the toe must climb over it.
+    double edge_x = 0, edge_z = -kFar;
+    if (w.stairs) {
+      const StairsGeometry& g = w.stairs_geometry;
+      const double before_x = target.toes_only ? target.toe.x() - w.toe_margin : target.sole.x() + contact_in_sole_[swing][2].x();
+      for (int k = 1; k <= g.count; ++k) {
+        const double x = g.start_x + (k - 1) * g.tread;
+        if (x > toe0.x() + 1e-3 && x < before_x - 1e-3 && k * g.rise > edge_z) {
+          edge_x = x;
+          edge_z = k * g.rise;
+        }
+      }
+    }
+    const bool over_edge = edge_z > toe0.z() + 1e-3 && edge_z < target.toe.z() + (target.toes_only ? 0.0 : 1e-3);
+    // A flat target turns flat by the last waypoint and comes down level
+    // (turning on the way down, its toes landed first, ahead of and above
+    // the footstep); a toes-only one turns all the way.
+    const double last_fraction = over_edge ? 2.0 / 3 : 0.5;
+    swing_turn_time_ = (target.toes_only ? 1.0 : last_fraction) * w.swing_time;
     auto sole_at = [&](double fraction, const Vector3d& toe) {
-      return Vector3d(toe - model::ExpSO3(Smooth(fraction).s * swing_rotation_) * swing_R0_ * toe_in_sole_[swing]);
+      const double turned = Smooth(fraction * w.swing_time / swing_turn_time_).s;
+      return Vector3d(toe - model::ExpSO3(turned * swing_rotation_) * swing_R0_ * toe_in_sole_[swing]);
     };
     auto toe_at = [&](double fraction, double x, double z) {
       Vector3d p = toe0 + fraction * (target.toe - toe0);
@@ -557,29 +580,37 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
     // A flat target's toes come down from above their footstep (the heel
     // last), a toes-only target's from behind its nosing.
     const double last_x = std::max(toe0.x(), target.toe.x() - (target.toes_only ? w.swing_waypoint_back : 0.0));
-    waypoints = {{0.5, sole_at(0.5, toe_at(0.5, last_x, top))}};
-    if (w.stairs) {
-      const StairsGeometry& g = w.stairs_geometry;
-      // The highest step edge strictly between lift-off and the target's
-      // riser (a toes-only target) or its heel (a flat one: the edge of the
-      // step it lands on counts).
-      const double before_x = target.toes_only ? target.toe.x() - w.toe_margin : target.sole.x() + contact_in_sole_[swing][2].x();
-      double edge_x = 0, edge_z = -kFar;
-      for (int k = 1; k <= g.count; ++k) {
-        const double x = g.start_x + (k - 1) * g.tread;
-        if (x > toe0.x() + 1e-3 && x < before_x - 1e-3 && k * g.rise > edge_z) {
-          edge_x = x;
-          edge_z = k * g.rise;
-        }
-      }
-      if (edge_z > toe0.z() + 1e-3 && edge_z < target.toe.z() + (target.toes_only ? 0.0 : 1e-3)) {
-        constexpr double kBefore = 0.03;  // m: the toe is above the edge this far before it
-        waypoints = {{1.0 / 3, sole_at(1.0 / 3, toe_at(1.0 / 3, std::max(toe0.x(), edge_x - kBefore), edge_z + w.swing_clearance))},
-                     {2.0 / 3, sole_at(2.0 / 3, toe_at(2.0 / 3, last_x, top))}};
-      }
+    const Vector3d last = sole_at(last_fraction, toe_at(last_fraction, last_x, top));
+    if (over_edge) {
+      constexpr double kBefore = 0.03;  // m: the toe is above the edge this far before it
+      waypoints = {{1.0 / 3, sole_at(1.0 / 3, toe_at(1.0 / 3, std::max(toe0.x(), edge_x - kBefore), edge_z + w.swing_clearance))}};
+    }
+    if (target.toes_only) {
+      waypoints.push_back({last_fraction, last});
+    } else {
+      // A flat one stops there, level above its footstep, and is set down
+      // in the rest of the swing: one polynomial through a waypoint that
+      // near the end overshoots it on the way down (the sole reached the
+      // landing early, toes first and 1-2 cm ahead).
+      const double T_reach = last_fraction * w.swing_time;
+      for (auto& p : waypoints) p.fraction /= last_fraction;
+      if (waypoints.empty()) waypoints = {{0.5, Vector3d(0.5 * (p0.x() + last.x()), 0.5 * (p0.y() + last.y()), last.z())}};
+      swing_.emplace(p0, waypoints, last, T_reach);
+      set_down_.emplace(last, 0.5 * (last + p1), p1, w.swing_time - T_reach);
+      set_down_at_ = T_reach;
+      phase_start_ = in.time;
+      StartSingleSupportIcp(stance);
+      return;
     }
   }
   swing_.emplace(p0, waypoints, p1, w.swing_time);
+  set_down_.reset();
+  set_down_at_ = kNever;
+  phase_start_ = in.time;
+  StartSingleSupportIcp(stance);
+}
+
+void Planner::StartSingleSupportIcp(int stance) {
   // Ping-pong (32) from the ICP reference now to the planned touchdown ICP
   // (the paper's: the centre of the target's front edge).
   Vector3d pcmp;
@@ -596,7 +627,6 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   ping_pong_ = IcpPingPong::Make(r_j, r_j1, c, OmegaOn(stance));
   ping_pong_.diverge_past_end = toes_only_[stance];
   ref_.pcmp_nominal = Vector3d(c.x(), c.y(), 0);
-  phase_start_ = in.time;
 }
 
 void Planner::FollowIcp(const IcpPingPong& p, double t) {
@@ -692,11 +722,14 @@ const Reference& Planner::Update(const PlannerInput& in) {
     const int swing = sm_->swing_foot();
     FootReference& r = ref_.feet[swing];
     r.constraint = FootConstraint::kFree;
-    const Blend b = Smooth(tau / w.swing_time);
-    r.X_d.p = swing_->Position(tau);
+    const double T_turn = swing_turn_time_;
+    const Blend b = Smooth(tau / T_turn);
+    const SwingTrajectory& path = tau < set_down_at_ ? *swing_ : *set_down_;
+    const double t_path = tau < set_down_at_ ? tau : tau - set_down_at_;
+    r.X_d.p = path.Position(t_path);
     r.X_d.R = model::ExpSO3(b.s * swing_rotation_) * swing_R0_;
-    r.V_d << b.ds / w.swing_time * swing_rotation_, swing_->Velocity(tau);
-    r.A_ff << b.dds / (w.swing_time * w.swing_time) * swing_rotation_, swing_->Acceleration(tau);
+    r.V_d << b.ds / T_turn * swing_rotation_, path.Velocity(t_path);
+    r.A_ff << b.dds / (T_turn * T_turn) * swing_rotation_, path.Acceleration(t_path);
     FollowIcp(ping_pong_, tau);
   } else if (ref_.state == WalkingState::kTransfer && transfer_ping_pong_) {
     FollowIcp(transfer_icp_, tau);

@@ -24,6 +24,12 @@ struct WalkLog {
   // and how far its rate reference is from the change of its position.
   double max_lean = 0, max_lean_jump = 0, max_lean_rate_error = 0;
   std::vector<double> lean_after;
+  // A flat footstep a step up (the closing step onto the top landing), in
+  // the last third of its swing: the sole reference's largest horizontal
+  // distance from the footstep, its tilt, its height above it (least) and
+  // its vertical velocity (largest); samples taken. Tilt as sin: the sole normal off vertical.
+  double set_down_max_xy = 0, set_down_max_tilt = 0, set_down_min_dz = 1e9, set_down_max_vz = -1e9;
+  int set_down_samples = 0;
 };
 
 // The "robot"'s pelvis, upright, this far below the CoM (as in a stair climb).
@@ -37,7 +43,7 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
   in.com = Vector3d(0.02, 0, 1.05);
   const double dt = 1e-3, omega = std::sqrt(9.81 / cfg.walking.com_height);
   WalkLog run;
-  double transfer_start = 0;
+  double transfer_start = 0, swing_start = 0, lift_z = 0;
   Reference prev;
   bool have_prev = false;
   int spine = -1;
@@ -64,6 +70,22 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
       run.max_lean_rate_error = std::max(run.max_lean_rate_error, std::abs(change / dt - r.v_u_d(spine)));
       run.lean_after.resize(r.steps_completed + 1);
       run.lean_after[r.steps_completed] = lean;
+    }
+    if (r.state == WalkingState::kSingleSupport) {
+      const int swing = r.feet[0].constraint == FootConstraint::kFree ? 0 : 1;
+      if (run.states.back() != WalkingState::kSingleSupport) {
+        swing_start = in.time;
+        lift_z = in.feet[swing].p.z();
+      }
+      const Footstep& target = planner.footsteps().at(r.steps_completed);
+      if (!target.toes_only && target.sole.z() > lift_z + 0.05 && in.time - swing_start >= 2.0 / 3 * planner.swing_time()) {
+        const FootReference& fr = r.feet[swing];
+        run.set_down_max_xy = std::max(run.set_down_max_xy, (fr.X_d.p - target.sole).head<2>().norm());
+        run.set_down_max_tilt = std::max(run.set_down_max_tilt, std::hypot(fr.X_d.R(0, 2), fr.X_d.R(1, 2)));
+        run.set_down_min_dz = std::min(run.set_down_min_dz, fr.X_d.p.z() - target.sole.z());
+        run.set_down_max_vz = std::max(run.set_down_max_vz, fr.V_d(5));
+        ++run.set_down_samples;
+      }
     }
     if (run.states.empty() || run.states.back() != r.state) {
       if (r.state == WalkingState::kTransfer) transfer_start = in.time;
@@ -204,6 +226,14 @@ TEST(Planner, AClimbToTheTopClosesWithBothFeetFlatOnTheLanding) {
     EXPECT_NEAR(steps[j].sole.z(), 10 * 0.35, 1e-12) << j;
   }
   EXPECT_NE(steps[10].foot, steps[11].foot);
+  // The first closing step reaches over the top nosing and stops level
+  // above its footstep by two thirds of the swing, then is set straight
+  // down onto it: never below it, never ahead of it, never rising.
+  EXPECT_GT(run.set_down_samples, 100);
+  EXPECT_LT(run.set_down_max_xy, 1e-9);
+  EXPECT_LT(run.set_down_max_tilt, 1e-9);
+  EXPECT_GE(run.set_down_min_dz, -1e-12);
+  EXPECT_LE(run.set_down_max_vz, 1e-12);
   // Level at com_height above the top from half a tread past the last stair's toe on.
   for (double dx : {0.15, 0.25, 1.0}) {
     EXPECT_NEAR(planner.height().F(last_stair.toe.x() + dx), 10 * 0.35 + 0.9, 1e-9) << dx;
