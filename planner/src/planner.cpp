@@ -100,6 +100,14 @@ Transform Planner::ToeAnchored(int foot, const Transform& sole) const {
   return X;
 }
 
+// The sole on its toes at `pitch` (toes down +), turned about its toe line on `toe`.
+Transform Planner::OnToes(int foot, double yaw, const Vector3d& toe, double pitch) const {
+  Transform X;
+  X.R = YawPitch(yaw, pitch);
+  X.p = toe - X.R * toe_in_sole_[foot];
+  return X;
+}
+
 double Planner::Omega() const { return std::sqrt(-model_.gravity().z() / cfg_.walking.com_height); }
 
 double Planner::OmegaOn(int stance) const { return OmegaAt(ToeCentre(stance, stance_[stance])); }
@@ -154,10 +162,7 @@ void Planner::StanceFoot(int foot, double pitch) {
   FootReference& r = ref_.feet[foot];
   r.constraint = toes_only_[foot] ? FootConstraint::kToeLine : FootConstraint::kFlat;
   r.X_d = stance_[foot];
-  if (toes_only_[foot]) {
-    r.X_d.R = YawPitch(model::Yaw(stance_[foot].R), pitch);
-    r.X_d.p = ToeCentre(foot, stance_[foot]) - r.X_d.R * toe_in_sole_[foot];
-  }
+  if (toes_only_[foot]) r.X_d = OnToes(foot, model::Yaw(stance_[foot].R), ToeCentre(foot, stance_[foot]), pitch);
   r.V_d.setZero();
   r.A_ff.setZero();
 }
@@ -347,10 +352,15 @@ void Planner::PlanTouchdownIcp() {
   // The closing steps on a stair's top landing: the last lands its ICP where
   // the halt holds it, the centre of both feet side by side, and each before
   // it where the next single support starts, inside its flat foot (at a toe,
-  // the front edge of the support, no CoP could bring it back). The flight's
-  // own plan stays as if it ended at its last stair.
+  // the front edge of the support, no CoP could bring it back). The flight
+  // is planned back from them: its last stair's touchdown ICP is where the
+  // transfer onto that toe line diverges to the first closing step's
+  // waypoint, as on every stair (planned as if the walk ended at the last
+  // stair, the transfer after it had to move the ICP 9 mm in the wrong
+  // direction: stairs_paper switched 9.4 mm off).
   const size_t n_flight = FlightSteps();
-  if (n - n_flight >= 2) {
+  const bool closes = n - n_flight >= 2;
+  if (closes) {
     Vector3d centre = Vector3d::Zero();
     for (size_t k = n - 2; k < n; ++k) {
       const Vector3d forward(std::cos(steps_[k].yaw), std::sin(steps_[k].yaw), 0);
@@ -361,8 +371,8 @@ void Planner::PlanTouchdownIcp() {
   } else {
     for (size_t j = n_flight; j < n; ++j) touchdown_icp_[j] = Flat(steps_[j].toe);
   }
-  touchdown_icp_[n_flight - 1] = Flat(steps_[n_flight - 1].toe);
-  for (size_t j = n_flight - 1; j >= 1; --j) {
+  if (!closes) touchdown_icp_[n_flight - 1] = Flat(steps_[n_flight - 1].toe);
+  for (size_t j = closes ? n_flight : n_flight - 1; j >= 1; --j) {
     const Footstep& stance = steps_[j - 1];
     const auto [c, W] = waypoint(stance, touchdown_icp_[j]);
     touchdown_icp_[j - 1] = stance.toes_only ? Vector3d(c + std::exp(-OmegaAt(stance.toe) * w.transfer_time) * (W - c)) : Flat(stance.toe);
@@ -525,7 +535,7 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   // The sole's target: a foot landing on its toes with swing_pitch puts its toe line on the footstep's.
   // A flat footstep lands flat (the closing step onto a stair's top landing).
   const Eigen::Matrix3d R1 = YawPitch(target.yaw, target.toes_only ? w.swing_pitch : 0.0);
-  const Vector3d p1 = target.toes_only ? Vector3d(target.toe - R1 * toe_in_sole_[swing]) : target.sole;
+  const Vector3d p1 = target.toes_only ? OnToes(swing, target.yaw, target.toe, w.swing_pitch).p : target.sole;
   swing_R0_ = in.feet[swing].R;
   swing_rotation_ = model::LogSO3(R1 * swing_R0_.transpose());
   std::vector<SwingTrajectory::Waypoint> waypoints;
@@ -698,9 +708,13 @@ const Reference& Planner::Update(const PlannerInput& in) {
       // line single support has no sagittal CoP to finish it (on flat ground
       // it has: there the switch may come earlier). A transfer diverging from
       // a toes-only leading foot keeps diverging while it waits: an ICP
-      // behind it is caught up by the CoP between the toes.
-      const bool on_stairs = toes_only_[stance] || steps_[static_cast<size_t>(j)].toes_only;
-      tick.icp_converged = (!on_stairs || t >= nominal) &&
+      // behind it is caught up by the CoP between the toes. Nor for a step
+      // that does not pass the stance toe (one beside it, as the last
+      // closing step onto a stair's top landing): it has no orbital-energy
+      // gate, and an ICP gate met at the start of the move, where the
+      // reference still is, let it swing after 10 ms of transfer.
+      const bool full_move = toes_only_[stance] || next.toes_only || !tick.passes_stance_toe;
+      tick.icp_converged = (!full_move || t >= nominal) &&
                            (t >= nominal + w.icp_gate_wait || reach_exhausted_[swing] || IcpConverged(in, stance));
     }
     tick.fallen = std::abs(in.com.z() - ref_.z_d) > w.fall_height_error;

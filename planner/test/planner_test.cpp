@@ -214,6 +214,10 @@ TEST(Planner, AClimbToTheTopClosesWithBothFeetFlatOnTheLanding) {
   const WalkLog run = Walk(model, cfg);
   EXPECT_EQ(run.completed.back(), 12u) << "ten stairs and two closing steps";
   EXPECT_EQ(run.states.back(), WalkingState::kHalt);
+  // Every transfer lasts its nominal ICP move, the one before the last
+  // closing step too (beside the stance foot it has no orbital-energy gate,
+  // and an ICP gate met where the move starts let it swing after a tick).
+  EXPECT_GE(run.min_transfer, 0.5 * cfg.walking.transfer_time) << run.min_transfer;
   EXPECT_LT(run.max_z_jump, 5e-3);
   Planner planner(model, cfg);
   StartStanding(planner);

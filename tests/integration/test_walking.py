@@ -4,8 +4,8 @@ deploy/launch starts plant, estimator, planner, controller, operator and
 recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
 the plots from the recording alone, and the metrics are checked.
 
-    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsPaperClimbs | StairsSteep | StairsSteepClimbs |
-                    StairsLowClimbs | StairsLong | Determinism
+    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsPaperClimbs | StairsSteep | StairsLowClimbs |
+                    StairsLong | Determinism
 """
 import json
 import os
@@ -137,9 +137,9 @@ class Walking(unittest.TestCase):
 
     def test_stairs_steep(self):
         # A staircase the robot can physically climb (25 cm / 25 cm), every
-        # link colliding: the paper's bounds and no non-foot contact.
+        # link colliding: the climb, no non-foot contact, the paper's bounds.
         m, _ = run_scenario(self, "stairs_steep", plots=False)
-        self.check_walked(m, "stairs_steep", CLIMB_STEPS)
+        self.check_climbed(m, "stairs_steep")
         self.check_papers_bounds(m)
 
     def test_stairs_long(self):
@@ -154,16 +154,12 @@ class Walking(unittest.TestCase):
     def check_climbed(self, m, scenario):
         # What the gait achieves today on a staircase it can physically climb
         # (every link colliding): all ten steps and the two closing ones, no fall, no link but the feet
-        # on the stairs, on the toes, at the paper's pace. The paper's other
-        # bounds are in test_stairs_steep (disabled until they are met).
+        # on the stairs, on the toes, at the paper's pace (stairs_low misses
+        # the paper's touchdown bound: 3.4 mm).
         self.check_walked(m, scenario, CLIMB_STEPS)
         self.assertLessEqual(m["seconds_per_10_steps"], 7.9, m)
         self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
         self.assertLessEqual(m["non_foot_penetration_max_mm"], 0.0, m)
-
-    def test_stairs_steep_climbs(self):
-        m, _ = run_scenario(self, "stairs_steep", plots=False)
-        self.check_climbed(m, "stairs_steep")
 
     def test_stairs_low_climbs(self):
         m, _ = run_scenario(self, "stairs_low", plots=False)
@@ -189,6 +185,5 @@ class Walking(unittest.TestCase):
 if __name__ == "__main__":
     testkit.main(Walking, {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
                            "StairsPaperClimbs": "test_stairs_paper_climbs",
-                           "StairsSteep": "test_stairs_steep", "StairsSteepClimbs": "test_stairs_steep_climbs",
-                           "StairsLowClimbs": "test_stairs_low_climbs", "StairsLong": "test_stairs_long",
+                           "StairsSteep": "test_stairs_steep", "StairsLowClimbs": "test_stairs_low_climbs", "StairsLong": "test_stairs_long",
                            "Determinism": "test_determinism"})

@@ -50,7 +50,7 @@ struct Gains {
   double toe_line_margin = 0.015;     // m, a toe line's CoP stays this far inside its ends
   // m: the toe and heel rounding; contact points are the bottoms of spheres of
   // this radius (the estimator's contact_radius, the ODE plant's sphere_radius).
-  double contact_radius = 0.01;
+  double contact_radius = model::HumanoidLayout::kContactRadius;
   double k_yaw = 25.0, b_yaw = 10.0;  // pelvis yaw -> normal torque (per kg m^2)
   double yaw_inertia = 8.0;           // kg m^2
   double k_tilt = 10.0, b_tilt = 6.0; // pelvis roll/pitch -> CMP offset (low gain, paper VI-C)

@@ -35,7 +35,7 @@ struct EstimatorConfig {
   double reanchor_distance = 0.003;
   // The contact points are the bottoms of spheres of this radius (m) on the
   // soles: the robot's toe and heel rounding (the ODE plant's contact.sphere_radius).
-  double contact_radius = 0.01;
+  double contact_radius = model::HumanoidLayout::kContactRadius;
   // N/m per contact point: the sole's compliance against the ground (a
   // loaded point sinks f_n / k). An anchor is kept as the unloaded sphere
   // centre, so a foot that sinks as it takes the load after touchdown does

@@ -62,6 +62,12 @@ struct Frame {
 // "heel_right"; "imu"). Feet: 0 = left, 1 = right.
 struct HumanoidLayout {
   static constexpr int kContactsPerFoot = 4;  // toe left, toe right, heel left, heel right
+  // m: the toe and heel rounding. Each contact frame is the bottom of a
+  // sphere of this radius with the sole flat (its centre this far above it
+  // along the sole normal; on a foot pitched by p it touches the ground
+  // rho sin p ahead and rho (1 - cos p) above). The one home of the value:
+  // the plant's spheres, the estimator's and the controller's default to it.
+  static constexpr double kContactRadius = 0.01;
   std::array<int, 2> foot_body{};
   std::array<int, 2> sole_frame{};
   std::array<std::array<int, kContactsPerFoot>, 2> contact_frame{};

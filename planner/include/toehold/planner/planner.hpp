@@ -178,6 +178,7 @@ class Planner {
   bool IcpConverged(const PlannerInput& in, int stance) const;
   Vector3d ToeCentre(int foot, const Transform& sole) const;
   Transform ToeAnchored(int foot, const Transform& sole) const;
+  Transform OnToes(int foot, double yaw, const Vector3d& toe, double pitch) const;
   Vector3d SingleSupportWaypoint(int stance, const Vector3d& next_toe, Vector3d* pcmp) const;
   void BlendIcp(double t);
   void FollowIcp(const IcpPingPong& p, double t);

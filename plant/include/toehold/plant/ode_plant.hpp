@@ -27,7 +27,7 @@ struct ContactConfig {
   double stiffness = 1e6;  // N/m per contact point
   double damping = 7.1e3;  // N s/m per contact point
   double friction = 1.0;   // Coulomb mu
-  double sphere_radius = 0.01;
+  double sphere_radius = model::HumanoidLayout::kContactRadius;
   // Links other than the feet' contact points: collide with the world
   // (physical), or only be detected and reported (the paper's simulator had
   // ground forces at the foot contact points only).
