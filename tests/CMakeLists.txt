@@ -101,8 +101,8 @@ endforeach()
 # Run by hand:
 #   ctest -R walking_StairsPaper$   (after removing the DISABLED property).
 set_tests_properties(walking_StairsPaper PROPERTIES DISABLED TRUE)
-# The gait off its tuned point (other step lengths, swing times, staircases), on toehold-sim.
-foreach(case Flat Stairs)
+# The gait off its tuned point (other step lengths, swing times, staircases, the paper's ground model), on toehold-sim.
+foreach(case Flat Stairs PaperGround)
   toehold_mp_test(gait_envelope_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_gait_envelope.py ${case})
   set_tests_properties(gait_envelope_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()

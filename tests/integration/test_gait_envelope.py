@@ -20,9 +20,10 @@ import testkit  # noqa: E402
 
 
 class GaitEnvelope(unittest.TestCase):
-    def check_runs(self, scenario, cases, check, steps):
+    def check_runs(self, scenario, cases, check, steps, collide=True):
         """Each case a {key: value} of --set overrides; `check(metrics, case, what)` adds its bounds;
-        `steps` the footsteps planned (a climb of ten stairs: ten and the two closing ones on the top)."""
+        `steps` the footsteps planned (a climb of ten stairs: ten and the two closing ones on the top);
+        `collide`: every link collides (no non-foot contact allowed), else the paper's ground model."""
         for case in cases:
             with self.subTest(**case):
                 m, _ = testkit.run_sim(self, scenario, [f"{k}={v}" for k, v in case.items()], keep_recording=False)
@@ -30,7 +31,8 @@ class GaitEnvelope(unittest.TestCase):
                 self.assertFalse(m["fell"], what)
                 self.assertEqual(m["steps_completed"], m["steps_planned"], what)
                 self.assertEqual(m["steps_planned"], steps, what)
-                self.assertEqual(m["non_foot_contacts"], 0, what)
+                if collide:
+                    self.assertEqual(m["non_foot_contacts"], 0, what)
                 self.assertEqual(m["missed_ticks"], 0, what)
                 self.assertLessEqual(m["com_height_error_max_m"], 0.01, what)
                 check(m, case, what)
@@ -47,9 +49,19 @@ class GaitEnvelope(unittest.TestCase):
             self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, what)
             self.assertLessEqual(m["non_foot_penetration_max_mm"], 0.0, what)
         self.check_runs("stairs_steep", [{"world.stairs.tread": tread, "world.stairs.rise": rise}
-                                         for tread, rise in ((0.20, 0.15), (0.20, 0.20), (0.25, 0.15), (0.30, 0.15),
-                                                             (0.30, 0.20), (0.30, 0.25))], check, 12)
+                                         for tread, rise in ((0.15, 0.15), (0.20, 0.15), (0.20, 0.20), (0.20, 0.25),
+                                                             (0.25, 0.15), (0.30, 0.15), (0.30, 0.25), (0.30, 0.30))],
+                        check, 12)
+
+    def test_paper_ground(self):
+        def check(m, case, what):
+            self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, what)
+            self.assertLessEqual(m["seconds_per_10_steps"], 7.9, what)
+            self.assertLessEqual(set(m["non_foot_penetration_links"]), {"l_shin", "r_shin", "l_thigh", "r_thigh"}, what)
+        self.check_runs("stairs_paper", [{"world.stairs.tread": tread, "world.stairs.rise": rise}
+                                         for tread, rise in ((0.15, 0.30), (0.20, 0.35), (0.25, 0.30))], check, 12,
+                        collide=False)
 
 
 if __name__ == "__main__":
-    testkit.main(GaitEnvelope, {"Flat": "test_flat", "Stairs": "test_stairs"})
+    testkit.main(GaitEnvelope, {"Flat": "test_flat", "Stairs": "test_stairs", "PaperGround": "test_paper_ground"})
