@@ -24,7 +24,7 @@ struct GainField {
   double controller::Gains::*field;
 };
 
-constexpr std::array<GainField, 28> kGainFields{{
+constexpr auto kGainFields = std::to_array<GainField>({
     {"k_ic", &controller::Gains::k_ic},
     {"k_z", &controller::Gains::k_z},
     {"b_z", &controller::Gains::b_z},
@@ -52,8 +52,7 @@ constexpr std::array<GainField, 28> kGainFields{{
     {"escape_gain", &controller::Gains::escape_gain},
     {"escape_knee_angle", &controller::Gains::escape_knee_angle},
     {"damping", &controller::Gains::damping},
-    {"max_friction_ratio", &controller::Gains::max_friction_ratio},
-}};
+});
 
 }  // namespace
 

@@ -60,7 +60,13 @@ struct Gains {
   double dls_epsilon = 0.04, dls_lambda_max = 0.05;  // damped least squares (smallest singular value)
   double escape_gain = 20.0, escape_knee_angle = 0.25;  // singularity escape, rad/s^2 and rad
   double damping = 8.0;                // safe mode joint damping, N m s/rad
-  double max_friction_ratio = 0.7;     // |f_t| / f_n kept below this
+  // No friction limit is imposed on the desired forces: eq. (7) puts each
+  // foot's force on the line from its CoP through r - delta, so |f_t| / f_n
+  // = |r - r_cop - delta|_xy / (z - z_cop), at most 0.29 walking and on all
+  // four staircases (foot_wrench in controller_diagnostics; the ground's
+  // mu is 1). The slips seen climbing are of lightly loaded trailing toes
+  // whose real force differs from the desired one, not of a desired force
+  // beyond friction.
 };
 
 enum class Mode { kTorque, kSafeDamping };
