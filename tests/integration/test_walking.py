@@ -104,36 +104,36 @@ class Walking(unittest.TestCase):
         self.assertLessEqual(m["icp_error_at_single_support_mm_mean"], 2.5, m)
         self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
 
+    def check_paper_climb(self, m):
+        # The paper's stairs under the paper's ground model: all ten steps
+        # and the two closing ones, no fall, every tick answered. Only the
+        # legs pass through the stairs (with these proportions the leading
+        # shin meets the next riser: deploy/analysis/stair_clearance.py).
+        self.assertEqual(m["scenario"], "stairs_paper")
+        self.assertFalse(m["fell"], m)
+        self.assertEqual(m["steps_planned"], CLIMB_STEPS, m)
+        self.assertEqual(m["steps_completed"], CLIMB_STEPS, m)
+        self.assertEqual(m["missed_ticks"], 0, m)
+        self.assertLessEqual(set(m["non_foot_penetration_links"]), {"l_shin", "r_shin", "l_thigh", "r_thigh"}, m)
+
     def test_stairs_paper(self):
         # The paper's figures (section VI) as bounds, under the paper's ground
         # model (forces at the foot contact points only; non-foot links that
         # enter the stairs are measured, not pushed back): issue 11.
         m, _ = run_scenario(self, "stairs_paper", plots=False)
-        self.assertEqual(m["scenario"], "stairs_paper")
-        self.assertFalse(m["fell"], m)
-        self.assertEqual(m["steps_planned"], CLIMB_STEPS, m)
-        self.assertEqual(m["steps_completed"], CLIMB_STEPS, m)
-        self.assertEqual(m["missed_ticks"], 0, m)
+        self.check_paper_climb(m)
         self.check_papers_bounds(m)
 
     def test_stairs_paper_climbs(self):
-        # What the gait achieves today on the paper's stairs, under the
-        # paper's ground model: all ten steps and the two closing ones, no
-        # fall, on the toes, at the paper's pace, the CoM height within the
-        # paper's bound. Only the legs pass through the stairs (with these
-        # proportions the leading shin meets the next riser:
-        # deploy/analysis/stair_clearance.py); the touchdown and ICP bounds
-        # are in test_stairs_paper (disabled until they are met).
+        # What the gait achieves today on the paper's stairs: the climb and
+        # every bound of the paper's but the touchdown error (in
+        # test_stairs_paper, disabled until it is met).
         m, _ = run_scenario(self, "stairs_paper", plots=False)
-        self.assertEqual(m["scenario"], "stairs_paper")
-        self.assertFalse(m["fell"], m)
-        self.assertEqual(m["steps_planned"], CLIMB_STEPS, m)
-        self.assertEqual(m["steps_completed"], CLIMB_STEPS, m)
-        self.assertEqual(m["missed_ticks"], 0, m)
+        self.check_paper_climb(m)
         self.assertLessEqual(m["seconds_per_10_steps"], 7.9, m)
         self.assertLessEqual(m["com_height_error_max_m"], 0.01, m)
+        self.assertLessEqual(m["icp_error_at_single_support_mm_mean"], 2.5, m)
         self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
-        self.assertLessEqual(set(m["non_foot_penetration_links"]), {"l_shin", "r_shin", "l_thigh", "r_thigh"}, m)
 
     def test_stairs_steep(self):
         # A staircase the robot can physically climb (25 cm / 25 cm), every
