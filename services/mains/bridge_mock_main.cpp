@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   AddCommonOptions(app, common);
   std::string urdf = TOEHOLD_URDF_PATH;
   RobotServiceOptions opt;
+  opt.lockstep_timeout_s = 0.1;  // a robot does not stop while the stack is silent
   SensorFaults faults;
   app.add_option("--urdf", urdf, "robot description");
   app.add_option("--duration", opt.duration_s, "seconds to run (0: until SIGINT)");

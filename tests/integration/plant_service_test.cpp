@@ -205,6 +205,32 @@ TEST(PlantService, RealtimeRefusesOldCommandsAndRearmsAfterAStreak) {
   EXPECT_TRUE(ExitedCleanly(controller.Wait(std::chrono::seconds(5))));
 }
 
+// Lockstep on a robot (the mock bridge): its hardware does not wait for the
+// stack, so with the controller silent for 100 ms the bridge goes to joint
+// damping instead of holding the last torque; it keeps waiting for the tick.
+TEST(BridgeMock, LockstepWatchdogGoesSafeWhenCommandsStop) {
+  ChildProcess controller({BinaryPath("toehold-test-controller"), "--constant-torque", "0.5", "--stop-after", "300"}, {},
+                          TempPath("ls-watchdog-controller.log"));
+  ChildProcess bridge({BinaryPath("toehold-bridge-mock"), "--duration", "3"}, {}, TempPath("ls-watchdog-bridge.log"));
+  std::string log;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (log.find("lockstep: no valid joint_command for tick 301 within 100 ms") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    log = bridge.ReadLog();
+  }
+  EXPECT_NE(log.find("entering safe mode (joint damping 8 N m s/rad): lockstep: no valid joint_command for tick 301 within 100 ms"),
+            std::string::npos)
+      << log;
+  bridge.Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(bridge.Wait(std::chrono::seconds(5))));
+  log = bridge.ReadLog();
+  EXPECT_NE(log.find("robot left in joint damping (8 N m s/rad): shutting down"), std::string::npos) << log;
+  EXPECT_NE(log.find("stopped at tick 301"), std::string::npos) << "lockstep: no tick without its command: " << log;
+  controller.Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(controller.Wait(std::chrono::seconds(5))));
+}
+
 // A push sent on sim/perturbation while the robot stands reaches the plant:
 // 200 N forward on the pelvis for 0.1 s moves it by centimetres, against
 // sub-millimetre drift without it.

@@ -21,6 +21,10 @@ void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options) {
   app.add_option("--rearm-commands", options.rearm_commands,
                  "realtime: valid joint_command samples in a row before torque resumes after safe mode")
       ->check(CLI::Range(1, 100000));
+  app.add_option("--lockstep-timeout", options.lockstep_timeout_s,
+                 "lockstep: seconds without a valid joint_command for the pending tick before joint damping (0: off)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0));
 }
 
 void AddSensorFaultOptions(CLI::App& app, SensorFaults& f) {
@@ -238,6 +242,12 @@ void RobotService::Run() {
         Flush(false);
         const auto now = std::chrono::steady_clock::now();
         if (lockstep) {
+          if (opt_.lockstep_timeout_s > 0 && !safe_ &&
+              now - last_valid_command_ > std::chrono::duration<double>(opt_.lockstep_timeout_s)) {
+            EnterSafe("lockstep: no valid joint_command for tick " + std::to_string(tick_) + " within " +
+                      std::to_string(static_cast<int>(opt_.lockstep_timeout_s * 1e3)) +
+                      " ms (the hardware does not wait: it would keep the last torque)");
+          }
           if (now - last_publish_ >= republish && delayed_.empty()) {
             state_writer_.Write(state_msg_);  // the same sample again, for late joiners
             if (sim_) truth_writer_.Write(truth_msg_);
@@ -258,6 +268,11 @@ void RobotService::Run() {
       [&]() -> std::chrono::nanoseconds {
         const auto now = std::chrono::steady_clock::now();
         std::chrono::nanoseconds wait = lockstep ? republish - (now - last_publish_) : next_tick_ - now;
+        if (lockstep && opt_.lockstep_timeout_s > 0 && !safe_) {
+          const auto due = last_valid_command_ + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                     std::chrono::duration<double>(opt_.lockstep_timeout_s));
+          wait = std::min<std::chrono::nanoseconds>(wait, due - now);
+        }
         if (!delayed_.empty()) wait = std::min<std::chrono::nanoseconds>(wait, delayed_.front().first - now);
         return std::max(std::chrono::nanoseconds(0), wait);
       });

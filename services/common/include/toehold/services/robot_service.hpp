@@ -25,6 +25,11 @@ namespace toehold::services {
 struct RobotServiceOptions {
   double duration_s = 0;           // sim/run length; 0 = until SIGINT
   double safe_timeout_s = 0.020;   // realtime watchdog
+  // Lockstep watchdog, s (0: off): with no valid joint_command for the
+  // pending tick this long, joint damping. A simulation's time stands still
+  // while it waits (the plant: off); a robot's hardware does not, and keeps
+  // applying the last command (a bridge: on).
+  double lockstep_timeout_s = 0;
   // Realtime: a command at most this many ticks behind the robot's tick, and
   // this many admissible commands in a row before torque resumes after safe mode.
   uint64_t max_command_age = RealtimeCommandGate::kDefaultMaxAge;
@@ -50,7 +55,7 @@ struct SensorFaults {
   }
 };
 void AddSensorFaultOptions(CLI::App& app, SensorFaults& faults);
-// --max-command-age, --rearm-commands (realtime command admission).
+// --max-command-age, --rearm-commands (realtime command admission), --lockstep-timeout (the lockstep watchdog).
 void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options);
 
 class RobotService {
