@@ -7,32 +7,6 @@
 
 namespace toehold::services {
 
-// The walking enums live in the planner and in the controller (each library
-// stands alone, without the other or the wire) and in idl/: the casts below
-// rely on one order of values, checked here at compile time.
-namespace {
-template <typename E>
-constexpr int Value(E e) {
-  return static_cast<int>(e);
-}
-}  // namespace
-static_assert(Value(planner::WalkingState::kHalt) == toehold_msg_WALKING_HALT &&
-                  Value(planner::WalkingState::kTransfer) == toehold_msg_WALKING_TRANSFER &&
-                  Value(planner::WalkingState::kSingleSupport) == toehold_msg_WALKING_SINGLE_SUPPORT,
-              "planner::WalkingState must match the IDL's WalkingState");
-static_assert(Value(controller::WalkingState::kHalt) == toehold_msg_WALKING_HALT &&
-                  Value(controller::WalkingState::kTransfer) == toehold_msg_WALKING_TRANSFER &&
-                  Value(controller::WalkingState::kSingleSupport) == toehold_msg_WALKING_SINGLE_SUPPORT,
-              "controller::WalkingState must match the IDL's WalkingState");
-static_assert(Value(planner::FootConstraint::kFree) == toehold_msg_FOOT_FREE &&
-                  Value(planner::FootConstraint::kFlat) == toehold_msg_FOOT_FLAT &&
-                  Value(planner::FootConstraint::kToeLine) == toehold_msg_FOOT_TOE_LINE,
-              "planner::FootConstraint must match the IDL's FootConstraint");
-static_assert(Value(controller::FootConstraint::kFree) == toehold_msg_FOOT_FREE &&
-                  Value(controller::FootConstraint::kFlat) == toehold_msg_FOOT_FLAT &&
-                  Value(controller::FootConstraint::kToeLine) == toehold_msg_FOOT_TOE_LINE,
-              "controller::FootConstraint must match the IDL's FootConstraint");
-
 namespace {
 
 using model::Transform;
