@@ -369,9 +369,8 @@ void Planner::PlanTouchdownIcp() {
     touchdown_icp_[n - 1] = Flat(0.5 * centre);
     for (size_t j = n - 1; j > n_flight; --j) touchdown_icp_[j - 1] = waypoint(steps_[j - 1], touchdown_icp_[j]).second;
   } else {
-    for (size_t j = n_flight; j < n; ++j) touchdown_icp_[j] = Flat(steps_[j].toe);
+    for (size_t j = n_flight - 1; j < n; ++j) touchdown_icp_[j] = Flat(steps_[j].toe);
   }
-  if (!closes) touchdown_icp_[n_flight - 1] = Flat(steps_[n_flight - 1].toe);
   for (size_t j = closes ? n_flight : n_flight - 1; j >= 1; --j) {
     const Footstep& stance = steps_[j - 1];
     const auto [c, W] = waypoint(stance, touchdown_icp_[j]);
@@ -542,6 +541,7 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   const Vector3d toe0 = in.feet[swing].Apply(toe_in_sole_[swing]);
   const bool flat_step_up = !target.toes_only && target.toe.z() > toe0.z() + kStepUp;
   swing_turn_time_ = w.swing_time;
+  set_down_.reset();
   if (!target.toes_only && !flat_step_up) {
     Vector3d way = 0.5 * (p0 + p1);
     way.z() = std::max(p0.z(), p1.z()) + w.swing_clearance;
@@ -607,20 +607,9 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
       if (waypoints.empty()) waypoints = {{0.5, Vector3d(0.5 * (p0.x() + last.x()), 0.5 * (p0.y() + last.y()), last.z())}};
       swing_.emplace(p0, waypoints, last, T_reach);
       set_down_.emplace(last, 0.5 * (last + p1), p1, w.swing_time - T_reach);
-      set_down_at_ = T_reach;
-      phase_start_ = in.time;
-      StartSingleSupportIcp(stance);
-      return;
     }
   }
-  swing_.emplace(p0, waypoints, p1, w.swing_time);
-  set_down_.reset();
-  set_down_at_ = kNever;
-  phase_start_ = in.time;
-  StartSingleSupportIcp(stance);
-}
-
-void Planner::StartSingleSupportIcp(int stance) {
+  if (!set_down_) swing_.emplace(p0, waypoints, p1, w.swing_time);
   // Ping-pong (32) from the ICP reference now to the planned touchdown ICP
   // (the paper's: the centre of the target's front edge).
   Vector3d pcmp;
@@ -637,6 +626,7 @@ void Planner::StartSingleSupportIcp(int stance) {
   ping_pong_ = IcpPingPong::Make(r_j, r_j1, c, OmegaOn(stance));
   ping_pong_.diverge_past_end = toes_only_[stance];
   ref_.pcmp_nominal = Vector3d(c.x(), c.y(), 0);
+  phase_start_ = in.time;
 }
 
 void Planner::FollowIcp(const IcpPingPong& p, double t) {
@@ -738,8 +728,9 @@ const Reference& Planner::Update(const PlannerInput& in) {
     r.constraint = FootConstraint::kFree;
     const double T_turn = swing_turn_time_;
     const Blend b = Smooth(tau / T_turn);
-    const SwingTrajectory& path = tau < set_down_at_ ? *swing_ : *set_down_;
-    const double t_path = tau < set_down_at_ ? tau : tau - set_down_at_;
+    const bool down = set_down_ && tau >= swing_->duration();
+    const SwingTrajectory& path = down ? *set_down_ : *swing_;
+    const double t_path = down ? tau - swing_->duration() : tau;
     r.X_d.p = path.Position(t_path);
     r.X_d.R = model::ExpSO3(b.s * swing_rotation_) * swing_R0_;
     r.V_d << b.ds / T_turn * swing_rotation_, path.Velocity(t_path);

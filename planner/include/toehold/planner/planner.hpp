@@ -166,7 +166,6 @@ class Planner {
   double OmegaAt(const Vector3d& toe) const;
   void EnterTransfer(const PlannerInput& in);
   void EnterSingleSupport(const PlannerInput& in);
-  void StartSingleSupportIcp(int stance);
   void EnterHalt(const PlannerInput& in);
   void StanceFoot(int foot, double pitch);
   size_t FlightSteps() const;
@@ -223,9 +222,8 @@ class Planner {
   bool transfer_ping_pong_ = false;
   std::vector<Vector3d> touchdown_icp_;  // planned ICP at each footstep's touchdown
   // Swing: one path, or (a flat footstep a step up) a reach to above the
-  // footstep and, from set_down_at_ s into the swing, a set-down onto it.
+  // footstep and, once that has run its duration, a set-down onto it.
   std::optional<SwingTrajectory> swing_, set_down_;
-  double set_down_at_ = std::numeric_limits<double>::infinity();
   Eigen::Matrix3d swing_R0_ = Eigen::Matrix3d::Identity();
   Vector3d swing_rotation_ = Vector3d::Zero();  // log(R_target R0^T), world
   double swing_turn_time_ = 0.45;               // s into the swing when the foot has turned to its landing orientation
