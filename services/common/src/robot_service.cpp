@@ -204,10 +204,23 @@ void RobotService::OnPerturbations() {
   }
 }
 
-void RobotService::CheckWatchdog() {
-  const auto now = std::chrono::steady_clock::now();
-  const auto stale = now - last_valid_command_;
-  if (stale > std::chrono::duration<double>(opt_.safe_timeout_s) && !safe_) {
+// One watchdog, its timeout by mode: on the wall clock safe_timeout_s; in
+// lockstep lockstep_timeout_s, 0 there meaning none (a simulation's time
+// stands still while it waits).
+std::optional<std::chrono::steady_clock::time_point> RobotService::WatchdogDue(bool lockstep) const {
+  const double timeout_s = lockstep ? opt_.lockstep_timeout_s : opt_.safe_timeout_s;
+  if (safe_ || (lockstep && !(timeout_s > 0))) return std::nullopt;
+  return last_valid_command_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(timeout_s));
+}
+
+void RobotService::CheckWatchdog(bool lockstep) {
+  const auto due = WatchdogDue(lockstep);
+  if (!due || std::chrono::steady_clock::now() <= *due) return;
+  if (lockstep) {
+    EnterSafe("lockstep: no valid joint_command for tick " + std::to_string(tick_) + " within " +
+              std::to_string(static_cast<int>(opt_.lockstep_timeout_s * 1e3)) +
+              " ms (the hardware does not wait: it would keep the last torque)");
+  } else {
     EnterSafe(have_command_ ? "no valid joint_command for " + std::to_string(opt_.safe_timeout_s * 1e3) + " ms"
                             : "no joint_command yet");
   }
@@ -242,12 +255,7 @@ void RobotService::Run() {
         Flush(false);
         const auto now = std::chrono::steady_clock::now();
         if (lockstep) {
-          if (opt_.lockstep_timeout_s > 0 && !safe_ &&
-              now - last_valid_command_ > std::chrono::duration<double>(opt_.lockstep_timeout_s)) {
-            EnterSafe("lockstep: no valid joint_command for tick " + std::to_string(tick_) + " within " +
-                      std::to_string(static_cast<int>(opt_.lockstep_timeout_s * 1e3)) +
-                      " ms (the hardware does not wait: it would keep the last torque)");
-          }
+          CheckWatchdog(true);
           if (now - last_publish_ >= republish && delayed_.empty()) {
             state_writer_.Write(state_msg_);  // the same sample again, for late joiners
             if (sim_) truth_writer_.Write(truth_msg_);
@@ -256,7 +264,7 @@ void RobotService::Run() {
           return;
         }
         if (now >= next_tick_ && !finished_) {
-          CheckWatchdog();
+          CheckWatchdog(false);
           Advance();
           next_tick_ += kPeriod;
           if (now - next_tick_ > 5 * kPeriod) {  // fell behind: count it and resynchronise
@@ -268,11 +276,7 @@ void RobotService::Run() {
       [&]() -> std::chrono::nanoseconds {
         const auto now = std::chrono::steady_clock::now();
         std::chrono::nanoseconds wait = lockstep ? republish - (now - last_publish_) : next_tick_ - now;
-        if (lockstep && opt_.lockstep_timeout_s > 0 && !safe_) {
-          const auto due = last_valid_command_ + std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                                     std::chrono::duration<double>(opt_.lockstep_timeout_s));
-          wait = std::min<std::chrono::nanoseconds>(wait, due - now);
-        }
+        if (const auto due = WatchdogDue(true); lockstep && due) wait = std::min<std::chrono::nanoseconds>(wait, *due - now);
         if (!delayed_.empty()) wait = std::min<std::chrono::nanoseconds>(wait, delayed_.front().first - now);
         return std::max(std::chrono::nanoseconds(0), wait);
       });

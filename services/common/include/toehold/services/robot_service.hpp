@@ -18,7 +18,9 @@
 #include "toehold/services/service.hpp"
 #include "toehold/services/tick.hpp"
 
+#include <chrono>
 #include <deque>
+#include <optional>
 
 namespace toehold::services {
 
@@ -74,7 +76,8 @@ class RobotService {
   void Advance();
   void OnCommands();
   void OnPerturbations();
-  void CheckWatchdog();
+  std::optional<std::chrono::steady_clock::time_point> WatchdogDue(bool lockstep) const;
+  void CheckWatchdog(bool lockstep);
   void EnterSafe(const std::string& why);
 
   ServiceNode& node_;
