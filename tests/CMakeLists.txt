@@ -90,18 +90,10 @@ set_target_properties(controller-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOE
 
 # The stack walking, end to end (launch -> recording -> deploy/analyze): one
 # stack at a time (each is a chain of six processes on these two cores).
-foreach(case WalkFlat WalkPlan StairsPaper StairsPaperClimbs StairsSteep StairsLowClimbs StairsLong Determinism)
+foreach(case WalkFlat WalkPlan StairsPaper StairsSteep StairsLowClimbs StairsLong Determinism)
   toehold_mp_test(walking_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_walking.py ${case})
   set_tests_properties(walking_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
-# The paper's stair climb with the paper's bounds (issue 11). Not run (CTest
-# lists it as "Disabled") until they are met: stairs_paper climbs all ten
-# steps and the two closing ones (walking_StairsPaperClimbs) and meets every
-# bound but the touchdown error (3.15 mm mean against 3; issue 11's note).
-# walking_StairsSteep and walking_StairsLong hold the paper's bounds in CI.
-# Run by hand:
-#   ctest -R walking_StairsPaper$   (after removing the DISABLED property).
-set_tests_properties(walking_StairsPaper PROPERTIES DISABLED TRUE)
 # The gait off its tuned point (other step lengths, swing times, staircases, the paper's ground model), on toehold-sim.
 foreach(case Flat Stairs PaperGround)
   toehold_mp_test(gait_envelope_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_gait_envelope.py ${case})

@@ -92,19 +92,35 @@ Planner::Planner(const model::Model& model, PlannerConfig config) : model_(model
 
 Vector3d Planner::ToeCentre(int foot, const Transform& sole) const { return sole.Apply(toe_in_sole_[foot]); }
 
-// The unpitched sole (heading only) whose toe line is where `sole`'s is.
+// How far a pitched sole's toe points are above the ground its toes rest
+// on: each contact point is the bottom of a sphere of contact_radius when
+// the sole is flat, so turned by `pitch` it is rho (1 - cos pitch) above the
+// sphere's lowest point (1.2 mm at 0.5 rad).
+double Planner::ToeRise(const Eigen::Matrix3d& R) const { return cfg_.contact_radius * (1 - R(2, 2)); }
+
+// The unpitched sole (heading only) whose toe line is on the ground where
+// `sole`'s toe spheres rest.
 Transform Planner::ToeAnchored(int foot, const Transform& sole) const {
   Transform X;
   X.R = YawPitch(model::Yaw(sole.R), 0);
-  X.p = ToeCentre(foot, sole) - X.R * toe_in_sole_[foot];
+  X.p = ToeCentre(foot, sole) - X.R * toe_in_sole_[foot] - Vector3d(0, 0, ToeRise(sole.R));
   return X;
 }
 
-// The sole on its toes at `pitch` (toes down +), turned about its toe line on `toe`.
+// The sole at `pitch` (toes down +), turned about its toe line on `toe`:
+// its toe points are at `toe`.
 Transform Planner::OnToes(int foot, double yaw, const Vector3d& toe, double pitch) const {
   Transform X;
   X.R = YawPitch(yaw, pitch);
   X.p = toe - X.R * toe_in_sole_[foot];
+  return X;
+}
+
+// The sole at `pitch` with its toe spheres resting on the ground at `toe`
+// (the pose a foot on its toes really has: OnToes, ToeRise higher).
+Transform Planner::RestingOnToes(int foot, double yaw, const Vector3d& toe, double pitch) const {
+  Transform X = OnToes(foot, yaw, toe, pitch);
+  X.p.z() += ToeRise(X.R);
   return X;
 }
 
@@ -162,7 +178,7 @@ void Planner::StanceFoot(int foot, double pitch) {
   FootReference& r = ref_.feet[foot];
   r.constraint = toes_only_[foot] ? FootConstraint::kToeLine : FootConstraint::kFlat;
   r.X_d = stance_[foot];
-  if (toes_only_[foot]) r.X_d = OnToes(foot, model::Yaw(stance_[foot].R), ToeCentre(foot, stance_[foot]), pitch);
+  if (toes_only_[foot]) r.X_d = RestingOnToes(foot, model::Yaw(stance_[foot].R), ToeCentre(foot, stance_[foot]), pitch);
   r.V_d.setZero();
   r.A_ff.setZero();
 }
@@ -531,8 +547,14 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   const int swing = sm_->swing_foot(), stance = 1 - swing;
   const Footstep& target = steps_.at(static_cast<size_t>(sm_->steps_completed()));
   const Vector3d p0 = in.feet[swing].p;
-  // The sole's target: a foot landing on its toes with swing_pitch puts its toe line on the footstep's.
-  // A flat footstep lands flat (the closing step onto a stair's top landing).
+  // The sole's target: a foot landing on its toes with swing_pitch puts its
+  // toe points on the footstep's toe line, which leaves its contact spheres
+  // ToeRise (1.2 mm at 0.5 rad) into the tread at the end of the swing: the
+  // foot is in contact and loaded before the swing time runs out. (Aimed at
+  // the pose it rests in once landed, RestingOnToes, the foot meets the
+  // tread only at the swing's end, unloaded, and stairs_steep falls at its
+  // second step.) A flat footstep lands flat (the closing step onto a
+  // stair's top landing).
   const Eigen::Matrix3d R1 = YawPitch(target.yaw, target.toes_only ? w.swing_pitch : 0.0);
   const Vector3d p1 = target.toes_only ? OnToes(swing, target.yaw, target.toe, w.swing_pitch).p : target.sole;
   swing_R0_ = in.feet[swing].R;

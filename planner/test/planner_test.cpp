@@ -30,7 +30,22 @@ struct WalkLog {
   // its vertical velocity (largest); samples taken. Tilt as sin: the sole normal off vertical.
   double set_down_max_xy = 0, set_down_max_tilt = 0, set_down_min_dz = 1e9, set_down_max_vz = -1e9;
   int set_down_samples = 0;
+  // A toes-only footstep: at the end of its swing the sole reference's toe
+  // points (URDF contacts 0, 1) against the footstep's toe line, and at
+  // touchdown the landed foot's reference's toe spheres' lowest points
+  // against that line (horizontal and vertical); touchdowns counted.
+  double swing_end_toe_error = 0, rest_toe_xy_error = 0, rest_sphere_z_error = 0;
+  int toe_touchdowns = 0;
 };
+
+// The toe points (URDF contacts 0, 1) of a sole pose, midway.
+Vector3d ToePoint(const model::Model& model, int foot, const Transform& X_ws) {
+  const auto& hl = model.humanoid();
+  const Transform X_bs = model.frames()[hl.sole_frame[foot]].X_body_frame;
+  Vector3d mid = Vector3d::Zero();
+  for (int c = 0; c < 2; ++c) mid += 0.5 * X_ws.Apply(X_bs.Inverse().Apply(model.frames()[hl.contact_frame[foot][c]].X_body_frame.p));
+  return mid;
+}
 
 // The "robot"'s pelvis, upright, this far below the CoM (as in a stair climb).
 constexpr double kPelvisBelowCom = 0.09;
@@ -63,6 +78,17 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
         ++run.touchdowns;
         const Footstep& target = planner.footsteps().at(r.steps_completed - 1);
         run.max_touchdown_error = std::max(run.max_touchdown_error, (r.feet[target.foot].X_d.p - target.sole).norm());
+        if (target.toes_only) {
+          ++run.toe_touchdowns;
+          // The swing's last reference (the tick before) and the landed reference.
+          run.swing_end_toe_error = std::max(run.swing_end_toe_error,
+                                             (ToePoint(model, target.foot, prev.feet[target.foot].X_d) - target.toe).norm());
+          const Transform& X = r.feet[target.foot].X_d;
+          const Vector3d toe = ToePoint(model, target.foot, X);
+          const Vector3d lowest = toe + cfg.contact_radius * X.R.col(2) - Vector3d(0, 0, cfg.contact_radius);
+          run.rest_toe_xy_error = std::max(run.rest_toe_xy_error, (toe - target.toe).head<2>().norm());
+          run.rest_sphere_z_error = std::max(run.rest_sphere_z_error, std::abs(lowest.z() - target.toe.z()));
+        }
       }
       const double lean = r.q_u_d(spine), change = lean - prev.q_u_d(spine);
       run.max_lean = std::max(run.max_lean, lean);
@@ -205,6 +231,14 @@ TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
     EXPECT_NEAR(planner.height().dF(f.toe.x()), 0.35 / 0.15, 1e-9) << j;
   }
   EXPECT_NEAR(planner.OmegaOn(0), std::sqrt(9.81 / 1.05), 0.2) << "the first stance is on the ground";
+  // Onto the toes: the swing brings the toe points onto the footstep's toe
+  // line (its contact spheres reach into the tread, so the foot lands before
+  // the swing ends); landed, the reference is the pose the foot rests in,
+  // its toe spheres on the tread, rho (1 - cos swing_pitch) higher.
+  EXPECT_EQ(run.toe_touchdowns, 4);
+  EXPECT_LT(run.swing_end_toe_error, 1e-6);  // one tick before the swing's end, at rest (the rise is 1.2 mm)
+  EXPECT_LT(run.rest_toe_xy_error, 1e-9);
+  EXPECT_LT(run.rest_sphere_z_error, 1e-9);
 }
 
 TEST(Planner, AClimbToTheTopClosesWithBothFeetFlatOnTheLanding) {

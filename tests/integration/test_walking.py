@@ -4,7 +4,7 @@ deploy/launch starts plant, estimator, planner, controller, operator and
 recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
 the plots from the recording alone, and the metrics are checked.
 
-    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsPaperClimbs | StairsSteep | StairsLowClimbs |
+    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsSteep | StairsLowClimbs |
                     StairsLong | Determinism
 """
 import json
@@ -124,17 +124,6 @@ class Walking(unittest.TestCase):
         self.check_paper_climb(m)
         self.check_papers_bounds(m)
 
-    def test_stairs_paper_climbs(self):
-        # What the gait achieves today on the paper's stairs: the climb and
-        # every bound of the paper's but the touchdown error (in
-        # test_stairs_paper, disabled until it is met).
-        m, _ = run_scenario(self, "stairs_paper", plots=False)
-        self.check_paper_climb(m)
-        self.assertLessEqual(m["seconds_per_10_steps"], 7.9, m)
-        self.assertLessEqual(m["com_height_error_max_m"], 0.01, m)
-        self.assertLessEqual(m["icp_error_at_single_support_mm_mean"], 2.5, m)
-        self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
-
     def test_stairs_steep(self):
         # A staircase the robot can physically climb (25 cm / 25 cm), every
         # link colliding: the climb, no non-foot contact, the paper's bounds.
@@ -155,7 +144,7 @@ class Walking(unittest.TestCase):
         # What the gait achieves today on a staircase it can physically climb
         # (every link colliding): all ten steps and the two closing ones, no fall, no link but the feet
         # on the stairs, on the toes, at the paper's pace (stairs_low misses
-        # the paper's touchdown bound: 3.4 mm).
+        # the paper's touchdown bound: 3.1 mm).
         self.check_walked(m, scenario, CLIMB_STEPS)
         self.assertLessEqual(m["seconds_per_10_steps"], 7.9, m)
         self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
@@ -184,6 +173,5 @@ class Walking(unittest.TestCase):
 
 if __name__ == "__main__":
     testkit.main(Walking, {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
-                           "StairsPaperClimbs": "test_stairs_paper_climbs",
                            "StairsSteep": "test_stairs_steep", "StairsLowClimbs": "test_stairs_low_climbs", "StairsLong": "test_stairs_long",
                            "Determinism": "test_determinism"})

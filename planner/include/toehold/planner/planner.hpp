@@ -134,6 +134,10 @@ struct WalkingConfig {
 
 struct PlannerConfig {
   double com_height = 1.05;  // m above the soles in halt before walking
+  // The foot contact points are the bottoms of spheres of this radius (the
+  // plant's sphere_radius, the estimator's and controller's contact_radius):
+  // a foot on its toes rests that much higher than its toe points.
+  double contact_radius = model::HumanoidLayout::kContactRadius;
   WalkingConfig walking;
 };
 
@@ -178,6 +182,8 @@ class Planner {
   Vector3d ToeCentre(int foot, const Transform& sole) const;
   Transform ToeAnchored(int foot, const Transform& sole) const;
   Transform OnToes(int foot, double yaw, const Vector3d& toe, double pitch) const;
+  Transform RestingOnToes(int foot, double yaw, const Vector3d& toe, double pitch) const;
+  double ToeRise(const Eigen::Matrix3d& R) const;
   Vector3d SingleSupportWaypoint(int stance, const Vector3d& next_toe, Vector3d* pcmp) const;
   void BlendIcp(double t);
   void FollowIcp(const IcpPingPong& p, double t);
