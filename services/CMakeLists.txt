@@ -55,7 +55,13 @@ toehold_service(toehold-operator mains/operator_main.cpp)
 toehold_service(toehold-controller mains/controller_main.cpp)
 toehold_service(toehold-recorder mains/recorder_main.cpp)
 toehold_service(toehold-bridge-mock mains/bridge_mock_main.cpp toehold_robot_service)
-toehold_service(toehold-bag mains/bag_main.cpp)
+toehold_service(toehold-bag mains/bag_main.cpp nlohmann_json::nlohmann_json)
+# `toehold-bag view`: the page is bundled by Node.js from deploy/tools (deploy/deps installs it there).
+# --live: Boost.Beast (HTTP and WebSocket; header-only) serves it.
+find_package(Boost 1.70 REQUIRED)
+target_sources(toehold-bag PRIVATE mains/bag_view.cpp mains/bag_live.cpp)
+target_link_libraries(toehold-bag PRIVATE Boost::boost)
+target_compile_definitions(toehold-bag PRIVATE TOEHOLD_TOOLS_DIR="${CMAKE_SOURCE_DIR}/deploy/tools")
 
 # The closed loop in one process (no DDS transport): the services' library steps in a loop.
 add_library(toehold_sim STATIC sim/sim.cpp)

@@ -104,3 +104,7 @@ foreach(case WalkFlat StairsPaper)
   toehold_mp_test(sim_matches_stack_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_sim.py ${case})
   set_tests_properties(sim_matches_stack_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
+# toehold-bag view: the replay page in Debian's headless Chromium (its state against the recording, a
+# screenshot), and --live over the Foxglove WebSocket protocol while toehold-bag play publishes a recording.
+toehold_mp_test(view_replay_browser ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_view.py replay)
+toehold_mp_test(view_live_websocket ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_view.py live)

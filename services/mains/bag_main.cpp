@@ -3,16 +3,20 @@
 //   play FILE [--topics] [--rate X | --fast]   publish back onto DDS
 //   slice FILE OUT --from S --to S  copy a time window to a new file
 //   export FILE --topic T [-o CSV]  one topic as CSV, one column per field
+//   view FILE [-o HTML] [--scenario S]  a self-contained three.js replay (bag_view.cpp)
+//   view --live [--port P] [--scenario S]  the running stack in the browser, Foxglove WebSocket (bag_live.cpp)
 // A corrupt or truncated file gives an error naming the offset; a file cut
 // off by a crash is read up to its last complete chunk.
+#include "bag.hpp"
+
 #include "toehold/mcap/mcap.hpp"
 #include "toehold/services/idl_schema.hpp"
 #include "toehold/services/service.hpp"
 
-#include <dds/ddsi/ddsi_cdrstream.h>
 #include <spdlog/spdlog.h>
 
 #include <cinttypes>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -25,8 +29,6 @@ using namespace toehold;
 using namespace toehold::services;
 
 namespace {
-
-constexpr uint32_t kXcdr1 = 1;  // CDR_ENC_VERSION_1: the @final types are plain XCDR1
 
 std::string HumanSize(uint64_t bytes) {
   char buf[64];
@@ -75,38 +77,6 @@ int Info(const std::string& path) {
   return 0;
 }
 
-// Decodes a recorded sample into the generated C type, after checking it.
-class SampleDecoder {
- public:
-  explicit SampleDecoder(const dds_topic_descriptor_t* desc) : desc_(desc), sample_(desc->m_size + 16) {}
-  // false (with `why`) when the bytes do not form a valid sample of the type.
-  bool Decode(std::string_view cdr, std::string& why) {
-    if (cdr.size() < 4 || cdr[0] != 0 || cdr[1] != 1) {
-      why = "not little-endian plain CDR";
-      return false;
-    }
-    scratch_.assign(cdr.begin() + 4, cdr.end());
-    uint32_t off = 0;
-    if (!dds_stream_normalize_data(scratch_.data(), &off, static_cast<uint32_t>(scratch_.size()), false, kXcdr1,
-                                   desc_->m_ops)) {
-      why = "the bytes are not a valid " + std::string(desc_->m_typename);
-      return false;
-    }
-    std::memset(sample_.data(), 0, sample_.size());
-    dds_istream_t is;
-    dds_istream_init(&is, static_cast<uint32_t>(scratch_.size()), scratch_.data(), kXcdr1);
-    dds_stream_read(&is, sample_.data(), desc_->m_ops);
-    dds_istream_fini(&is);
-    return true;
-  }
-  const void* sample() const { return sample_.data(); }
-
- private:
-  const dds_topic_descriptor_t* desc_;
-  std::vector<char> sample_;
-  std::vector<char> scratch_;
-};
-
 int Play(const std::string& path, const std::vector<std::string>& topics, double rate, bool fast, double wait_s,
          const CommonOptions& common) {
   const mcap::Reader r(path);
@@ -115,7 +85,7 @@ int Play(const std::string& path, const std::vector<std::string>& topics, double
   struct Out {
     std::unique_ptr<dds::Topic> topic;
     std::unique_ptr<dds::RawWriter> writer;
-    std::unique_ptr<SampleDecoder> decoder;
+    std::unique_ptr<bag::SampleDecoder> decoder;
     uint64_t sent = 0, refused = 0;
   };
   std::map<uint16_t, Out> outs;
@@ -129,7 +99,7 @@ int Play(const std::string& path, const std::vector<std::string>& topics, double
     Out o;
     o.topic = std::make_unique<dds::Topic>(MakeTopic(participant, *info, mode));
     o.writer = std::make_unique<dds::RawWriter>(participant, *o.topic);
-    o.decoder = std::make_unique<SampleDecoder>(info->descriptor);
+    o.decoder = std::make_unique<bag::SampleDecoder>(info->descriptor);
     outs.emplace(id, std::move(o));
   }
   if (outs.empty()) throw std::invalid_argument("nothing to play: no recorded topic matches");
@@ -265,6 +235,27 @@ int main(int argc, char** argv) {
   exp->add_option("--topic", topic, "topic name")->required();
   exp->add_option("-o,--output", out, "CSV file (default: stdout)");
 
+  bag::ViewOptions view_opt;
+  view_opt.urdf = TOEHOLD_URDF_PATH;
+  view_opt.tools_dir = TOEHOLD_TOOLS_DIR;
+  if (const char* d = std::getenv("TOEHOLD_TOOLS_DIR")) view_opt.tools_dir = d;
+  bag::LiveOptions live_opt;
+  bool live = false;
+  auto* view = app.add_subcommand("view", "a self-contained HTML replay of the robot (three.js; opens from the file system), "
+                                          "or with --live the running stack in the browser");
+  view->add_option("file", view_opt.recording, "recording (not with --live)");
+  view->add_flag("--live", live, "serve the page on localhost and stream the running stack (Foxglove WebSocket protocol)");
+  view->add_option("--port", live_opt.port, "--live: TCP port on 127.0.0.1 (0: any free one; the URL is printed)")
+      ->check(CLI::Range(0, 65535));
+  view->add_option("--domain", live_opt.domain, "--live: DDS domain id")->check(CLI::Range(0, 232));
+  view->add_flag("--realtime", live_opt.realtime, "--live: the stack runs with the realtime QoS profile");
+  view->add_option("-o,--output", view_opt.output, "HTML file (default: view.html next to the recording)");
+  view->add_option("--scenario", view_opt.scenario,
+                   "scenario name or path, for the stairs (recordings do not store it; default: flat ground)");
+  view->add_option("--set", view_opt.scenario_overrides, "scenario value, key.path=value (repeatable), as toehold-sim --set");
+  view->add_option("--urdf", view_opt.urdf, "robot description the recording was made with");
+  view->add_option("--rate", view_opt.rate, "display frames per second of recording")->check(CLI::Range(1.0, 1000.0));
+
   CLI11_PARSE(app, argc, argv);
   SetUpLogging("bag", "info");
   try {
@@ -278,6 +269,16 @@ int main(int argc, char** argv) {
     }
     if (*slice) return Slice(file, out, from, to);
     if (*exp) return Export(file, topic, out);
+    if (*view) {
+      file = view_opt.recording;
+      if (live) {
+        if (!file.empty() || !view_opt.output.empty()) throw std::invalid_argument("view --live takes no recording and no -o");
+        live_opt.view = view_opt;
+        return bag::Live(live_opt);
+      }
+      if (file.empty()) throw std::invalid_argument("view: give a recording (or --live)");
+      return bag::View(view_opt);
+    }
   } catch (const mcap::McapError& e) {
     std::fprintf(stderr, "toehold-bag: %s: %s\n", file.c_str(), e.what());
     return 2;
