@@ -12,6 +12,8 @@ MockRobot::MockRobot(const model::Model& model, double period_s, double joint_fr
   model::Data d(model);
   model::CalcMassMatrix(model, d, model.NeutralConfiguration());
   inertia_ = d.M.diagonal().tail(model.nj());
+  effort_.resize(model.nj());
+  for (int j = 0; j < model.nj(); ++j) effort_(j) = model.joints()[static_cast<size_t>(j)].effort;
   q_ = qd_ = tau_ = Eigen::VectorXd::Zero(model.nj());
   command_.tau = Eigen::VectorXd::Zero(model.nj());
 }
@@ -42,6 +44,12 @@ int64_t MockRobot::Step() {
     case CommandMode::kTorque: tau_ = command_.tau; break;
     case CommandMode::kDamping: tau_ = -command_.damping * qd_; break;
     case CommandMode::kOff: tau_.setZero(); break;
+  }
+  for (int j = 0; j < tau_.size(); ++j) {
+    if (std::abs(tau_(j)) > effort_(j)) {
+      tau_(j) = std::copysign(effort_(j), tau_(j));
+      ++torque_clamps_;
+    }
   }
   // Semi-implicit Euler with the friction term implicit (stable for any b).
   const Eigen::ArrayXd denom = inertia_.array() + friction_ * period_;

@@ -346,5 +346,34 @@ TEST(MockRobot, IntegratesJointTorques) {
   EXPECT_EQ(robot.Now(), 100'000'000);
 }
 
+// Its drives saturate: a knee torque of 1e4 N m is applied as the URDF's
+// effort limit (and its damping torque too), and each clamped joint-tick is counted.
+TEST(MockRobot, ClampsTorquesToTheEffortLimitAndCountsIt) {
+  const Model& m = Robot();
+  const int knee = m.FindJoint("l_knee");
+  const double effort = m.joints()[static_cast<size_t>(knee)].effort;
+  MockRobot robot(m), reference(m);
+  Eigen::VectorXd tau = Eigen::VectorXd::Zero(m.nj());
+  tau(knee) = 1e4;
+  robot.WriteCommand({CommandMode::kTorque, tau, 0});
+  tau(knee) = effort;
+  reference.WriteCommand({CommandMode::kTorque, tau, 0});
+  robot.Step();
+  reference.Step();
+  EXPECT_EQ(robot.torque_clamps(), 1u);
+  EXPECT_EQ(reference.torque_clamps(), 0u);
+  SensorReading s;
+  robot.ReadSensors(s);
+  EXPECT_DOUBLE_EQ(s.tau(knee), effort);
+  EXPECT_DOUBLE_EQ(robot.q()(knee), reference.q()(knee));
+  // Damping at the wire's largest value on a joint spinning fast: clamped as well.
+  for (int i = 0; i < 200; ++i) robot.Step();
+  robot.WriteCommand({CommandMode::kDamping, Eigen::VectorXd::Zero(m.nj()), 1e4});
+  robot.Step();
+  robot.ReadSensors(s);
+  EXPECT_DOUBLE_EQ(s.tau(knee), -effort);
+  EXPECT_GE(robot.torque_clamps(), 202u);
+}
+
 }  // namespace
 }  // namespace toehold::plant

@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
     if (faults.any()) spdlog::warn("fault injection on: robot_state will carry faults");
     RobotService service(node, robot, model.joint_name_hash(), opt, nullptr, faults);
     service.Run();
+    spdlog::info("torque clamps {} (joint-ticks saturated at the URDF effort limit)", robot.torque_clamps());
     return 0;
   });
 }

@@ -164,6 +164,36 @@ TEST(EstimatorStep, AnswersEachTickOnceRepeatsARepeatAndRefusesStaleOrForeignSam
   EXPECT_EQ(step.rejected(), 4u);
 }
 
+// The mock bridge's --freeze-after and --nan-every together: a NaN sample
+// inside a frozen stretch is refused and leaves the frozen count alone (it
+// had been taken as the sample to compare with and reset the count, so
+// frozen_limit - 1 frozen samples of every NaN period got through).
+TEST(EstimatorStep, AFrozenSensorStaysRefusedThroughNaNSamples) {
+  PlantSamples robot;
+  constexpr int kLimit = 5;
+  EstimatorStep step(Robot(), estimator::EstimatorConfig{}, kLimit);
+  toehold_msg_RobotState last{};
+  for (int k = 0; k < 20; ++k) ASSERT_EQ(step.Process(last = robot.Next()), StepOutcome::kPublish);
+  ASSERT_TRUE(step.output().valid);
+  int accepted = 0, last_accepted = -1;
+  for (int k = 0; k < 60; ++k) {
+    toehold_msg_RobotState frozen = last;  // the sensor values stop; the tick goes on
+    frozen.header = robot.Next().header;
+    if (k % 10 == 9) frozen.q[0] = std::nan("");
+    ASSERT_EQ(step.Process(frozen), StepOutcome::kPublish);
+    if (step.output().valid) {
+      ++accepted;
+      last_accepted = k;
+    }
+  }
+  // Only the first kLimit - 1 repeats pass (a robot at rest repeats too).
+  EXPECT_EQ(accepted, kLimit - 1);
+  EXPECT_EQ(last_accepted, kLimit - 2);
+  // The sensor comes back: its next sample is valid again.
+  ASSERT_EQ(step.Process(robot.Next()), StepOutcome::kPublish);
+  EXPECT_TRUE(step.output().valid);
+}
+
 TEST(EstimatorStep, OneForgedHugeTickIsRefusedAndDoesNotStallTheChain) {
   // The fuzzing report of issue 13: one robot_state with tick 2^64-1 made
   // every later state stale. Now it is refused, nothing goes out for it, and

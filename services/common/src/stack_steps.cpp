@@ -47,12 +47,15 @@ StepOutcome EstimatorStep::Process(const toehold_msg_RobotState& s) {
   // they should (a robot truly at rest reports zero velocity).
   double speed = 0;
   for (double x : s.qd) speed = std::max(speed, std::abs(x));
-  if (why.empty() && gate_.have() && speed > 1e-6 && std::memcmp(s.q, last_accepted_.q, sizeof s.q) == 0) {
+  if (why.empty() && gate_.have() && speed > 1e-6 && std::memcmp(s.q, last_valid_.q, sizeof s.q) == 0) {
     if (++identical_ >= frozen_limit_) {
       why = "joint positions unchanged for " + std::to_string(identical_) + " ticks while velocities reach " +
             std::to_string(speed) + " rad/s (frozen sensor)";
     }
-  } else {
+  } else if (std::all_of(std::begin(s.q), std::end(s.q), [](double x) { return std::isfinite(x); })) {
+    // A sample with non-finite positions (refused below) neither ends a
+    // frozen stretch nor starts one: a NaN every 50 ticks had let 20 frozen
+    // samples of every 50 through.
     identical_ = 0;
   }
   if (why.empty()) {
@@ -69,7 +72,7 @@ StepOutcome EstimatorStep::Process(const toehold_msg_RobotState& s) {
   out_.header = s.header;
   out_.header.seq = ++seq_;
   gate_.Accept(s.header.tick);
-  last_accepted_ = s;
+  if (why.empty()) last_valid_ = s;  // the frozen check compares with the last sample that passed every check
   return StepOutcome::kPublish;
 }
 

@@ -47,7 +47,7 @@ class EstimatorStep {
   int frozen_limit_;
   TickGate gate_;
   estimator::SensorInput input_;
-  toehold_msg_RobotState last_accepted_{};
+  toehold_msg_RobotState last_valid_{};
   toehold_msg_EstimatorState out_{};
   uint64_t seq_ = 0;
   int identical_ = 0;
