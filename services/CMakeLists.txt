@@ -23,8 +23,11 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/toehold_idl_text.hpp
 # topic table's QoS profile names come from toehold_dds).
 add_library(toehold_service_core STATIC common/src/scenario.cpp common/src/robot_messages.cpp
             common/src/idl_schema.cpp common/src/stack_messages.cpp common/src/stack_steps.cpp
-            common/src/recording.cpp)
+            common/src/recording.cpp recorder/scenario_record.cpp)
 target_include_directories(toehold_service_core PUBLIC common/include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+# OpenSSL's libcrypto: the SHA-256 of the URDF a recording names (scenario_record.cpp).
+find_package(OpenSSL REQUIRED)
+target_link_libraries(toehold_service_core PRIVATE OpenSSL::Crypto)
 target_link_libraries(toehold_service_core PUBLIC toehold_idl toehold_dds toehold_plant_types toehold_estimator toehold_planner
                       toehold_controller toehold_mcap spdlog::spdlog PRIVATE yaml-cpp)
 target_compile_definitions(toehold_service_core PRIVATE TOEHOLD_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/deploy/scenarios")
@@ -70,7 +73,8 @@ toehold_warnings(toehold_sim)
 toehold_service(toehold-sim mains/sim_main.cpp toehold_sim nlohmann_json::nlohmann_json)
 
 add_executable(services_test test/scenario_test.cpp test/robot_messages_test.cpp test/mcap_test.cpp
-                             test/idl_schema_test.cpp test/tick_buffer_test.cpp test/stack_steps_test.cpp)
+                             test/idl_schema_test.cpp test/tick_buffer_test.cpp test/stack_steps_test.cpp
+                             test/scenario_record_test.cpp)
 target_link_libraries(services_test PRIVATE toehold_service_common toehold_sim toehold_robot_service GTest::gtest_main)
 target_include_directories(services_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/fixtures)
 toehold_warnings(services_test)

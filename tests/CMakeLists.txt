@@ -65,6 +65,7 @@ toehold_mp_gtest(recorder_test
   Recorder.EverySampleIsRecordedByteIdenticalInOrder
   Recorder.TheMcapEcosystemsReadersDecodeEveryMessage
   Recorder.AfterSigkillTheFileIsReadableUpToTheLastChunk
+  Recorder.StoresTheScenarioItIsGivenAsMetadata
   Bag.PlaysARecordingBackWithItsSourceTimestamps
   Bag.SlicesAndExports
   Bag.CorruptOrTruncatedFilesGiveAClearErrorWithTheOffset)

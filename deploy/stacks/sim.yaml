@@ -13,7 +13,8 @@ defaults:
 services:
   - name: recorder
     when: "{record}"
-    command: [toehold-recorder, -o, "{recording}", "{mode}"]
+    # The file starts with the scenario (its name and YAML text, metadata "toehold.scenario").
+    command: [toehold-recorder, -o, "{recording}", --scenario, "{scenario}", "{mode}"]
   - name: plant
     # Tick 0 waits for the estimator and the recorder, so the recording starts at tick 0.
     command: [toehold-plant, --scenario, "{scenario}", --wait-state-readers, "{state_readers}",

@@ -4,16 +4,26 @@
 // independently of Toehold's C++ reader: CRCs validated, both the indexed
 // (summary) and the streaming (record by record) readers, one JSON line per
 // message: {"topic", "sequence", "log_time", "publish_time", "message"}.
-//   node deploy/tools/mcap-decode.mjs recording.mcap > decoded.jsonl
+// With --metadata OUT, the file's Metadata records as the indexed reader
+// finds them through the summary's Metadata Indexes (checked against the
+// streaming reader's records and the statistics' metadata count) go to OUT
+// as JSON: [{"name", "metadata": {key: value}}, ...].
+//   node deploy/tools/mcap-decode.mjs recording.mcap [--metadata metadata.json] > decoded.jsonl
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
 import { parseIDL } from "@foxglove/omgidl-parser";
 import { MessageReader } from "@foxglove/omgidl-serialization";
 import { decompress as zstdDecompress } from "fzstd";
-import { open, readFile } from "node:fs/promises";
+import { open, readFile, writeFile } from "node:fs/promises";
 
-const path = process.argv[2];
-if (!path) {
-  console.error("usage: mcap-decode.mjs FILE");
+const args = process.argv.slice(2);
+let path, metadataOut, bad = false;
+for (let i = 0; i < args.length; ++i) {
+  if (args[i] === "--metadata" && i + 1 < args.length) metadataOut = args[++i];
+  else if (!path && !args[i].startsWith("--")) path = args[i];
+  else bad = true;
+}
+if (!path || bad) {
+  console.error("usage: mcap-decode.mjs FILE [--metadata OUT.json]");
   process.exit(2);
 }
 const decompressHandlers = {
@@ -73,10 +83,27 @@ if (count !== expected) throw new Error(`indexed reader: ${count} messages, stat
 const stream = new McapStreamReader({ decompressHandlers, validateCrcs: true });
 stream.append(await readFile(path));
 let streamed = 0;
-for (let rec; (rec = stream.nextRecord()); ) if (rec.type === "Message") ++streamed;
+const streamedMetadata = [];
+for (let rec; (rec = stream.nextRecord()); ) {
+  if (rec.type === "Message") ++streamed;
+  if (rec.type === "Metadata") streamedMetadata.push({ name: rec.name, metadata: Object.fromEntries(rec.metadata) });
+}
 if (!stream.done()) throw new Error("streaming reader: the file did not end with a footer and magic");
 if (streamed !== count) throw new Error(`streaming reader saw ${streamed} messages, indexed reader ${count}`);
 
+// 3. Metadata: through the summary's Metadata Index records (the indexed
+// reader checks each points at a Metadata record), the same as streamed.
+const metadata = [];
+for await (const m of indexed.readMetadata()) metadata.push({ name: m.name, metadata: Object.fromEntries(m.metadata) });
+if (JSON.stringify(metadata) !== JSON.stringify(streamedMetadata)) {
+  throw new Error(`indexed reader's metadata ${JSON.stringify(metadata.map((m) => m.name))} differ from the streamed ` +
+                  `${JSON.stringify(streamedMetadata.map((m) => m.name))}`);
+}
+if (indexed.statistics && Number(indexed.statistics.metadataCount) !== metadata.length) {
+  throw new Error(`indexed reader: ${metadata.length} metadata records, statistics say ${indexed.statistics.metadataCount}`);
+}
+if (metadataOut) await writeFile(metadataOut, JSON.stringify(metadata, null, 1) + "\n");
+
 process.stdout.write(lines.join("\n") + (lines.length ? "\n" : ""));
-console.error(`mcap-decode: ${count} messages decoded, CRCs valid`);
+console.error(`mcap-decode: ${count} messages decoded, ${metadata.length} metadata records, CRCs valid`);
 await handle.close();

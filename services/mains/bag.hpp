@@ -5,6 +5,7 @@
 
 #include "toehold.h"
 #include "toehold/model/model.hpp"
+#include "toehold/services/scenario.hpp"
 
 #include <dds/ddsi/ddsi_cdrstream.h>
 #include <nlohmann/json.hpp>
@@ -54,8 +55,8 @@ class SampleDecoder {
 struct ViewOptions {
   std::string recording;
   std::string output;     // default: view.html next to the recording
-  std::string scenario;   // name or path: the stairs (the recording does not store its scenario)
-  std::vector<std::string> scenario_overrides;  // key.path=value, as toehold-sim --set
+  std::string scenario;   // name or path: the stairs; empty: the recording's own (its toehold.scenario record)
+  std::vector<std::string> scenario_overrides;  // key.path=value, as toehold-sim --set, on top of the scenario used
   std::string urdf;       // the robot
   std::string tools_dir;  // deploy/tools (node, esbuild, three.js)
   double rate = 60;       // display frames per second of recording
@@ -67,8 +68,12 @@ struct ViewOptions {
 // state and step count.
 class ReplayScene {
  public:
-  // `scenario` empty: flat ground. Throws on a bad scenario.
+  // `scenario` (name or path) empty: flat ground. Throws on a bad scenario.
   ReplayScene(const model::Model& model, const std::string& scenario, const std::vector<std::string>& overrides);
+  // A scenario already loaded (none: flat ground); `label` names it on the
+  // page (world.scenario), `source` says where it came from (world.scenario_source).
+  ReplayScene(const model::Model& model, const std::optional<Scenario>& scenario, const std::string& label,
+              const std::string& source);
   const nlohmann::json& world() const { return world_; }
   const nlohmann::json& robot() const { return robot_; }
   struct Samples {

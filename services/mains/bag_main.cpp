@@ -1,14 +1,16 @@
 // toehold-bag: work with recordings (MCAP files written by toehold-recorder).
-//   info FILE                       duration, counts, types, rates, size
+//   info FILE                       duration, counts, types, rates, size, metadata (the scenario)
 //   play FILE [--topics] [--rate X | --fast]   publish back onto DDS
-//   slice FILE OUT --from S --to S  copy a time window to a new file
+//   slice FILE OUT --from S --to S  copy a time window (and the metadata) to a new file
 //   export FILE --topic T [-o CSV]  one topic as CSV, one column per field
-//   view FILE [-o HTML] [--scenario S]  a self-contained three.js replay (bag_view.cpp)
+//   view FILE [-o HTML] [--scenario S]  a self-contained three.js replay (bag_view.cpp; the
+//                                   stairs of the recording's own scenario unless --scenario)
 //   view --live [--port P] [--scenario S]  the running stack in the browser, Foxglove WebSocket (bag_live.cpp)
 // A corrupt or truncated file gives an error naming the offset; a file cut
 // off by a crash is read up to its last complete chunk.
 #include "bag.hpp"
 
+#include "../recorder/scenario_record.hpp"
 #include "toehold/mcap/mcap.hpp"
 #include "toehold/services/idl_schema.hpp"
 #include "toehold/services/service.hpp"
@@ -64,6 +66,23 @@ int Info(const std::string& path) {
     std::printf("End:               %s\n", WallTime(st.message_end_time).c_str());
   }
   std::printf("Messages:          %" PRIu64 "\n", st.message_count);
+  std::string names;
+  for (const mcap::Metadata& m : r.metadata()) names += (names.empty() ? "" : ", ") + m.name;
+  std::printf("Metadata:          %s\n", names.empty() ? "none" : names.c_str());
+  if (const mcap::Metadata* sc = r.FindMetadata(kScenarioMetadataName)) {
+    const auto get = [&](const char* key) {
+      const auto it = sc->values.find(key);
+      return it == sc->values.end() ? std::string() : it->second;
+    };
+    const std::string name = get("name"), overrides = get("overrides");
+    size_t n_overrides = 0;
+    for (char c : overrides) n_overrides += c == '\n';
+    std::printf("Scenario:          %s (from %s, YAML %zu bytes, %zu override%s)\n", name.empty() ? "?" : name.c_str(),
+                get("path").empty() ? "?" : get("path").c_str(), get("yaml").size(), n_overrides,
+                n_overrides == 1 ? "" : "s");
+  } else {
+    std::printf("Scenario:          not recorded (no %s metadata)\n", kScenarioMetadataName);
+  }
   std::printf("Topic information:\n");
   for (const auto& [id, ch] : r.channels()) {
     const auto it = st.channel_message_counts.find(id);
@@ -151,6 +170,7 @@ int Slice(const std::string& in, const std::string& out, double from, double to)
   for (const auto& [id, c] : r.channels()) {
     channel_map[id] = w.AddChannel(schema_map.at(c.schema_id), c.topic, c.message_encoding, c.metadata);
   }
+  for (const mcap::Metadata& m : r.metadata()) w.AddMetadata(m.name, m.values);  // the scenario stays with the data
   const uint64_t t0 = r.statistics().message_start_time;
   const uint64_t lo = t0 + static_cast<uint64_t>(from * 1e9), hi = t0 + static_cast<uint64_t>(to * 1e9);
   uint64_t n = 0;
@@ -251,8 +271,9 @@ int main(int argc, char** argv) {
   view->add_flag("--realtime", live_opt.realtime, "--live: the stack runs with the realtime QoS profile");
   view->add_option("-o,--output", view_opt.output, "HTML file (default: view.html next to the recording)");
   view->add_option("--scenario", view_opt.scenario,
-                   "scenario name or path, for the stairs (recordings do not store it; default: flat ground)");
-  view->add_option("--set", view_opt.scenario_overrides, "scenario value, key.path=value (repeatable), as toehold-sim --set");
+                   "scenario name or path, for the stairs (default: the one the recording stores, else flat ground)");
+  view->add_option("--set", view_opt.scenario_overrides,
+                   "scenario value, key.path=value (repeatable), as toehold-sim --set, on the scenario drawn");
   view->add_option("--urdf", view_opt.urdf, "robot description the recording was made with");
   view->add_option("--rate", view_opt.rate, "display frames per second of recording")->check(CLI::Range(1.0, 1000.0));
 

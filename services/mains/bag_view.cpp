@@ -12,6 +12,7 @@
 // JSON, the page's code and three.js into view.html.
 #include "bag.hpp"
 
+#include "../recorder/scenario_record.hpp"
 #include "toehold/mcap/mcap.hpp"
 #include "toehold/model/algorithms.hpp"
 #include "toehold/services/scenario.hpp"
@@ -31,6 +32,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -195,11 +197,18 @@ void Run(const std::vector<std::string>& args, const std::string& what) {
 }  // namespace
 
 ReplayScene::ReplayScene(const model::Model& model, const std::string& scenario, const std::vector<std::string>& overrides)
+    : ReplayScene(model,
+                  scenario.empty() ? std::nullopt
+                                   : std::optional<Scenario>(LoadScenario(ScenarioPath(scenario), model, overrides)),
+                  scenario, scenario.empty() ? "none" : "--scenario") {}
+
+ReplayScene::ReplayScene(const model::Model& model, const std::optional<Scenario>& scenario, const std::string& label,
+                         const std::string& source)
     : model_(model), data_(model), q_(model.NeutralConfiguration()) {
   // The world: flat ground, or the scenario's stairs (built as the plant builds them).
-  world_ = {{"ground", true}, {"stairs", json::array()}, {"scenario", scenario}};
-  if (!scenario.empty()) {
-    const Scenario sc = LoadScenario(ScenarioPath(scenario), model, overrides);
+  world_ = {{"ground", true}, {"stairs", json::array()}, {"scenario", label}, {"scenario_source", source}};
+  if (scenario) {
+    const Scenario& sc = *scenario;
     world_["ground"] = sc.plant.ground;
     if (sc.plant.ground && sc.plant.stairs) {
       const auto& s = sc.plant.stairs_config;
@@ -365,7 +374,7 @@ int View(const ViewOptions& opt) {
   });
 
   // Pass 2: each displayed tick's samples.
-  std::string scenario_name = opt.scenario;
+  std::string operator_scenario;  // the scenario name the operator's command carries
   r.ForEachMessage([&](const mcap::Message& m) {
     int k = 0;
     while (k < kRoles && channel[k] != m.channel_id) ++k;
@@ -377,7 +386,7 @@ int View(const ViewOptions& opt) {
     }
     if (k == kOperator) {
       const auto& c = *static_cast<const toehold_msg_OperatorCommand*>(d.sample());
-      if (scenario_name.empty() && c.scenario[0] != '\0') scenario_name = c.scenario;
+      if (operator_scenario.empty() && c.scenario[0] != '\0') operator_scenario = c.scenario;
       return true;
     }
     const auto it = frame_of_tick.find(HeaderOf(d).tick);
@@ -397,10 +406,55 @@ int View(const ViewOptions& opt) {
     if (refused[k]) spdlog::warn("view: {}: {} messages could not be decoded and are not shown", kRoleTopics[k]->name, refused[k]);
   }
 
-  if (scenario_name.empty()) {
-    spdlog::warn("view: the recording does not name its scenario and no --scenario was given: drawing flat ground");
+  // The world: --scenario, else the recording's own scenario (its
+  // toehold.scenario record: the YAML text and overrides it ran with, parsed
+  // by the services' loader), else the scenario file the operator's command
+  // names (recordings from before the record), else flat ground.
+  std::optional<Scenario> scenario;
+  std::string label, source;
+  const std::string with_overrides = [&] {
+    std::string s;
+    for (const std::string& o : opt.scenario_overrides) s += " " + o;
+    return s.empty() ? s : " with --set" + s;
+  }();
+  if (!opt.scenario.empty()) {
+    scenario = LoadScenario(ScenarioPath(opt.scenario), model, opt.scenario_overrides);
+    label = opt.scenario;
+    source = "--scenario";
+    spdlog::info("view: scenario '{}' from --scenario ({}){}", scenario->name, scenario->path, with_overrides);
+  } else if (std::optional<RecordedScenario> recorded = FindRecordedScenario(r)) {
+    std::string recorded_overrides;
+    for (const std::string& o : recorded->overrides) recorded_overrides += (recorded_overrides.empty() ? "" : ", ") + o;
+    recorded->overrides.insert(recorded->overrides.end(), opt.scenario_overrides.begin(), opt.scenario_overrides.end());
+    scenario = ParseRecordedScenario(*recorded, model, opt.recording);
+    label = recorded->name;
+    source = "recording";
+    spdlog::info("view: scenario '{}' from the recording's {} record (the YAML of {}{}){}", recorded->name,
+                 kScenarioMetadataName, recorded->path.empty() ? std::string("?") : recorded->path,
+                 recorded_overrides.empty() ? "" : ", recorded overrides: " + recorded_overrides, with_overrides);
+    if (!recorded->urdf_sha256.empty()) {
+      std::ifstream in(opt.urdf, std::ios::binary);
+      const std::string urdf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      if (Sha256Hex(urdf) != recorded->urdf_sha256) {
+        spdlog::warn("view: the URDF '{}' is not the one the recording was made with ('{}', SHA-256 {}): give its --urdf",
+                     opt.urdf, recorded->urdf, recorded->urdf_sha256);
+      }
+    }
+  } else if (!operator_scenario.empty()) {
+    scenario = LoadScenario(ScenarioPath(operator_scenario), model, opt.scenario_overrides);
+    label = operator_scenario;
+    source = "operator command";
+    spdlog::warn("view: the recording stores no scenario ({} record): drawing '{}', the scenario its operator command "
+                 "names, as filed now ({}){}", kScenarioMetadataName, operator_scenario, scenario->path, with_overrides);
+  } else {
+    if (!opt.scenario_overrides.empty()) {
+      throw std::invalid_argument("view: --set changes a scenario, but the recording stores none and names none: give --scenario");
+    }
+    source = "none";
+    spdlog::warn("view: the recording stores no scenario ({} record), names none, and no --scenario was given: "
+                 "drawing flat ground", kScenarioMetadataName);
   }
-  ReplayScene scene(model, scenario_name, opt.scenario_overrides);
+  ReplayScene scene(model, scenario, label, source);
   json out_frames = json::array();
   bool hash_checked = false;
   uint64_t skipped = 0;
@@ -447,7 +501,8 @@ int View(const ViewOptions& opt) {
   BuildPage(page, opt.tools_dir, output);
   std::printf("%s\n", output.c_str());
   spdlog::info("view: {} frames at {:g} Hz of {} ({}) -> {}", frame_count, opt.rate, opt.recording,
-               scenario_name.empty() ? "flat ground" : "scenario " + scenario_name, output);
+               scenario ? "scenario " + label + " from " + (source == "recording" ? "the recording" : source) : "flat ground",
+               output);
   return 0;
 }
 

@@ -1,5 +1,6 @@
 #include "recorder.hpp"
 
+#include "scenario_record.hpp"
 #include "toehold/services/recording.hpp"
 
 #include <dds/ddsi/ddsi_serdata.h>
@@ -28,6 +29,7 @@ std::vector<std::string> ParseTopicList(const std::string& csv) {
 
 Recorder::Recorder(ServiceNode& node, const RecorderOptions& options) : node_(node), output_(options.output) {
   writer_.Open(options.output, options.mcap);
+  if (!options.scenario_metadata.empty()) writer_.AddMetadata(kScenarioMetadataName, options.scenario_metadata);
   RecordingChannels channels;
   for (const TopicInfo& info : kAllTopics) {
     if (!options.topics.empty() &&

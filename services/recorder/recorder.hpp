@@ -7,6 +7,7 @@
 #include "toehold/mcap/mcap.hpp"
 #include "toehold/services/service.hpp"
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -17,6 +18,9 @@ struct RecorderOptions {
   std::string output;
   std::vector<std::string> topics;  // empty: every topic of the wire contract
   mcap::Writer::Options mcap;
+  // The "toehold.scenario" metadata record's values (ScenarioMetadata), written
+  // first in the file; empty: no scenario record.
+  std::map<std::string, std::string> scenario_metadata;
 };
 
 class Recorder {

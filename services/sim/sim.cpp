@@ -1,5 +1,6 @@
 #include "sim.hpp"
 
+#include "../recorder/scenario_record.hpp"
 #include "toehold/plant/ode_plant.hpp"
 #include "toehold/services/recording.hpp"
 #include "toehold/services/robot_messages.hpp"
@@ -11,6 +12,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <utility>
@@ -95,10 +97,12 @@ namespace {
 // receipt), so realtime factors read the same way.
 class SimRecording {
  public:
-  explicit SimRecording(const std::string& path) {
+  // `scenario`: the toehold.scenario metadata record's values (first in the file).
+  SimRecording(const std::string& path, const std::map<std::string, std::string>& scenario) {
     mcap::Writer::Options options;
     options.library = "toehold-sim";
     writer_.Open(path, options);
+    writer_.AddMetadata(kScenarioMetadataName, scenario);
     RecordingChannels channels;
     for (const TopicInfo& info : kAllTopics) {
       streams_.push_back(Stream{&info, channels.Add(writer_, info, TimeMode::kLockstep),
@@ -154,7 +158,10 @@ SimSummary RunSim(const SimOptions& opt) {
   PlannerStep planner(model, planner_config);
   ControllerStep controller(model, gains, /*lockstep=*/true);
   std::unique_ptr<SimRecording> recording;
-  if (!opt.recording.empty()) recording = std::make_unique<SimRecording>(opt.recording);
+  if (!opt.recording.empty()) {
+    recording = std::make_unique<SimRecording>(
+        opt.recording, ScenarioMetadata(scenario, opt.scenario, opt.scenario_overrides, opt.urdf));
+  }
   auto record = [&](const auto& sample) {
     if (recording) recording->Write(sample);
   };

@@ -1,6 +1,7 @@
 // The MCAP writer against the specification's byte layout (parsed here by
 // hand, independently of mcap::Reader), the reader's round trip, recovery
-// of a file cut off mid-write, and clear errors for corrupt files.
+// of a file cut off mid-write, and clear errors for corrupt files; the same
+// for Metadata records and their Metadata Indexes.
 #include "toehold/mcap/mcap.hpp"
 
 #include <gtest/gtest.h>
@@ -8,7 +9,9 @@
 
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <sstream>
+#include <tuple>
 #include <unistd.h>
 
 namespace toehold::mcap {
@@ -232,6 +235,258 @@ TEST(McapReader, CorruptFilesGiveErrorsNamingTheOffset) {
   // Only the header survived.
   Spit(path, d.substr(0, 12));
   EXPECT_THROW(Reader{path}, McapError);
+  std::remove(path.c_str());
+}
+
+// A file with two Metadata records: one before any message, one between
+// chunks (the writer ends the open chunk for it), around 100 messages.
+const std::map<std::string, std::string> kScenarioValues = {
+    {"name", "stairs"}, {"yaml", "name: stairs\nworld: {ground: stairs}\n"}, {"overrides", ""}, {"utf8", "tr\xc3\xa9" "ad \xe2\x86\x91"}};
+std::string WriteWithMetadata(const std::string& path, const std::string& compression) {
+  Writer w;
+  Writer::Options opt;
+  opt.compression = compression;
+  w.Open(path, opt);
+  w.AddMetadata("first", kScenarioValues);
+  const uint16_t s = w.AddSchema("test::Msg", "omgidl", "module test { struct Msg { double x; }; };");
+  const uint16_t a = w.AddChannel(s, "a", "cdr");
+  for (uint32_t i = 0; i < 100; ++i) {
+    const std::string payload = "p" + std::to_string(i);
+    w.Write(a, i, 1000 + i, 1000 + i, payload.data(), payload.size());
+    if (i == 49) w.AddMetadata("m", {{"k", "v"}});
+  }
+  w.Close();
+  return Slurp(path);
+}
+
+TEST(McapLayout, MetadataRecordsAndTheirIndexesFollowTheSpecification) {
+  const std::string path = Tmp("meta-layout.mcap");
+  const std::string d = WriteWithMetadata(path, "zstd");
+  std::remove(path.c_str());
+  const size_t footer = d.size() - 8 - 29;
+  const uint64_t summary_start = U(d, footer + 9, 8), summary_offset_start = U(d, footer + 17, 8);
+  EXPECT_EQ(static_cast<uint32_t>(U(d, footer + 25, 4)), Crc32(d.data() + summary_start, footer + 25 - summary_start));
+  // The data section: Metadata records (0x0C) stand between records, never inside a chunk.
+  std::vector<size_t> metadata;
+  std::vector<uint8_t> ops;
+  size_t at = 8, data_end = 0;
+  while (at < summary_start) {
+    const uint8_t op = static_cast<uint8_t>(d[at]);
+    ops.push_back(op);
+    if (op == 0x0C) metadata.push_back(at);
+    if (op == 0x0F) data_end = at;
+    at += 9 + U(d, at + 1, 8);
+  }
+  ASSERT_EQ(at, summary_start);
+  ASSERT_EQ(metadata.size(), 2u);
+  EXPECT_EQ(static_cast<uint32_t>(U(d, data_end + 9, 4)), Crc32(d.data(), data_end)) << "the data CRC covers them";
+  // Header, the first record, a chunk with its index, the second, a chunk with its index, data end.
+  EXPECT_EQ(ops, (std::vector<uint8_t>{0x01, 0x0C, 0x06, 0x07, 0x0C, 0x06, 0x07, 0x0F}));
+  // The second record byte for byte: <0x0C><uint64 length><string name><map<string, string>>,
+  // strings and the map's byte length as uint32 little-endian.
+  const std::string expected("\x0C" "\x13\0\0\0\0\0\0\0"   // opcode, content length 19
+                             "\x01\0\0\0" "m"              // name
+                             "\x0A\0\0\0"                  // map: 10 bytes of entries
+                             "\x01\0\0\0" "k" "\x01\0\0\0" "v",
+                             9 + 19);
+  EXPECT_EQ(d.substr(metadata[1], expected.size()), expected);
+  // The first: its name, then every key and value, in key order, tiling the map.
+  {
+    size_t p = metadata[0] + 9;
+    const uint64_t end = p + U(d, metadata[0] + 1, 8);
+    ASSERT_EQ(U(d, p, 4), 5u);
+    EXPECT_EQ(d.substr(p + 4, 5), "first");
+    p += 9;
+    const uint64_t map_end = p + 4 + U(d, p, 4);
+    EXPECT_EQ(map_end, end) << "the map is the record's last field";
+    p += 4;
+    std::map<std::string, std::string> got;
+    while (p < map_end) {
+      const std::string k = d.substr(p + 4, U(d, p, 4));
+      p += 4 + k.size();
+      got[k] = d.substr(p + 4, U(d, p, 4));
+      p += 4 + got[k].size();
+    }
+    EXPECT_EQ(p, map_end);
+    EXPECT_EQ(got, kScenarioValues);
+  }
+  // The summary: one Metadata Index (0x0D) per record, <uint64 offset><uint64 length><string name>,
+  // the length the whole record's (opcode and length prefix too); statistics count them.
+  at = summary_start;
+  std::vector<uint8_t> order;
+  std::vector<std::tuple<uint64_t, uint64_t, std::string>> indexes;
+  while (at < summary_offset_start) {
+    const uint8_t op = static_cast<uint8_t>(d[at]);
+    const uint64_t len = U(d, at + 1, 8);
+    if (order.empty() || order.back() != op) order.push_back(op);
+    if (op == 0x0D) {
+      const uint32_t n = static_cast<uint32_t>(U(d, at + 25, 4));
+      EXPECT_EQ(len, 8u + 8u + 4u + n);
+      indexes.emplace_back(U(d, at + 9, 8), U(d, at + 17, 8), d.substr(at + 29, n));
+    }
+    if (op == 0x0B) {
+      EXPECT_EQ(U(d, at + 9 + 8 + 2 + 4 + 4, 4), 2u) << "statistics metadata_count";
+    }
+    at += 9 + len;
+  }
+  EXPECT_EQ(order, (std::vector<uint8_t>{0x03, 0x04, 0x08, 0x0D, 0x0B}));
+  ASSERT_EQ(indexes.size(), 2u);
+  const char* names[] = {"first", "m"};
+  for (size_t i = 0; i < 2; ++i) {
+    const auto& [offset, length, name] = indexes[i];
+    EXPECT_EQ(offset, metadata[i]);
+    EXPECT_EQ(static_cast<uint8_t>(d[offset]), 0x0C);
+    EXPECT_EQ(length, 9 + U(d, offset + 1, 8));
+    EXPECT_EQ(name, names[i]);
+  }
+  // A Summary Offset for the Metadata Index group, pointing at its first record.
+  bool group = false;
+  while (at < footer) {
+    if (static_cast<uint8_t>(d[at + 9]) == 0x0D) {
+      group = true;
+      EXPECT_EQ(static_cast<uint8_t>(d[U(d, at + 10, 8)]), 0x0D);
+      EXPECT_EQ(U(d, at + 18, 8), 2 * (9 + 8 + 8 + 4) + 5 + 1) << "the group's length: both index records";
+    }
+    at += 9 + U(d, at + 1, 8);
+  }
+  EXPECT_TRUE(group);
+}
+
+TEST(McapReader, RoundTripsMetadataWithAndWithoutTheSummary) {
+  for (const std::string compression : {"zstd", ""}) {
+    const std::string path = Tmp("meta-rt.mcap");
+    const std::string d = WriteWithMetadata(path, compression);
+    {
+      const Reader r(path);
+      ASSERT_TRUE(r.has_summary());
+      ASSERT_EQ(r.metadata().size(), 2u);
+      EXPECT_EQ(r.metadata()[0].name, "first");
+      EXPECT_EQ(r.metadata()[0].values, kScenarioValues);
+      EXPECT_EQ(r.metadata()[1].name, "m");
+      EXPECT_EQ(r.metadata()[1].values, (std::map<std::string, std::string>{{"k", "v"}}));
+      ASSERT_EQ(r.metadata_indexes().size(), 2u);
+      EXPECT_EQ(r.metadata_indexes()[1].length, 9u + 19u);
+      EXPECT_EQ(r.statistics().metadata_count, 2u);
+      ASSERT_NE(r.FindMetadata("first"), nullptr);
+      EXPECT_EQ(r.FindMetadata("first")->values.at("utf8"), kScenarioValues.at("utf8"));
+      EXPECT_EQ(r.FindMetadata("absent"), nullptr);
+      uint64_t n = 0;
+      r.ForEachMessage([&](const Message&) { return ++n > 0; });
+      EXPECT_EQ(n, 100u) << "messages around the records all read";
+    }
+    // Cut off after the second record's chunk: found by scanning.
+    Spit(path, d.substr(0, d.size() - 200));
+    {
+      const Reader r(path);
+      EXPECT_FALSE(r.has_summary());
+      ASSERT_EQ(r.metadata().size(), 2u);
+      EXPECT_EQ(r.metadata()[0].values, kScenarioValues);
+      EXPECT_EQ(r.metadata()[1].name, "m");
+      EXPECT_EQ(r.statistics().metadata_count, 2u);
+      EXPECT_TRUE(r.metadata_indexes().empty());
+    }
+    std::remove(path.c_str());
+  }
+  // No records: none read, statistics say 0.
+  const std::string path = Tmp("meta-none.mcap");
+  WriteSample(path, "zstd");
+  const Reader r(path);
+  EXPECT_TRUE(r.metadata().empty());
+  EXPECT_EQ(r.statistics().metadata_count, 0u);
+  std::remove(path.c_str());
+}
+
+TEST(McapWriter, RefusesMetadataWithoutANameOrAnOpenFile) {
+  Writer w;
+  EXPECT_THROW(w.AddMetadata("x", {}), std::logic_error);
+  const std::string path = Tmp("meta-refused.mcap");
+  w.Open(path);
+  try {
+    w.AddMetadata("", {{"k", "v"}});
+    FAIL() << "an empty name accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("expected a record name"), std::string::npos) << e.what();
+  }
+  w.AddMetadata("empty map", {});
+  w.Close();
+  const Reader r(path);
+  ASSERT_EQ(r.metadata().size(), 1u);
+  EXPECT_TRUE(r.metadata()[0].values.empty());
+  std::remove(path.c_str());
+}
+
+// The message of the McapError reading `data` gives, "" when it reads.
+std::string ReadError(const std::string& path, const std::string& data, uint64_t* offset = nullptr) {
+  Spit(path, data);
+  try {
+    Reader r(path);
+  } catch (const McapError& e) {
+    if (offset) *offset = e.offset();
+    return e.what();
+  }
+  return "";
+}
+
+TEST(McapReader, MalformedMetadataGivesAnErrorSayingWhatWasExpected) {
+  const std::string path = Tmp("meta-bad.mcap");
+  const std::string d = WriteWithMetadata(path, "zstd");
+  const size_t footer = d.size() - 8 - 29;
+  const uint64_t summary_start = U(d, footer + 9, 8);
+  std::vector<size_t> indexes;  // the Metadata Index records
+  for (size_t at = summary_start; at < footer; at += 9 + U(d, at + 1, 8)) {
+    if (static_cast<uint8_t>(d[at]) == 0x0D) indexes.push_back(at);
+  }
+  ASSERT_EQ(indexes.size(), 2u);
+  const size_t index = indexes[1];  // record "m", {"k": "v"}
+  const uint64_t record = U(d, index + 9, 8);
+  ASSERT_EQ(static_cast<uint8_t>(d[record]), 0x0C);
+  auto put64 = [](std::string& s, size_t at, uint64_t v) {
+    for (int i = 0; i < 8; ++i) s[at + static_cast<size_t>(i)] = static_cast<char>(v >> (8 * i));
+  };
+  auto no_summary_crc = [&](std::string s) {  // a summary CRC of 0: not checked (the index is damaged on purpose)
+    for (int i = 0; i < 4; ++i) s[footer + 25 + static_cast<size_t>(i)] = 0;
+    return s;
+  };
+  uint64_t offset = 0;
+  // The index points at the chunk before the record.
+  std::string bad = d;
+  size_t chunk = 8;
+  while (static_cast<uint8_t>(bad[chunk]) != 0x06) chunk += 9 + U(bad, chunk + 1, 8);
+  put64(bad, index + 9, chunk);
+  std::string e = ReadError(path, no_summary_crc(bad), &offset);
+  EXPECT_NE(e.find("metadata index 'm': expected a Metadata record (opcode 0x0C) here, got opcode 0x06"), std::string::npos) << e;
+  EXPECT_EQ(offset, chunk);
+  // ... past the data section.
+  bad = d;
+  put64(bad, index + 9, summary_start + 3);
+  e = ReadError(path, no_summary_crc(bad), &offset);
+  EXPECT_NE(e.find("expected a record within the data section"), std::string::npos) << e;
+  // ... with a length that is not the record's.
+  bad = d;
+  put64(bad, index + 17, 9 + 18);
+  e = ReadError(path, no_summary_crc(bad));
+  EXPECT_NE(e.find("expected a record of 27 bytes (the index's length), the record says 19 + 9"), std::string::npos) << e;
+  // The record's name is not the index's.
+  bad = d;
+  bad[record + 13] = 'n';
+  e = ReadError(path, bad, &offset);
+  EXPECT_NE(e.find("expected the record to be named 'm', got 'n'"), std::string::npos) << e;
+  EXPECT_EQ(offset, record);
+  // The record's map runs past the record: in the summary's reading and in a scan.
+  bad = d;
+  bad[record + 14] = 0x0B;
+  e = ReadError(path, bad, &offset);
+  EXPECT_NE(e.find("bad Metadata record"), std::string::npos) << e;
+  EXPECT_NE(e.find("truncated metadata map of 'm'"), std::string::npos) << e;
+  EXPECT_EQ(offset, record);
+  e = ReadError(path, bad.substr(0, summary_start - 50), &offset);
+  EXPECT_NE(e.find("bad Metadata record"), std::string::npos) << e;
+  EXPECT_EQ(offset, record);
+  // A value cut short inside the map.
+  bad = d;
+  bad[record + 9 + 5 + 4 + 5] = 0x02;  // the value "v" said to be 2 bytes
+  e = ReadError(path, bad);
+  EXPECT_NE(e.find("truncated metadata map of 'm' value of 'k'"), std::string::npos) << e;
   std::remove(path.c_str());
 }
 

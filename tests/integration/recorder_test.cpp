@@ -3,6 +3,8 @@
 // project's reader (byte-identical CDR, counts, order), by the MCAP
 // ecosystem's npm readers (CRCs, decoded field values), and through
 // toehold-bag (info after a SIGKILL, play back, slice, export, corrupt files).
+// With --scenario the file starts with the scenario's toehold.scenario
+// metadata record, which every reader, and a file cut off by a SIGKILL, keep.
 #include "../fixtures/cdr.hpp"
 #include "../fixtures/sample_fill.hpp"
 #include "child_process.hpp"
@@ -86,6 +88,7 @@ bool IsTestStatus(const std::string& topic, std::string_view payload) {
 TEST(Recorder, EverySampleIsRecordedByteIdenticalInOrder) {
   const mcap::Reader r(Recording());
   ASSERT_TRUE(r.has_summary()) << r.recovery_note();
+  EXPECT_TRUE(r.metadata().empty()) << "no --scenario: no scenario record";
   const auto expected = ExpectedPayloads(kCount);
   std::map<std::string, int> seen;
   r.ForEachMessage([&](const mcap::Message& m) {
@@ -182,7 +185,7 @@ TEST(Recorder, AfterSigkillTheFileIsReadableUpToTheLastChunk) {
   const std::string file = TempPath("killed.mcap");
   // Chunks close by size only: on a loaded machine the peer's samples can
   // span a second, and a time-closed last chunk would leave nothing open to lose.
-  auto rec = StartRecorder(file, {"--chunk-size", "8192", "--chunk-seconds", "600"});
+  auto rec = StartRecorder(file, {"--chunk-size", "8192", "--chunk-seconds", "600", "--scenario", "stand"});
   ChildProcess peer({BinaryPath("idl_roundtrip_peer"), "--count", "60"});
   EXPECT_TRUE(ExitedCleanly(peer.Wait(std::chrono::seconds(60)))) << peer.ReadLog();
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
@@ -195,6 +198,10 @@ TEST(Recorder, AfterSigkillTheFileIsReadableUpToTheLastChunk) {
   EXPECT_NE(info.find("toehold/robot_state"), std::string::npos) << info;
   const mcap::Reader r(file);
   EXPECT_FALSE(r.has_summary());
+  // The scenario record, written and flushed before the first chunk, survives.
+  ASSERT_NE(r.FindMetadata("toehold.scenario"), nullptr);
+  EXPECT_EQ(r.FindMetadata("toehold.scenario")->values.at("name"), "stand");
+  EXPECT_NE(info.find("Scenario:          stand"), std::string::npos) << info;
   uint64_t n = 0;
   const auto expected = ExpectedPayloads(60);
   std::map<std::string, int> seen;
@@ -212,6 +219,73 @@ TEST(Recorder, AfterSigkillTheFileIsReadableUpToTheLastChunk) {
   EXPECT_LT(n, 9u * 60u);
   EXPECT_NE(info.find("Messages:          " + std::to_string(r.statistics().message_count)), std::string::npos) << info;
   std::remove(file.c_str());
+}
+
+std::string FileText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(Recorder, StoresTheScenarioItIsGivenAsMetadata) {
+  const std::string file = TempPath("scenario.mcap");
+  auto rec = StartRecorder(file, {"--scenario", "stairs_paper"});
+  ChildProcess peer({BinaryPath("idl_roundtrip_peer"), "--count", "5"});
+  EXPECT_TRUE(ExitedCleanly(peer.Wait(std::chrono::seconds(60)))) << peer.ReadLog();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  rec->Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(rec->Wait(std::chrono::seconds(10)))) << rec->ReadLog();
+  const std::string scenario_file = std::string(std::getenv("TOEHOLD_SOURCE_DIR")) + "/deploy/scenarios/stairs_paper.yaml";
+  // The project's reader: one record, the scenario's name and its file's full text.
+  const mcap::Reader r(file);
+  ASSERT_TRUE(r.has_summary()) << r.recovery_note();
+  ASSERT_EQ(r.metadata().size(), 1u);
+  const mcap::Metadata& m = r.metadata()[0];
+  EXPECT_EQ(m.name, "toehold.scenario");
+  EXPECT_EQ(m.values.at("name"), "stairs_paper");
+  EXPECT_EQ(m.values.at("source"), "stairs_paper");
+  EXPECT_EQ(m.values.at("yaml"), FileText(scenario_file));
+  EXPECT_EQ(m.values.at("overrides"), "");
+  EXPECT_EQ(m.values.at("urdf_sha256").size(), 64u);
+  EXPECT_EQ(r.statistics().metadata_count, 1u);
+  uint64_t states = 0;
+  r.ForEachMessage([&](const mcap::Message& msg) {
+    states += r.channels().at(msg.channel_id).topic == "toehold/robot_state";
+    return true;
+  });
+  EXPECT_EQ(states, 5u) << "the samples are recorded as without --scenario";
+  // toehold-bag info names it.
+  int status = 0;
+  const std::string info = Shell(BinaryPath("toehold-bag") + " info " + file, &status);
+  EXPECT_EQ(status, 0) << info;
+  EXPECT_NE(info.find("Metadata:          toehold.scenario\n"), std::string::npos) << info;
+  EXPECT_NE(info.find("Scenario:          stairs_paper (from "), std::string::npos) << info;
+  // The MCAP ecosystem's indexed reader finds it through the summary's Metadata Index.
+  if (std::system("command -v npm >/dev/null 2>&1") == 0) {
+    const std::string script = std::string(std::getenv("TOEHOLD_SOURCE_DIR")) + "/deploy/tools/mcap-decode.mjs";
+    const std::string json = TempPath("metadata.json");
+    const std::string out = Shell("(node '" + script + "' '" + file + "' --metadata '" + json + "' > /dev/null)", &status);
+    ASSERT_EQ(status, 0) << out;
+    EXPECT_NE(out.find("1 metadata records"), std::string::npos) << out;
+    const nlohmann::json j = nlohmann::json::parse(FileText(json));
+    ASSERT_EQ(j.size(), 1u) << j.dump();
+    EXPECT_EQ(j[0]["name"], "toehold.scenario");
+    EXPECT_EQ(j[0]["metadata"]["name"], "stairs_paper");
+    EXPECT_EQ(j[0]["metadata"]["yaml"], FileText(scenario_file));
+    std::remove(json.c_str());
+  } else {
+    std::printf("SKIP (npm reader part): npm not found\n");
+  }
+  std::remove(file.c_str());
+  // A scenario that does not load: the recorder refuses to start, saying which.
+  ChildProcess bad({BinaryPath("toehold-recorder"), "-o", TempPath("bad-scenario.mcap"), "--scenario", "no_such_scenario"},
+                   std::map<std::string, std::string>{}, TempPath("bad-scenario.log"));
+  const auto st = bad.Wait(std::chrono::seconds(20));
+  EXPECT_TRUE(st && WIFEXITED(*st) && WEXITSTATUS(*st) != 0) << bad.ReadLog();
+  EXPECT_NE(bad.ReadLog().find("no_such_scenario"), std::string::npos) << bad.ReadLog();
+  std::remove(TempPath("bad-scenario.mcap").c_str());
+  std::remove(TempPath("bad-scenario.log").c_str());
 }
 
 TEST(Bag, PlaysARecordingBackWithItsSourceTimestamps) {

@@ -8,6 +8,13 @@ bodies from forward kinematics of the recorded joint angles) must be where
 the plant's ground truth has them. A screenshot must show the robot (enough
 pixels of its left and right colours) and the stairs.
 
+The page is built without --scenario: the stairs are the recording's own
+scenario (toehold-sim writes it, with its --set overrides, into the file's
+toehold.scenario metadata record; the recording here narrows the stairs to
+1.4 m so the page's stairs can only have come from it), and the MCAP
+ecosystem's indexed reader (@mcap/core, deploy/tools/mcap-decode.mjs) finds
+that record through the summary's Metadata Index; --scenario still wins.
+
 Live (`view --live`): while `toehold-bag play` publishes the recording onto
 DDS, a WebSocket client speaking the Foxglove protocol to the live server
 receives robot_state samples whose decoded tick and joint angles are the
@@ -37,6 +44,7 @@ SCENARIO = "stairs_paper"
 DURATION = 3.6    # s simulated: stands, gets the start command at 1.72 s, first steps
 RATE = 60         # the page's display frames per second (toehold-bag view --rate)
 TIMES = (2.5, 3.137)   # a display frame's time, and one between frames
+WIDTH_OVERRIDE = "world.stairs.width=1.4"   # recorded with the scenario (the file says 1.5)
 POSITION_TOL = 1e-4    # m: the page's data is rounded to 1e-5
 QUATERNION_TOL = 1e-4
 FOOT_TOL = 1e-3        # m: the page's forward kinematics of the recorded angles against the plant's sole frames
@@ -63,7 +71,7 @@ class Recording(unittest.TestCase):
         cls.dir = tempfile.mkdtemp(prefix="toehold-view-")
         cls.recording = os.path.join(cls.dir, "recording.mcap")
         sim = subprocess.run([os.path.join(testkit.BIN, "toehold-sim"), "--scenario", SCENARIO, "--duration", str(DURATION),
-                              "-o", cls.recording, "--log-level", "error"],
+                              "--set", WIDTH_OVERRIDE, "-o", cls.recording, "--log-level", "error"],
                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
         if sim.returncode != 0:
             raise RuntimeError(f"toehold-sim failed: {sim.stdout[-3000:]}")
@@ -88,13 +96,23 @@ class ReplayTest(Recording):
         return p.stdout
 
     def make_view(self):
+        """The page, built without --scenario: the stairs come from the recording."""
         html = os.path.join(self.dir, "view.html")
         if not os.path.exists(html):
-            v = subprocess.run([BAG, "view", self.recording, "--scenario", SCENARIO, "--rate", str(RATE)],
+            v = subprocess.run([BAG, "view", self.recording, "--rate", str(RATE)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=120)
             self.assertEqual(v.returncode, 0, v.stderr)
             self.assertEqual(v.stdout.strip(), html, "prints the page's path; the default is view.html next to the recording")
+            with open(os.path.join(self.dir, "view.log"), "w") as f:
+                f.write(v.stderr)
         return html
+
+    @staticmethod
+    def page_data(html):
+        """The data the page draws (its <script id=toehold-data> JSON)."""
+        with open(html) as f:
+            m = re.search(r'<script id="toehold-data" type="application/json">(.*?)</script>', f.read(), re.S)
+        return json.loads(m.group(1).replace("<\\/", "</"))
 
     def page_state(self, html, t):
         dom = self.browser(f"file://{html}#t={t}&paused=1", "--dump-dom")
@@ -181,6 +199,59 @@ class ReplayTest(Recording):
         self.assertGreater(blue, 1500, "the robot's left side is not drawn")
         self.assertGreater(orange, 1500, "the robot's right side is not drawn")
         self.assertGreater(stairs, 0.05 * total, "the stairs are not drawn")
+
+    def test_stairs_come_from_the_recordings_scenario(self):
+        html = self.make_view()
+        with open(os.path.join(self.dir, "view.log")) as f:
+            log = f.read()
+        self.assertIn(f"view: scenario '{SCENARIO}' from the recording's toehold.scenario record", log)
+        self.assertIn(f"recorded overrides: {WIDTH_OVERRIDE}", log)
+        world = self.page_data(html)["world"]
+        print(f"page world: scenario {world['scenario']} from {world['scenario_source']}, {len(world['stairs'])} stairs "
+              f"{[s['size'] for s in world['stairs'][:2]]}...", flush=True)
+        self.assertEqual((world["scenario"], world["scenario_source"]), (SCENARIO, "recording"))
+        self.assertEqual(len(world["stairs"]), 10, "stairs_paper has 10 stairs")
+        for k, step in enumerate(world["stairs"], start=1):
+            self.assertAlmostEqual(step["size"][1], 1.4, msg=f"stair {k}: not the recorded width (the override)")
+            self.assertAlmostEqual(step["size"][2], 0.35 * k, msg=f"stair {k}: its height is k rises")
+        s = self.page_state(html, TIMES[0])
+        self.assertEqual(s["scenario"], SCENARIO, "the page reports the recording's scenario")
+        # --scenario wins over the recording's: the file as filed (1.5 m wide).
+        other = os.path.join(self.dir, "filed.html")
+        v = subprocess.run([BAG, "view", self.recording, "--scenario", SCENARIO, "--rate", str(RATE), "-o", other],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=120)
+        self.assertEqual(v.returncode, 0, v.stderr)
+        self.assertIn(f"view: scenario '{SCENARIO}' from --scenario", v.stderr)
+        world = self.page_data(other)["world"]
+        self.assertEqual(world["scenario_source"], "--scenario")
+        self.assertEqual({step["size"][1] for step in world["stairs"]}, {1.5})
+
+    def test_the_mcap_ecosystems_reader_sees_the_scenario_record(self):
+        if not shutil.which("node"):
+            self.skipTest("no node: deploy/deps installs Node.js")
+        out = os.path.join(self.dir, "metadata.json")
+        p = subprocess.run(["node", os.path.join(testkit.ROOT, "deploy", "tools", "mcap-decode.mjs"), self.recording,
+                            "--metadata", out], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=300)
+        self.assertEqual(p.returncode, 0, p.stderr[-3000:])
+        with open(out) as f:
+            records = json.load(f)
+        self.assertEqual([r["name"] for r in records], ["toehold.scenario"])
+        m = records[0]["metadata"]
+        with open(os.path.join(testkit.ROOT, "deploy", "scenarios", SCENARIO + ".yaml")) as f:
+            self.assertEqual(m["yaml"], f.read(), "the scenario file's full text")
+        self.assertEqual((m["name"], m["overrides"]), (SCENARIO, WIDTH_OVERRIDE + "\n"))
+        self.assertRegex(m["urdf_sha256"], r"^[0-9a-f]{64}$")
+        info = subprocess.run([BAG, "info", self.recording], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                              timeout=60)
+        self.assertIn("Metadata:          toehold.scenario\n", info.stdout)
+        self.assertIn(f"Scenario:          {SCENARIO} (from ", info.stdout)
+        self.assertIn("1 override)", info.stdout)
+        # A slice keeps the record.
+        part = os.path.join(self.dir, "part.mcap")
+        subprocess.run([BAG, "slice", self.recording, part, "--from", "0", "--to", "1"], check=True,
+                       stdout=subprocess.DEVNULL, timeout=60)
+        info = subprocess.run([BAG, "info", part], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=60)
+        self.assertIn(f"Scenario:          {SCENARIO} (from ", info.stdout)
 
     def test_bad_input_gives_a_clear_error(self):
         missing = subprocess.run([BAG, "view", os.path.join(self.dir, "no-such.mcap")], stdout=subprocess.PIPE,

@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <limits>
 #include <fstream>
 #include <sstream>
 
@@ -28,8 +29,20 @@ void PutU64(std::string& b, uint64_t v) {
   for (int i = 0; i < 8; ++i) b.push_back(static_cast<char>(v >> (8 * i)));
 }
 void PutString(std::string& b, std::string_view s) {
+  if (s.size() > std::numeric_limits<uint32_t>::max()) {
+    throw std::invalid_argument("MCAP string of " + std::to_string(s.size()) + " bytes: at most 2^32 - 1 fit its length prefix");
+  }
   PutU32(b, static_cast<uint32_t>(s.size()));
   b.append(s);
+}
+// Map<string, string>: <uint32 byte length><key><value>...
+void PutStringMap(std::string& b, const std::map<std::string, std::string>& map) {
+  std::string entries;
+  for (const auto& [k, v] : map) {
+    PutString(entries, k);
+    PutString(entries, v);
+  }
+  PutString(b, entries);  // the same layout: a uint32 byte length, then the bytes
 }
 // <opcode><uint64 length><content>
 void PutRecord(std::string& out, uint8_t op, const std::string& content) {
@@ -48,17 +61,20 @@ std::string SchemaContent(const Schema& s) {
 }
 
 std::string ChannelContent(const Channel& ch) {
-  std::string c, meta;
+  std::string c;
   PutU16(c, ch.id);
   PutU16(c, ch.schema_id);
   PutString(c, ch.topic);
   PutString(c, ch.message_encoding);
-  for (const auto& [k, v] : ch.metadata) {
-    PutString(meta, k);
-    PutString(meta, v);
-  }
-  PutU32(c, static_cast<uint32_t>(meta.size()));
-  c += meta;
+  PutStringMap(c, ch.metadata);
+  return c;
+}
+
+// Metadata (op 0x0C): <name string><map<string, string>>.
+std::string MetadataContent(const std::string& name, const std::map<std::string, std::string>& values) {
+  std::string c;
+  PutString(c, name);
+  PutStringMap(c, values);
   return c;
 }
 
@@ -93,6 +109,8 @@ class Cursor {
     return v;
   }
   std::string String(const char* w) { return std::string(Bytes(U32(w), w)); }
+  std::string_view data() const { return d_; }
+  uint64_t base() const { return base_; }
 
  private:
   std::string_view d_;
@@ -106,18 +124,31 @@ void ParseSchema(Cursor c, Schema& s) {
   s.data = c.String("schema data");
 }
 
+// A Map<string, string>, every key and value within the map's byte length.
+std::map<std::string, std::string> ParseStringMap(Cursor& c, const std::string& what) {
+  const uint32_t n = c.U32((what + " length").c_str());
+  c.Need(n, what.c_str());
+  Cursor m(c.data(), c.pos(), c.pos() + n, c.base());
+  c.Bytes(n, what.c_str());
+  std::map<std::string, std::string> out;
+  while (m.left() > 0) {
+    std::string k = m.String((what + " key").c_str());
+    out[k] = m.String((what + " value of '" + k + "'").c_str());
+  }
+  return out;
+}
+
 void ParseChannel(Cursor c, Channel& ch) {
   ch.id = c.U16("channel id");
   ch.schema_id = c.U16("channel schema id");
   ch.topic = c.String("channel topic");
   ch.message_encoding = c.String("channel message encoding");
-  const uint32_t n = c.U32("channel metadata length");
-  c.Need(n, "channel metadata");
-  const uint64_t end = c.pos() + n;
-  while (c.pos() < end) {
-    std::string k = c.String("metadata key");
-    ch.metadata[k] = c.String("metadata value");
-  }
+  ch.metadata = ParseStringMap(c, "channel metadata");
+}
+
+void ParseMetadata(Cursor c, Metadata& m) {
+  m.name = c.String("metadata name");
+  m.values = ParseStringMap(c, "metadata map of '" + m.name + "'");
 }
 
 // A Schema or Channel record (in the summary, the data section or a chunk)
@@ -230,6 +261,19 @@ void Writer::Write(uint16_t channel_id, uint32_t sequence, uint64_t log_time, ui
   if (chunk_.size() >= opt_.chunk_size || chunk_end_ - chunk_start_ >= opt_.chunk_duration_ns) FlushChunk();
 }
 
+void Writer::AddMetadata(const std::string& name, const std::map<std::string, std::string>& values) {
+  if (!file_) throw std::logic_error("MCAP writer is not open");
+  if (name.empty()) throw std::invalid_argument("AddMetadata: expected a record name, got an empty one");
+  FlushChunk();  // Metadata records stand between chunks, never in one
+  std::string out;
+  PutRecord(out, kMetadata, MetadataContent(name, values));
+  metadata_indexes_.push_back({offset_, out.size(), name});
+  data_crc_ = Crc32(out.data(), out.size(), data_crc_);
+  Raw(out.data(), out.size());
+  Flush();  // survives a SIGKILL, as a complete chunk does
+  ++stats_.metadata_count;
+}
+
 void Writer::FlushChunk() {
   if (!file_ || chunk_.empty()) return;
   const uint32_t crc = Crc32(chunk_.data(), chunk_.size());
@@ -291,7 +335,7 @@ void Writer::Close() {
     PutRecord(out, kDataEnd, de);
   }
   const uint64_t summary_start = offset_ + out.size();
-  // Summary, grouped by opcode: schemas, channels, chunk indexes, statistics.
+  // Summary, grouped by opcode: schemas, channels, chunk indexes, metadata indexes, statistics.
   struct Group {
     uint8_t op;
     uint64_t start, length;
@@ -331,6 +375,16 @@ void Writer::Close() {
       PutRecord(out, kChunkIndex, c);
     }
   });
+  // Metadata Index (op 0x0D): <uint64 offset><uint64 length><name string>.
+  group(kMetadataIndex, [&] {
+    for (const MetadataIndex& idx : metadata_indexes_) {
+      std::string c;
+      PutU64(c, idx.offset);
+      PutU64(c, idx.length);
+      PutString(c, idx.name);
+      PutRecord(out, kMetadataIndex, c);
+    }
+  });
   group(kStatistics, [&] {
     std::string c, counts;
     uint16_t schema_count = 0;
@@ -341,7 +395,7 @@ void Writer::Close() {
     PutU16(c, schema_count);
     PutU32(c, channel_count);
     PutU32(c, 0);  // attachments
-    PutU32(c, 0);  // metadata
+    PutU32(c, stats_.metadata_count);
     PutU32(c, stats_.chunk_count);
     PutU64(c, stats_.message_start_time);
     PutU64(c, stats_.message_end_time);
@@ -458,6 +512,12 @@ bool Reader::ReadSummary() {
         ci.compressed_size = r.U64("chunk index");
         ci.uncompressed_size = r.U64("chunk index");
         chunk_indexes_.push_back(ci);
+      } else if (op == kMetadataIndex) {
+        MetadataIndex mi;
+        mi.offset = r.U64("metadata index offset");
+        mi.length = r.U64("metadata index length");
+        mi.name = r.String("metadata index name");
+        metadata_indexes_.push_back(mi);
       } else if (op == kStatistics) {
         stats_.message_count = r.U64("statistics");
         stats_.schema_count = r.U16("statistics");
@@ -479,13 +539,53 @@ bool Reader::ReadSummary() {
       throw McapError(at, std::string("bad summary record: ") + e.what());
     }
   }
+  // Each index against the record it points at: in the data section, a
+  // Metadata record of the index's length and name.
+  for (const MetadataIndex& mi : metadata_indexes_) {
+    const std::string what = "metadata index '" + mi.name + "'";
+    if (mi.offset < 8 || mi.offset >= summary_start || mi.length < 9 || mi.length > summary_start - mi.offset) {
+      throw McapError(mi.offset, what + ": expected a record within the data section (offsets 8 to " +
+                                     std::to_string(summary_start) + "), got " + std::to_string(mi.length) +
+                                     " bytes at offset " + std::to_string(mi.offset));
+    }
+    Cursor c(data_, mi.offset, mi.offset + mi.length);
+    const uint8_t op = c.U8("metadata opcode");
+    if (op != kMetadata) {
+      char got[8];
+      std::snprintf(got, sizeof got, "0x%02X", op);
+      throw McapError(mi.offset, what + ": expected a Metadata record (opcode 0x0C) here, got opcode " + got);
+    }
+    const uint64_t len = c.U64("metadata record length");
+    if (len != mi.length - 9) {
+      throw McapError(mi.offset, what + ": expected a record of " + std::to_string(mi.length) +
+                                     " bytes (the index's length), the record says " + std::to_string(len) + " + 9");
+    }
+    Metadata m;
+    try {
+      ParseMetadata(c, m);
+    } catch (const McapError& e) {
+      throw McapError(mi.offset, "bad Metadata record: " + std::string(e.what()));
+    }
+    if (m.name != mi.name) {
+      throw McapError(mi.offset, what + ": expected the record to be named '" + mi.name + "', got '" + m.name + "'");
+    }
+    metadata_.push_back(std::move(m));
+  }
   has_summary_ = true;
   return true;
+}
+
+const Metadata* Reader::FindMetadata(std::string_view name) const {
+  for (const Metadata& m : metadata_) {
+    if (m.name == name) return &m;
+  }
+  return nullptr;
 }
 
 void Reader::ScanDataSection(const std::function<bool(const Message&)>* f, bool count) const {
   if (count) {
     stats_ = Statistics{};
+    metadata_.clear();
   }
   Cursor c(data_, 8, data_.size());
   c.U8("header");
@@ -508,6 +608,17 @@ void Reader::ScanDataSection(const std::function<bool(const Message&)>* f, bool 
     c.Bytes(len, "record");
     if (op == kDataEnd || op == kFooter) break;
     if (ParseDefinition(op, r, schemas_, channels_)) continue;
+    if (op == kMetadata) {
+      if (!count) continue;  // read once, when the reader is made
+      Metadata m;
+      try {
+        ParseMetadata(r, m);
+      } catch (const McapError& e) {
+        throw McapError(at, "bad Metadata record: " + std::string(e.what()));
+      }
+      metadata_.push_back(std::move(m));
+      continue;
+    }
     if (op != kChunk) continue;  // message indexes etc.
     const uint64_t start = r.U64("chunk start time");
     const uint64_t end = r.U64("chunk end time");
@@ -578,6 +689,7 @@ void Reader::ScanDataSection(const std::function<bool(const Message&)>* f, bool 
   if (count) {
     stats_.schema_count = static_cast<uint16_t>(schemas_.size());
     stats_.channel_count = static_cast<uint32_t>(channels_.size());
+    stats_.metadata_count = static_cast<uint32_t>(metadata_.size());
   }
 }
 

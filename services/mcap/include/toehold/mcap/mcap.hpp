@@ -3,7 +3,9 @@
 // Debian. Chunks are zstd-compressed (or uncompressed) with CRC32s on every
 // chunk and on the summary; each chunk is followed by its message indexes and
 // flushed to the OS, so a writer killed mid-run leaves a file readable up to
-// its last complete chunk. No DDS here.
+// its last complete chunk. Metadata records (named string maps) go into the
+// data section between chunks, each with a Metadata Index in the summary.
+// No DDS here.
 #pragma once
 
 #include <cstdint>
@@ -71,6 +73,19 @@ struct Message {
   std::string_view data;  // valid until the next message is read
 };
 
+// A Metadata record (op 0x0C): a name and a map<string, string>.
+struct Metadata {
+  std::string name;
+  std::map<std::string, std::string> values;
+};
+
+// A Metadata Index record (op 0x0D) in the summary: where its Metadata record is.
+struct MetadataIndex {
+  uint64_t offset = 0;  // of the Metadata record's opcode, from the start of the file
+  uint64_t length = 0;  // of the whole record: opcode, length prefix and content
+  std::string name;
+};
+
 struct Statistics {
   uint64_t message_count = 0;
   uint16_t schema_count = 0;
@@ -113,6 +128,11 @@ class Writer {
                       const std::map<std::string, std::string>& metadata = {});
   void Write(uint16_t channel_id, uint32_t sequence, uint64_t log_time, uint64_t publish_time, const void* data,
              size_t size);
+  // A Metadata record, written to the data section now (outside chunks, as
+  // the specification wants: the open chunk is ended first) and flushed to
+  // the OS; its Metadata Index goes into the summary. Throws
+  // std::invalid_argument for an empty name.
+  void AddMetadata(const std::string& name, const std::map<std::string, std::string>& values);
   // Ends the current chunk now (and flushes it to the OS).
   void FlushChunk();
   // Writes the last chunk, data end, summary, summary offsets and footer.
@@ -132,6 +152,7 @@ class Writer {
   std::vector<bool> schema_in_file_, channel_in_file_;
   Statistics stats_;
   std::vector<ChunkIndex> chunk_indexes_;
+  std::vector<MetadataIndex> metadata_indexes_;
   // The open chunk.
   std::string chunk_;
   uint64_t chunk_start_ = 0, chunk_end_ = 0;
@@ -158,6 +179,14 @@ class Reader {
   // From the file's Statistics record, or counted while scanning.
   const Statistics& statistics() const { return stats_; }
   const std::vector<ChunkIndex>& chunk_indexes() const { return chunk_indexes_; }
+  // Every Metadata record, in file order: found through the summary's
+  // Metadata Indexes (each checked against the record it points at), or
+  // while scanning a file without a summary.
+  const std::vector<Metadata>& metadata() const { return metadata_; }
+  // The summary's Metadata Index records (empty for a file read by scanning).
+  const std::vector<MetadataIndex>& metadata_indexes() const { return metadata_indexes_; }
+  // The first Metadata record named `name`, or nullptr.
+  const Metadata* FindMetadata(std::string_view name) const;
 
   // Calls `f` for every message in file order; return false to stop early.
   void ForEachMessage(const std::function<bool(const Message&)>& f) const;
@@ -174,6 +203,8 @@ class Reader {
   mutable std::map<uint16_t, Channel> channels_;
   mutable Statistics stats_;
   std::vector<ChunkIndex> chunk_indexes_;
+  mutable std::vector<Metadata> metadata_;
+  std::vector<MetadataIndex> metadata_indexes_;
 };
 
 }  // namespace toehold::mcap
