@@ -91,7 +91,7 @@ set_target_properties(controller-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOE
 
 # The stack walking, end to end (launch -> recording -> deploy/analyze): one
 # stack at a time (each is a chain of six processes on these two cores).
-foreach(case WalkFlat WalkPlan StairsPaper StairsSteep StairsLowClimbs StairsLong Determinism)
+foreach(case WalkFlat WalkPlan StairsPaper StairsNoise StairsSteep StairsLowClimbs StairsLong Determinism)
   toehold_mp_test(walking_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_walking.py ${case})
   set_tests_properties(walking_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
@@ -106,6 +106,7 @@ foreach(case WalkFlat StairsPaper)
   set_tests_properties(sim_matches_stack_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
 # toehold-bag view: the replay page in Debian's headless Chromium (its state against the recording, a
-# screenshot), and --live over the Foxglove WebSocket protocol while toehold-bag play publishes a recording.
+# screenshot), and --live over the Foxglove WebSocket protocol while the stack climbs the paper's stairs.
 toehold_mp_test(view_replay_browser ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_view.py replay)
 toehold_mp_test(view_live_websocket ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_view.py live)
+set_tests_properties(view_live_websocket PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)

@@ -15,11 +15,13 @@ toehold.scenario metadata record; the recording here narrows the stairs to
 ecosystem's indexed reader (@mcap/core, deploy/tools/mcap-decode.mjs) finds
 that record through the summary's Metadata Index; --scenario still wins.
 
-Live (`view --live`): while `toehold-bag play` publishes the recording onto
-DDS, a WebSocket client speaking the Foxglove protocol to the live server
-receives robot_state samples whose decoded tick and joint angles are the
-recording's, and toehold/view frames whose pelvis is the ground truth's at
-their tick; the served page is the viewer in live mode.
+Live (`view --live`): while the stack climbs the paper's stairs over DDS
+(deploy/launch, lockstep, on this test's domain, recording), a WebSocket
+client speaking the Foxglove protocol to the live server receives
+robot_state samples whose decoded tick and joint angles are the ones the
+stack's recorder stored, and toehold/view frames whose pelvis is the ground
+truth's at their tick; the served page, open in Chromium, ends on the last
+frame sent.
 
   test_view.py replay | live
 """
@@ -317,10 +319,44 @@ class Browser:
         self.proc.wait(timeout=20)
 
 
-class LiveTest(Recording):
+class LiveTest(unittest.TestCase):
+    def export(self, recording):
+        """The stack's recording as {topic: {tick: row}} (after the run)."""
+        tables = {}
+        for topic in ("ground_truth", "robot_state"):
+            out = os.path.join(self.dir, topic + ".csv")
+            subprocess.run([BAG, "export", recording, "--topic", "toehold/" + topic, "-o", out], check=True,
+                           stderr=subprocess.DEVNULL, timeout=120)
+            tables[topic] = {int(r["header.tick"]): r for r in read_csv(out)}
+        return tables
+
+    def launch_output(self):
+        with open(os.path.join(self.dir, "launch.out")) as f:
+            return f.read()[-3000:]
+
+    def start_stack(self, recording):
+        """deploy/launch of the DDS stack on this test's domain, recording; returns once the plant ticks."""
+        launch = subprocess.Popen([os.path.join(testkit.ROOT, "deploy", "launch"),
+                                   os.path.join(testkit.ROOT, "deploy", "stacks", "sim.yaml"), "--bin-dir", testkit.BIN,
+                                   "--log", os.path.join(self.dir, "launch.log"), "--set", f"scenario={SCENARIO}",
+                                   "--set", "mode=", "--set", f"recording={recording}"],
+                                  stdout=open(os.path.join(self.dir, "launch.out"), "w"), stderr=subprocess.STDOUT)
+        # The plant's first tick waits for the estimator's and recorder's readers; a viewer started
+        # before that could be counted as one of them, so it starts once the recording grows.
+        deadline = time.time() + 60
+        while not (os.path.exists(recording) and os.path.getsize(recording) > 200_000):
+            if launch.poll() is not None or time.time() > deadline:
+                self.fail(f"the stack did not start recording: {self.launch_output()}")
+            time.sleep(0.1)
+        return launch
+
     def test_streams_the_running_stack(self):
         import websocket  # python3-websocket (deploy/deps)
         domain = os.environ.get("TOEHOLD_DOMAIN", "0")
+        self.dir = tempfile.mkdtemp(prefix="toehold-view-live-")
+        recording = os.path.join(self.dir, "recording.mcap")
+        launch = self.start_stack(recording)
+        self.addCleanup(lambda: launch.poll() is not None or (launch.send_signal(signal.SIGINT), launch.wait(timeout=60)))
         server = subprocess.Popen([BAG, "view", "--live", "--port", "0", "--domain", domain, "--scenario", SCENARIO],
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
@@ -349,9 +385,6 @@ class LiveTest(Recording):
             except BaseException:
                 browser.close()
                 raise
-            time.sleep(0.5)  # the subscriptions reach the server before the samples do
-            play = subprocess.Popen([BAG, "play", self.recording, "--domain", domain], stdout=subprocess.DEVNULL,
-                                    stderr=subprocess.PIPE, text=True)
             states, frames = [], []
             deadline = time.time() + 60
             ws.settimeout(1.0)
@@ -359,7 +392,7 @@ class LiveTest(Recording):
                 try:
                     m = ws.recv()
                 except websocket.WebSocketTimeoutException:
-                    if play.poll() is not None:
+                    if launch.poll() is not None:
                         break
                     continue
                 if isinstance(m, str):
@@ -376,7 +409,7 @@ class LiveTest(Recording):
                     states.append((tick, q))
                 elif sub == 8:
                     frames.append(json.loads(payload))
-            self.assertEqual(play.wait(timeout=30), 0, play.stderr.read())
+            self.assertEqual(launch.wait(timeout=120), 0, self.launch_output())
             ws.close()
             try:  # the page draws the newest frame at its next animation frame: the last one sent, soon
                 deadline = time.time() + 10
@@ -388,6 +421,7 @@ class LiveTest(Recording):
             finally:
                 browser.close()
             print(f"live page: {json.dumps(page)}", flush=True)
+            self.csv = self.export(recording)
             self.assertTrue(page["live"] and page["webgl"])
             self.assertEqual(page["tick"], frames[-1]["tick"], "the live page does not show the last frame sent")
             row = self.csv["ground_truth"][page["tick"]]
