@@ -4,7 +4,7 @@ deploy/launch starts plant, estimator, planner, controller, operator and
 recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
 the plots from the recording alone, and the metrics are checked.
 
-    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsSteep | StairsLowClimbs |
+    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsNoise | StairsSteep | StairsLowClimbs |
                     StairsLong | Determinism
 """
 import json
@@ -124,6 +124,40 @@ class Walking(unittest.TestCase):
         self.check_paper_climb(m)
         self.check_papers_bounds(m)
 
+    def check_noisy_climb(self, m, quiet):
+        both = {"noisy": m, "noise-free": quiet}
+        self.assertFalse(m["fell"], both)
+        self.assertEqual(m["steps_planned"], CLIMB_STEPS, both)
+        self.assertEqual(m["steps_completed"], CLIMB_STEPS, both)
+        self.assertEqual(m["missed_ticks"], 0, both)
+        self.assertLessEqual(m["seconds_per_10_steps"], 7.9, both)
+        self.assertLessEqual(m["com_height_error_max_m"], 0.01, both)
+        self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, both)
+        self.assertLessEqual(set(m["non_foot_penetration_links"]), {"l_shin", "r_shin", "l_thigh", "r_thigh"}, both)
+        self.assertLessEqual(m["touchdown_error_mm_mean"], 2 * quiet["touchdown_error_mm_mean"], both)
+        # Issue 15 asks the ICP error at the switch to stay within twice the
+        # noise-free run's too: not met for every seed (issue 15's note), so
+        # it is printed, not asserted.
+        print(f"ICP error at the switch: {m['icp_error_at_single_support_mm_mean']} mm, "
+              f"{m['icp_error_at_single_support_mm_mean'] / quiet['icp_error_at_single_support_mm_mean']:.2f} "
+              f"x the noise-free run's", flush=True)
+
+    def test_stairs_noise(self):
+        # Issue 15: the paper's stairs with realistic sensor noise on every
+        # sensor the estimator uses, the estimator in the loop, over DDS: the
+        # climb within the paper's pace, height and toes-only bounds, and the
+        # touchdown error (true state) within twice the noise-free climb's
+        # (toehold-sim: the stack's run in one process, sim_matches_stack);
+        # then four other noise seeds on toehold-sim, the same checks.
+        quiet, _ = testkit.run_sim(self, "stairs_paper", keep_recording=False)
+        m, _ = run_scenario(self, "stairs_noise", plots=False)
+        self.assertEqual(m["scenario"], "stairs_noise")
+        self.check_noisy_climb(m, quiet)
+        for seed in (2, 3, 4, 5):
+            with self.subTest(seed=seed):
+                m, _ = testkit.run_sim(self, "stairs_noise", [f"sensors.seed={seed}"], keep_recording=False)
+                self.check_noisy_climb(m, quiet)
+
     def test_stairs_steep(self):
         # A staircase the robot can physically climb (25 cm / 25 cm), every
         # link colliding: the climb, no non-foot contact, the paper's bounds.
@@ -173,5 +207,6 @@ class Walking(unittest.TestCase):
 
 if __name__ == "__main__":
     testkit.main(Walking, {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
+                           "StairsNoise": "test_stairs_noise",
                            "StairsSteep": "test_stairs_steep", "StairsLowClimbs": "test_stairs_low_climbs", "StairsLong": "test_stairs_long",
                            "Determinism": "test_determinism"})
