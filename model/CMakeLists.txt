@@ -1,5 +1,5 @@
 # Robot model and rigid-body dynamics (no DDS): Eigen and urdfdom only.
-add_library(toehold_model STATIC src/model.cpp src/spatial.cpp src/algorithms.cpp)
+add_library(toehold_model STATIC src/model.cpp src/spatial.cpp src/algorithms.cpp src/collision.cpp)
 target_include_directories(toehold_model PUBLIC include)
 # Eigen's internal bounds asserts cost 3-4x in the dynamics; the project's own
 # asserts stay on ("Release with asserts").

@@ -1,10 +1,13 @@
 // Loading the robot from URDF: the paper's robot, and refusal of bad URDFs.
 #include "test_util.hpp"
+#include "toehold/model/collision.hpp"
 
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 #include <sstream>
+#include <tuple>
 
 namespace toehold::model {
 namespace {
@@ -78,6 +81,38 @@ TEST(RobotModel, InertiasArePhysicallyValid) {
 
 const char* kTwoLinkHeader = R"(<?xml version="1.0"?><robot name="t">
   <link name="base"><inertial><mass value="2"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>)";
+
+// The collision shapes beside the foot spheres (the plant's and the
+// viewer's): boxes on pelvis, torso and head at their CoMs, and each leg
+// capsule spans its link (cylinder + two caps + the joint clearance = the
+// hip-knee or knee-ankle distance), pointing at the child joint; none on
+// the feet.
+TEST(RobotModel, LinkCollisionShapesSpanTheLinks) {
+  const Model& m = Robot();
+  const std::vector<LinkShape> shapes = LinkCollisionShapes(m);
+  std::map<std::string, LinkShape> by_name;
+  for (const LinkShape& s : shapes) {
+    ASSERT_TRUE(by_name.emplace(m.bodies()[s.body].name, s).second) << "one shape per link";
+    EXPECT_GT(s.size.minCoeff() + (s.kind == LinkShape::Kind::kCapsule ? 1.0 : 0.0), 0.0);
+    EXPECT_NEAR((s.X_body_shape.R.transpose() * s.X_body_shape.R - Eigen::Matrix3d::Identity()).norm(), 0, 1e-12);
+  }
+  for (const char* box : {"pelvis", "torso", "head"}) {
+    ASSERT_TRUE(by_name.count(box)) << box;
+    EXPECT_EQ(by_name[box].kind, LinkShape::Kind::kBox);
+    EXPECT_NEAR((by_name[box].X_body_shape.p - m.bodies()[by_name[box].body].com_B).norm(), 0, 1e-12);
+  }
+  for (int f = 0; f < 2; ++f) EXPECT_FALSE(by_name.count(m.bodies()[m.humanoid().foot_body[f]].name));
+  for (const auto& [link, child, radius] : {std::tuple{"l_thigh", "l_shin", 0.06}, {"r_shin", "r_ankle_link", 0.045}}) {
+    ASSERT_TRUE(by_name.count(link)) << link;
+    const LinkShape& s = by_name[link];
+    const Vector3d end = m.bodies()[m.FindBody(child)].X_parent_joint.p;
+    EXPECT_EQ(s.kind, LinkShape::Kind::kCapsule);
+    EXPECT_DOUBLE_EQ(s.size.x(), radius);
+    EXPECT_NEAR(s.size.y() + 2 * radius + 0.03, end.norm(), 1e-12) << link;
+    EXPECT_NEAR((s.X_body_shape.R.col(2) - end.normalized()).norm(), 0, 1e-12) << link;
+    EXPECT_NEAR((s.X_body_shape.p - 0.5 * end).norm(), 0, 1e-12) << link;
+  }
+}
 
 TEST(UrdfLoading, RefusesAMovingLinkWithoutInertia) {
   const std::string urdf = std::string(kTwoLinkHeader) + R"(

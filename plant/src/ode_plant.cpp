@@ -1,4 +1,5 @@
 #include "toehold/plant/ode_plant.hpp"
+#include "toehold/model/collision.hpp"
 
 #include <ode/ode.h>
 
@@ -262,53 +263,20 @@ OdePlant::OdePlant(const model::Model& model, PlantConfig config)
       }
     }
   }
-  // Other links: a capsule from the body origin to its (first) child's joint
-  // origin, radius by link size; boxes for pelvis, torso and head. They only
+  // Other links: model::LinkCollisionShapes (boxes and capsules). They only
   // serve to detect non-foot contacts (a shin on a step, a fall).
-  for (int b = 0; b < model_.nb(); ++b) {
-    if (model_.has_humanoid_layout() &&
-        (b == model_.humanoid().foot_body[0] || b == model_.humanoid().foot_body[1])) {
-      continue;
-    }
-    const model::Body& body = model_.bodies()[b];
-    const std::string& n = body.name;
-    int child = -1;
-    for (int c = 1; c < model_.nb(); ++c)
-      if (model_.bodies()[c].parent == b && model_.bodies()[c].X_parent_joint.p.norm() > 0.1) child = c;
-    dGeomID g = nullptr;
-    Vector3d center_B = Vector3d::Zero();
-    Eigen::Matrix3d R_B = Eigen::Matrix3d::Identity();
-    if (n == "pelvis" || n == "torso" || n == "head") {
-      const Vector3d size = n == "pelvis" ? Vector3d(0.20, 0.30, 0.18)
-                            : n == "torso" ? Vector3d(0.25, 0.38, 0.45)
-                                           : Vector3d(0.20, 0.16, 0.22);
-      g = dCreateBox(w.space, size.x(), size.y(), size.z());
-      center_B = body.com_B;
-    } else if (child >= 0) {
-      const Vector3d end = model_.bodies()[child].X_parent_joint.p;
-      const double len = end.norm();
-      const double radius = n.find("thigh") != std::string::npos ? 0.06
-                            : n.find("shin") != std::string::npos ? 0.045
-                                                                  : 0.04;
-      // Shorten so the capsule ends clear of the joints it connects.
-      const double cyl = std::max(0.01, len - 2 * radius - 0.03);
-      g = dCreateCapsule(w.space, radius, cyl);
-      center_B = 0.5 * end;
-      const Vector3d z = end / len;
-      R_B = Eigen::Quaterniond::FromTwoVectors(Vector3d::UnitZ(), z).toRotationMatrix();
-    } else if (n.find("forearm") != std::string::npos) {
-      g = dCreateCapsule(w.space, 0.04, 0.22);
-      center_B = Vector3d(0, 0, -0.16);
-    } else {
-      continue;  // small joint links: no geometry
-    }
-    dGeomSetBody(g, w.bodies[b]);
-    const Vector3d off = center_B - body.com_B;
+  for (const model::LinkShape& shape : model::LinkCollisionShapes(model_)) {
+    const model::Body& body = model_.bodies()[shape.body];
+    dGeomID g = shape.kind == model::LinkShape::Kind::kBox
+                    ? dCreateBox(w.space, shape.size.x(), shape.size.y(), shape.size.z())
+                    : dCreateCapsule(w.space, shape.size.x(), shape.size.y());
+    dGeomSetBody(g, w.bodies[shape.body]);
+    const Vector3d off = shape.X_body_shape.p - body.com_B;
     dGeomSetOffsetPosition(g, off.x(), off.y(), off.z());
     dMatrix3 R;
-    ToOde(R_B, R);
+    ToOde(shape.X_body_shape.R, R);
     dGeomSetOffsetRotation(g, R);
-    add_geom(g, {GeomTag::kRobotPart, b}, true);
+    add_geom(g, {GeomTag::kRobotPart, shape.body}, true);
   }
 
   // Environment.

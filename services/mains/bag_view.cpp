@@ -15,6 +15,7 @@
 #include "../recorder/scenario_record.hpp"
 #include "toehold/mcap/mcap.hpp"
 #include "toehold/model/algorithms.hpp"
+#include "toehold/model/collision.hpp"
 #include "toehold/services/scenario.hpp"
 #include "toehold/services/topics.hpp"
 
@@ -75,71 +76,48 @@ struct Shape {
 };
 
 // The URDF has inertias and frames but no visual or collision geometry, so
-// the robot is drawn with the shapes the plant collides with (ODE's, built in
-// plant/src/ode_plant.cpp from the same kinematic tree by the same rule):
-// boxes for pelvis, torso and head, a capsule along each link to its child's
-// joint, the forearms' capsules, and for each foot its four contact spheres
-// with a thin sole plate spanning them.
+// the robot is drawn with the shapes the plant collides with: for each foot
+// its four contact spheres with a thin sole plate spanning them, and
+// model::LinkCollisionShapes (the rule the ODE plant builds its geoms by).
 std::vector<Shape> RobotShapes(const model::Model& m) {
   std::vector<Shape> shapes;
   auto part = [](const std::string& n) {
     return n.starts_with("l_") ? "left" : n.starts_with("r_") ? "right" : "center";
   };
-  const bool humanoid = m.has_humanoid_layout();
   const double r = model::HumanoidLayout::kContactRadius;
-  for (int b = 0; b < m.nb(); ++b) {
-    const model::Body& body = m.bodies()[b];
-    const std::string& n = body.name;
+  for (int foot = 0; m.has_humanoid_layout() && foot < 2; ++foot) {
     Shape s;
-    s.body = b;
-    s.part = part(n);
-    const int foot = !humanoid ? -1 : b == m.humanoid().foot_body[0] ? 0 : b == m.humanoid().foot_body[1] ? 1 : -1;
-    if (foot >= 0) {
-      const model::Frame& sole = m.frames()[m.humanoid().sole_frame[foot]];
-      const Transform X_sole_body = sole.X_body_frame.Inverse();
-      Vector3d lo = Vector3d::Constant(1e9), hi = Vector3d::Constant(-1e9);
-      for (int k = 0; k < model::HumanoidLayout::kContactsPerFoot; ++k) {
-        const model::Frame& cf = m.frames()[m.humanoid().contact_frame[foot][k]];
-        Shape sphere = s;
-        sphere.kind = "sphere";
-        sphere.size = Vector3d(r, 0, 0);
-        sphere.X_body_shape.p = cf.X_body_frame.p + r * sole.X_body_frame.R.col(2);
-        shapes.push_back(sphere);
-        const Vector3d p_sole = X_sole_body.Apply(cf.X_body_frame.p);
-        lo = lo.cwiseMin(p_sole);
-        hi = hi.cwiseMax(p_sole);
-      }
-      constexpr double kPlate = 0.03;  // m, thickness of the drawn sole plate
-      s.kind = "box";
-      s.size = Vector3d(hi.x() - lo.x() + 2 * r, hi.y() - lo.y() + 2 * r, kPlate);
-      Transform X_sole_plate;
-      X_sole_plate.p = Vector3d(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), r + 0.5 * kPlate);
-      s.X_body_shape = sole.X_body_frame * X_sole_plate;
-      shapes.push_back(s);
-      continue;
+    s.body = m.humanoid().foot_body[foot];
+    s.part = part(m.bodies()[s.body].name);
+    const model::Frame& sole = m.frames()[m.humanoid().sole_frame[foot]];
+    const Transform X_sole_body = sole.X_body_frame.Inverse();
+    Vector3d lo = Vector3d::Constant(1e9), hi = Vector3d::Constant(-1e9);
+    for (int k = 0; k < model::HumanoidLayout::kContactsPerFoot; ++k) {
+      const model::Frame& cf = m.frames()[m.humanoid().contact_frame[foot][k]];
+      Shape sphere = s;
+      sphere.kind = "sphere";
+      sphere.size = Vector3d(r, 0, 0);
+      sphere.X_body_shape.p = cf.X_body_frame.p + r * sole.X_body_frame.R.col(2);
+      shapes.push_back(sphere);
+      const Vector3d p_sole = X_sole_body.Apply(cf.X_body_frame.p);
+      lo = lo.cwiseMin(p_sole);
+      hi = hi.cwiseMax(p_sole);
     }
-    int child = -1;
-    for (int c = 1; c < m.nb(); ++c)
-      if (m.bodies()[c].parent == b && m.bodies()[c].X_parent_joint.p.norm() > 0.1) child = c;
-    if (n == "pelvis" || n == "torso" || n == "head") {
-      s.kind = "box";
-      s.size = n == "pelvis" ? Vector3d(0.20, 0.30, 0.18) : n == "torso" ? Vector3d(0.25, 0.38, 0.45) : Vector3d(0.20, 0.16, 0.22);
-      s.X_body_shape.p = body.com_B;
-    } else if (child >= 0) {
-      const Vector3d end = m.bodies()[child].X_parent_joint.p;
-      const double len = end.norm();
-      const double radius = n.find("thigh") != std::string::npos ? 0.06 : n.find("shin") != std::string::npos ? 0.045 : 0.04;
-      s.kind = "capsule";
-      s.size = Vector3d(radius, std::max(0.01, len - 2 * radius - 0.03), 0);
-      s.X_body_shape.p = 0.5 * end;
-      s.X_body_shape.R = Eigen::Quaterniond::FromTwoVectors(Vector3d::UnitZ(), end / len).toRotationMatrix();
-    } else if (n.find("forearm") != std::string::npos) {
-      s.kind = "capsule";
-      s.size = Vector3d(0.04, 0.22, 0);
-      s.X_body_shape.p = Vector3d(0, 0, -0.16);
-    } else {
-      continue;  // small joint links: nothing to draw
-    }
+    constexpr double kPlate = 0.03;  // m, thickness of the drawn sole plate
+    s.kind = "box";
+    s.size = Vector3d(hi.x() - lo.x() + 2 * r, hi.y() - lo.y() + 2 * r, kPlate);
+    Transform X_sole_plate;
+    X_sole_plate.p = Vector3d(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), r + 0.5 * kPlate);
+    s.X_body_shape = sole.X_body_frame * X_sole_plate;
+    shapes.push_back(s);
+  }
+  for (const model::LinkShape& link : model::LinkCollisionShapes(m)) {
+    Shape s;
+    s.body = link.body;
+    s.part = part(m.bodies()[link.body].name);
+    s.kind = link.kind == model::LinkShape::Kind::kBox ? "box" : "capsule";
+    s.size = link.size;
+    s.X_body_shape = link.X_body_shape;
     shapes.push_back(s);
   }
   return shapes;
