@@ -120,6 +120,8 @@ std::vector<Shape> RobotShapes(const model::Model& m) {
     s.X_body_shape = link.X_body_shape;
     shapes.push_back(s);
   }
+  // In body order (the page's bodies follow it: the pelvis, the floating base, first).
+  std::stable_sort(shapes.begin(), shapes.end(), [](const Shape& a, const Shape& b) { return a.body < b.body; });
   return shapes;
 }
 
@@ -223,7 +225,10 @@ json ReplayScene::Frame(double t, uint64_t tick, const Samples& in) {
   for (int j = 0; j < model_.nj(); ++j) q_[model::Model::PositionIndex(j)] = in.q[j];
   model::CalcForwardKinematics(model_, data_, q_);
 
-  json fr = {{"t", Round5(t)}, {"tick", tick}};
+  // Which pose the bodies hang on: the plant's ground truth, or (a robot, or
+  // a live stack before its first ground_truth sample) the estimator's.
+  const bool on_truth = in.truth && in.pelvis == &in.truth->pelvis;
+  json fr = {{"t", Round5(t)}, {"tick", tick}, {"base", on_truth ? "ground_truth" : "estimator_state"}};
   json bodies = json::array();
   for (int b : drawn_) AppendPose(bodies, data_.X_WB[b]);
   fr["bodies"] = std::move(bodies);

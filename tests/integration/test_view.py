@@ -323,7 +323,7 @@ class LiveTest(unittest.TestCase):
     def export(self, recording):
         """The stack's recording as {topic: {tick: row}} (after the run)."""
         tables = {}
-        for topic in ("ground_truth", "robot_state"):
+        for topic in ("ground_truth", "robot_state", "estimator_state"):
             out = os.path.join(self.dir, topic + ".csv")
             subprocess.run([BAG, "export", recording, "--topic", "toehold/" + topic, "-o", out], check=True,
                            stderr=subprocess.DEVNULL, timeout=120)
@@ -438,14 +438,19 @@ class LiveTest(unittest.TestCase):
                 self.assertIn(tick, recorded, f"robot_state tick {tick} is not the recording's")
                 for j in range(26):
                     self.assertAlmostEqual(q[j], float(recorded[tick][f"q[{j}]"]), delta=1e-12, msg=f"tick {tick} q[{j}]")
-            truth = self.csv["ground_truth"]
+            # A frame hangs the bodies on the ground truth of its tick, or, until the server's first
+            # ground_truth sample, on the estimator's pelvis of its tick; then never again.
+            bases = [f["base"] for f in frames]
+            first_truth = bases.index("ground_truth")
+            self.assertEqual(bases[first_truth:], ["ground_truth"] * (len(bases) - first_truth), "a frame off the ground truth once it came")
             for f in frames:
-                row = truth[f["tick"]]
+                row = self.csv[f["base"]][f["tick"]]
                 for k, axis in enumerate("xyz"):
                     self.assertAlmostEqual(f["bodies"][k], float(row[f"pelvis.position.{axis}"]), delta=POSITION_TOL,
-                                           msg=f"live frame tick {f['tick']} pelvis {axis}")
+                                           msg=f"live frame tick {f['tick']} pelvis {axis} (on {f['base']})")
             print(f"live: robot_state ticks {states[0][0]}..{states[-1][0]} equal the recording's (26 joint angles each); "
-                  f"view frames ticks {frames[0]['tick']}..{frames[-1]['tick']}, pelvis within {POSITION_TOL} m", flush=True)
+                  f"view frames ticks {frames[0]['tick']}..{frames[-1]['tick']} ({first_truth} first ones on the estimate), "
+                  f"pelvis within {POSITION_TOL} m", flush=True)
         finally:
             server.send_signal(signal.SIGTERM)
             try:
