@@ -285,12 +285,9 @@ OdePlant::OdePlant(const model::Model& model, PlantConfig config)
     if (config_.stairs) {
       const auto& s = config_.stairs_config;
       if (!(s.tread > 0) || !(s.rise > 0) || s.count < 0) throw std::invalid_argument("stairs: tread, rise > 0");
-      for (int k = 1; k <= s.count; ++k) {
-        // Step k: top at k * rise, from its riser to the next; the last one is a long landing.
-        const double len = k == s.count ? 2.0 : s.tread;
-        const double x0 = s.start_x + (k - 1) * s.tread;
-        dGeomID g = dCreateBox(w.world_space, len, s.width, k * s.rise);
-        dGeomSetPosition(g, x0 + 0.5 * len, 0, 0.5 * k * s.rise);
+      for (const StairBlock& block : StairBlocks(s)) {
+        dGeomID g = dCreateBox(w.world_space, block.size.x(), block.size.y(), block.size.z());
+        dGeomSetPosition(g, block.centre.x(), block.centre.y(), block.centre.z());
         add_geom(g, {GeomTag::kWorld, -1}, false);
       }
     }

@@ -191,11 +191,8 @@ ReplayScene::ReplayScene(const model::Model& model, const std::optional<Scenario
     const Scenario& sc = *scenario;
     world_["ground"] = sc.plant.ground;
     if (sc.plant.ground && sc.plant.stairs) {
-      const auto& s = sc.plant.stairs_config;
-      for (int k = 1; k <= s.count; ++k) {
-        const double len = k == s.count ? 2.0 : s.tread;  // the last step is a long landing
-        const double x0 = s.start_x + (k - 1) * s.tread;
-        world_["stairs"].push_back({{"center", Xyz(x0 + 0.5 * len, 0, 0.5 * k * s.rise)}, {"size", Xyz(len, s.width, k * s.rise)}});
+      for (const plant::StairBlock& block : plant::StairBlocks(sc.plant.stairs_config)) {
+        world_["stairs"].push_back({{"center", Xyz(block.centre)}, {"size", Xyz(block.size)}});
       }
     }
   }

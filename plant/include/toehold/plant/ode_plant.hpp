@@ -23,6 +23,23 @@ struct StairsConfig {
   double width = 1.5;     // m, along y
 };
 
+// The staircase as solid blocks from the ground (the plant's geoms, the
+// viewer's drawing): step k's top at k * rise, from its riser to the next;
+// the last one a landing kLandingLength long.
+struct StairBlock {
+  Eigen::Vector3d centre, size;  // world, m
+};
+inline constexpr double kLandingLength = 2.0;  // m
+inline std::vector<StairBlock> StairBlocks(const StairsConfig& s) {
+  std::vector<StairBlock> blocks;
+  for (int k = 1; k <= s.count; ++k) {
+    const double len = k == s.count ? kLandingLength : s.tread;
+    const double x0 = s.start_x + (k - 1) * s.tread;
+    blocks.push_back({Eigen::Vector3d(x0 + 0.5 * len, 0, 0.5 * k * s.rise), Eigen::Vector3d(len, s.width, k * s.rise)});
+  }
+  return blocks;
+}
+
 struct ContactConfig {
   double stiffness = 1e6;  // N/m per contact point
   double damping = 7.1e3;  // N s/m per contact point
