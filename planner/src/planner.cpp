@@ -555,8 +555,10 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   // tread only at the swing's end, unloaded, and stairs_steep falls at its
   // second step.) A flat footstep lands flat (the closing step onto a
   // stair's top landing).
-  const Eigen::Matrix3d R1 = YawPitch(target.yaw, target.toes_only ? w.swing_pitch : 0.0);
-  const Vector3d p1 = target.toes_only ? OnToes(swing, target.yaw, target.toe, w.swing_pitch).p : target.sole;
+  const Transform X1 = target.toes_only ? OnToes(swing, target.yaw, target.toe, w.swing_pitch)
+                                         : Transform{YawPitch(target.yaw, 0), target.sole};
+  const Eigen::Matrix3d& R1 = X1.R;
+  const Vector3d& p1 = X1.p;
   swing_R0_ = in.feet[swing].R;
   swing_rotation_ = model::LogSO3(R1 * swing_R0_.transpose());
   std::vector<SwingTrajectory::Waypoint> waypoints;
