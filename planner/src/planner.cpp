@@ -486,6 +486,18 @@ void Planner::EnterTransfer(const PlannerInput& in) {
   const int swing = sm_->swing_foot(), stance = 1 - swing;
   const int j = sm_->steps_completed();
   if (static_cast<size_t>(j) >= FlightSteps()) BeginLean(0, in.time);  // the flight's last stair has landed
+  if (j > 0 && adjusting_) {
+    // The step was adjusted: the footstep is where the swing aimed, and on
+    // flat ground the rest of the walk moves with it.
+    const Vector3d d(adjust_.x(), adjust_.y(), 0);
+    for (size_t k = static_cast<size_t>(j - 1); k < (cfg_.walking.stairs ? static_cast<size_t>(j) : steps_.size()); ++k) {
+      steps_[k].sole += d;
+      steps_[k].toe += d;
+      if (k >= static_cast<size_t>(j)) touchdown_icp_[k] += d;
+    }
+    adjusting_ = false;
+    adjust_.setZero();
+  }
   if (j > 0) {
     // The foot that just landed: its target pose is kept as the reference
     // (position unused by the stance constraints; the touchdown error is measured against it).
@@ -547,6 +559,8 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   const int swing = sm_->swing_foot(), stance = 1 - swing;
   const Footstep& target = steps_.at(static_cast<size_t>(sm_->steps_completed()));
   const Vector3d p0 = in.feet[swing].p;
+  adjusting_ = false;
+  adjust_.setZero();
   // The sole's target: a foot landing on its toes with swing_pitch puts its
   // toe points on the footstep's toe line, which leaves its contact spheres
   // ToeRise (1.2 mm at 0.5 rad) into the tread at the end of the swing: the
@@ -651,6 +665,64 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   ping_pong_.diverge_past_end = toes_only_[stance];
   ref_.pcmp_nominal = Vector3d(c.x(), c.y(), 0);
   phase_start_ = in.time;
+}
+
+// Step adjustment (WalkingConfig::step_adjustment): the swing target's
+// offset from the ICP error predicted at touchdown, beyond what the CoP in
+// the stance foot can still remove, and the swing's offset path to it.
+void Planner::AdjustStep(const PlannerInput& in, double tau) {
+  const WalkingConfig& w = cfg_.walking;
+  const double T_left = w.swing_time - tau;
+  if (!w.step_adjustment || T_left < w.step_adjust_freeze) return;
+  const int swing = sm_->swing_foot(), stance = 1 - swing;
+  const Footstep& target = steps_.at(static_cast<size_t>(sm_->steps_completed()));
+  const double omega = OmegaOn(stance), grow = std::exp(omega * T_left);
+  const Eigen::Vector2d xi = (in.com + in.com_velocity / omega).head<2>();
+  const Eigen::Vector2d e = grow * (xi - ping_pong_.Position(tau));  // at touchdown, the CoP at the pseudo-CMP
+  const Eigen::Vector2d fwd = Flat(stance_[stance].R.col(0)).normalized().head<2>(), left(-fwd.y(), fwd.x());
+  // The stance foot's support about the nominal pseudo-CMP (a toe-line foot: its toes).
+  double lo_a = 0, hi_a = 0, lo_c = 0, hi_c = 0;
+  for (int c = 0; c < (toes_only_[stance] ? 2 : 4); ++c) {
+    const Eigen::Vector2d d =
+        ref_.feet[stance].X_d.Apply(contact_in_sole_[stance][static_cast<size_t>(c)]).head<2>() - ref_.pcmp_nominal.head<2>();
+    lo_a = std::min(lo_a, d.dot(fwd));
+    hi_a = std::max(hi_a, d.dot(fwd));
+    lo_c = std::min(lo_c, d.dot(left));
+    hi_c = std::max(hi_c, d.dot(left));
+  }
+  // A CoP u off the pseudo-CMP removes u (exp(omega0 T_left) - 1) of it by touchdown.
+  const double cop = w.step_adjust_cop_fraction * (grow - 1);
+  auto beyond = [](double x, double lo, double hi) { return x > hi ? x - hi : (x < lo ? x - lo : 0.0); };
+  double along = std::clamp(beyond(e.dot(fwd), cop * lo_a, cop * hi_a), -w.step_adjust_max_along, w.step_adjust_max_along);
+  double across = beyond(e.dot(left), cop * lo_c, cop * hi_c);
+  const double outward = (target.sole - stance_[stance].p).head<2>().dot(left) >= 0 ? 1.0 : -1.0;
+  across = outward * std::clamp(outward * across, -w.step_adjust_max_inward, w.step_adjust_max_outward);
+  // Not along a toe-line stance: it has no sagittal CoP margin, so every
+  // climb's few mm of error there (predicted up to 68 mm at touchdown on
+  // the paper's stairs, worked off by the centroidal moment) moved its
+  // steps, which cost stairs_paper its ICP bound (2.51 mm against 2.5); and
+  // the 80 N sagittal pushes on the stairs fell with it as without it.
+  if (toes_only_[stance]) along = 0;
+  if (w.stairs && target.toes_only) {
+    // On its tread: not behind the planned toe (toe_margin past the nosing), short of the next riser.
+    along = std::clamp(along, 0.0, std::max(0.0, w.stairs_geometry.tread - w.toe_margin - w.step_adjust_tread_margin));
+  }
+  const Eigen::Vector2d offset = along * fwd + across * left;
+  if (!adjusting_ && offset.isZero()) return;
+  if ((offset - adjust_).norm() < 1e-4) return;
+  // Re-plan the offset path from where it is now to the new offset at the swing's end.
+  for (int i = 0; i < 2; ++i) {
+    double o = 0, v = 0, a = 0;
+    if (adjusting_) {
+      const Quintic& q = adjust_path_[static_cast<size_t>(i)];
+      o = q.F(tau);
+      v = q.dF(tau);
+      a = q.ddF(tau);
+    }
+    adjust_path_[static_cast<size_t>(i)] = Quintic::Fit(tau, w.swing_time, o, v, a, offset(i), 0, 0);
+  }
+  adjust_ = offset;
+  adjusting_ = true;
 }
 
 void Planner::FollowIcp(const IcpPingPong& p, double t) {
@@ -759,7 +831,34 @@ const Reference& Planner::Update(const PlannerInput& in) {
     r.X_d.R = model::ExpSO3(b.s * swing_rotation_) * swing_R0_;
     r.V_d << b.ds / T_turn * swing_rotation_, path.Velocity(t_path);
     r.A_ff << b.dds / (T_turn * T_turn) * swing_rotation_, path.Acceleration(t_path);
+    AdjustStep(in, tau);
+    if (adjusting_) {
+      for (int i = 0; i < 2; ++i) {
+        const Quintic& q = adjust_path_[static_cast<size_t>(i)];
+        const double u = std::min(tau, q.x1);
+        r.X_d.p(i) += q.F(u);
+        r.V_d(3 + i) += tau < q.x1 ? q.dF(u) : 0.0;
+        r.A_ff(3 + i) += tau < q.x1 ? q.ddF(u) : 0.0;
+      }
+    }
     FollowIcp(ping_pong_, tau);
+    if (adjusting_) {
+      // Sideways, the error handed to the step leaves the ICP reference: it
+      // diverges from the same pseudo-CMP, offset so that it reaches the
+      // moved footstep's touchdown ICP at the swing's end, and the
+      // controller's CoP works on the rest only. (Left in the reference,
+      // the controller's centroidal moment rolled the pelvis 0.4 rad after
+      // a 150 N side push early in a swing until the trailing hip met its
+      // roll limit, and the robot fell. Along the walk the controller keeps
+      // the whole error, which its CoP and the torso's pitch work on beside
+      // the longer step: shifted there too, 250 N forward fell where it
+      // now walks on.)
+      const double omega = OmegaOn(1 - swing), k = std::exp(-omega * std::max(0.0, w.swing_time - tau));
+      const Eigen::Vector2d fwd = Flat(stance_[1 - swing].R.col(0)).normalized().head<2>();
+      const Eigen::Vector2d shift = adjust_ - adjust_.dot(fwd) * fwd;
+      ref_.icp_d.head<2>() += k * shift;
+      if (tau < w.swing_time) ref_.icp_velocity_d.head<2>() += omega * k * shift;
+    }
   } else if (ref_.state == WalkingState::kTransfer && transfer_ping_pong_) {
     FollowIcp(transfer_icp_, tau);
   } else {

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace toehold::planner {
@@ -392,6 +393,160 @@ TEST(Planner, LongStridesSwingLongerAtTheSwingFootsSpeedLimit) {
   cfg.walking.stairs_geometry.count = 10;
   cfg.walking.stairs_geometry.start_x = 0.20;
   EXPECT_NEAR(SwingTimeOfWalk(model, cfg), 0.60 / 1.12, 1e-9);
+}
+
+
+// A pushed walk on scripted state: the "robot"'s ICP xi follows the linear
+// inverted pendulum about its CMP (xi_dot = omega0 (xi - CMP)), the CMP the
+// reference's plus a proportional ICP feedback that saturates (a CoP can
+// only go so far in the foot): per axis u = (1 + k / omega0) (xi - xi_d)
+// clamped to kCopReach; its CoM follows xi, the feet their references. At
+// `push_into_swing` s into the second step's single support (the right
+// foot standing, the left swinging) the ICP jumps by `kick`. Returns the plan at the end (the
+// landed footsteps) and the ICP's largest distance from its reference once
+// the pushed step has landed.
+constexpr double kIcpGain = 5.0;  // 1/s
+// m: how far the scripted CoP reaches from the reference CMP, per axis
+// (+x, -x, +-y): half the flat foot's margin about its pseudo-CMP (toe
+// line 4 cm ahead, heel 18 cm behind, sides 5 cm), the CoP credit the
+// planner counts on by default (step_adjust_cop_fraction 0.5).
+constexpr double kCopAhead = 0.02, kCopBehind = 0.09, kCopSide = 0.025;
+struct PushLog {
+  std::vector<Footstep> steps;
+  double icp_error_after = 0;
+  double kick_time_left = 0;  // s of the pushed swing left at the push
+  int completed = 0;
+};
+
+PushLog PushedWalk(const model::Model& model, PlannerConfig cfg, const Vector3d& kick, double push_into_swing) {
+  Planner planner(model, cfg);
+  PlannerInput in;
+  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
+  in.foot_in_contact = {true, true};
+  in.com = Vector3d(0.0, 0, 1.05);
+  const double dt = 1e-3, omega = std::sqrt(9.81 / cfg.walking.com_height);
+  Vector3d xi = in.com;
+  PushLog log;
+  double swing_start = -1;
+  bool pushed = false;
+  for (int k = 0; k < 9000; ++k) {
+    in.time = k * dt;
+    if (k == 100) planner.Start();
+    const Reference& r = planner.Update(in);
+    if (k == 100) xi = Vector3d(r.icp_d.x(), r.icp_d.y(), in.com.z());
+    if (r.state == WalkingState::kSingleSupport && r.steps_completed == 1) {
+      if (swing_start < 0) swing_start = in.time;
+      if (!pushed && in.time - swing_start >= push_into_swing) {
+        xi += kick;
+        pushed = true;
+        log.kick_time_left = planner.swing_time() - (in.time - swing_start);
+      }
+    }
+    if (pushed && r.steps_completed >= 2) {
+      log.icp_error_after = std::max(log.icp_error_after, (xi - r.icp_d).head<2>().norm());
+    }
+    for (int f = 0; f < 2; ++f) {
+      in.feet[f] = r.feet[f].X_d;
+      in.foot_in_contact[f] = r.feet[f].constraint != FootConstraint::kFree;
+    }
+    const Vector3d e = xi - r.icp_d;
+    const double ux = std::clamp((1 + kIcpGain / omega) * e.x(), -kCopBehind, kCopAhead);
+    const double uy = std::clamp((1 + kIcpGain / omega) * e.y(), -kCopSide, kCopSide);
+    const Vector3d xi_dot(r.icp_velocity_d.x() + omega * (e.x() - ux), r.icp_velocity_d.y() + omega * (e.y() - uy), 0);
+    xi += xi_dot * dt;
+    const Vector3d v(omega * (xi.x() - in.com.x()), omega * (xi.y() - in.com.y()), 0);
+    in.com += v * dt;
+    in.com_velocity = v;
+    in.com.z() = r.z_d;
+    log.completed = static_cast<int>(r.steps_completed);
+  }
+  log.steps = planner.footsteps();
+  return log;
+}
+
+TEST(Planner, APushSidewaysMovesTheSwingFootAndTheRestOfTheWalkByTheIcpErrorAtTouchdown) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg;
+  cfg.walking.steps = 6;
+  const double omega = std::sqrt(9.81 / cfg.walking.com_height);
+  const PushLog nominal = PushedWalk(model, cfg, Vector3d::Zero(), 0.1);
+  ASSERT_EQ(nominal.completed, 6);
+  // The second step's swing: the right foot stands, the left swings. A kick
+  // toward the swing foot (+y) of 2 cm, 0.1 s into the swing.
+  const Vector3d kick(0, 0.02, 0);
+  {
+    // No CoP credit: the whole predicted error goes to the step, e exp(omega0 T_left).
+    PlannerConfig all = cfg;
+    all.walking.step_adjust_cop_fraction = 0;
+    const PushLog still = PushedWalk(model, all, Vector3d::Zero(), 0.1);
+    const PushLog pushed = PushedWalk(model, all, kick, 0.1);
+    ASSERT_EQ(pushed.completed, 6);
+    ASSERT_EQ(pushed.steps[1].foot, 0);
+    const double expected = 0.02 * std::exp(omega * pushed.kick_time_left);
+    EXPECT_GT(expected, 0.05);
+    for (size_t j = 0; j < 6; ++j) {
+      const Vector3d d = pushed.steps[j].sole - still.steps[j].sole;
+      if (j < 1) {
+        EXPECT_LT(d.norm(), 1e-12) << "step " << j;  // landed before the push
+      } else {
+        // The pushed step and every later one, outward by the predicted error (1 ms ticks).
+        EXPECT_NEAR(d.y(), expected, 2e-3) << "step " << j;
+        EXPECT_NEAR(d.x(), 0, 1e-3) << "step " << j;
+        EXPECT_NEAR((pushed.steps[j].toe - pushed.steps[j].sole - (still.steps[j].toe - still.steps[j].sole)).norm(), 0, 1e-12);
+      }
+    }
+    // The ICP reference took the error along: the robot walks on it from then on.
+    EXPECT_LT(pushed.icp_error_after, 2e-3);
+  }
+  {
+    // The default CoP credit: half the foot's margin about the pseudo-CMP
+    // (5 cm to the foot's outer edge here) times exp(omega0 T_left) - 1 stays
+    // with the controller, the rest moves the step.
+    const PushLog pushed = PushedWalk(model, cfg, kick, 0.1);
+    const double grow = std::exp(omega * pushed.kick_time_left);
+    const double expected = 0.02 * grow - 0.5 * 0.05 * (grow - 1);
+    EXPECT_NEAR(pushed.steps[1].sole.y() - nominal.steps[1].sole.y(), expected, 3e-3);
+  }
+  {
+    // A kick the stance foot's CoP can take (5 mm) moves nothing.
+    const PushLog pushed = PushedWalk(model, cfg, Vector3d(0, 0.005, 0), 0.1);
+    for (size_t j = 0; j < 6; ++j) EXPECT_LT((pushed.steps[j].sole - nominal.steps[j].sole).norm(), 1e-12) << "step " << j;
+  }
+  {
+    // Toward the stance foot the step may come in by step_adjust_max_inward
+    // only (the feet must not cross), and it is off when switched off.
+    const PushLog inward = PushedWalk(model, cfg, Vector3d(0, -0.05, 0), 0.1);
+    EXPECT_NEAR(inward.steps[1].sole.y() - nominal.steps[1].sole.y(), -cfg.walking.step_adjust_max_inward, 1e-9);
+    PlannerConfig off = cfg;
+    off.walking.step_adjustment = false;
+    const PushLog fixed = PushedWalk(model, off, kick, 0.1);
+    for (size_t j = 0; j < 6; ++j) EXPECT_LT((fixed.steps[j].sole - nominal.steps[j].sole).norm(), 1e-12) << "step " << j;
+  }
+}
+
+TEST(Planner, APushAlongTheWalkLengthensTheStepWithinItsLimit) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg;
+  cfg.walking.steps = 6;
+  cfg.walking.step_adjust_cop_fraction = 0;
+  const double omega = std::sqrt(9.81 / cfg.walking.com_height);
+  const PushLog nominal = PushedWalk(model, cfg, Vector3d::Zero(), 0.1);
+  const PushLog pushed = PushedWalk(model, cfg, Vector3d(0.04, 0, 0), 0.1);
+  ASSERT_EQ(pushed.completed, 6);
+  // Along the walk the error stays in the ICP reference: the (scripted)
+  // controller's CoP, at its reach ahead u, works on it, e(t) = e0 g - u (g - 1)
+  // with g = exp(omega0 t), and the step lengthens by the error predicted
+  // (no CoP credit: e exp(omega0 T_left)) when the target freezes, step_adjust_freeze before the swing's end.
+  const double freeze = cfg.walking.step_adjust_freeze;
+  const double g1 = std::exp(omega * (pushed.kick_time_left - freeze)), g2 = std::exp(omega * freeze);
+  const double expected = (0.04 * g1 - kCopAhead * (g1 - 1)) * g2;
+  EXPECT_GT(expected, 0.08);
+  EXPECT_NEAR(pushed.steps[1].sole.x() - nominal.steps[1].sole.x(), expected, 3e-3);
+  EXPECT_NEAR(pushed.steps[1].sole.y() - nominal.steps[1].sole.y(), 0, 1e-3);
+  for (size_t j = 2; j < 6; ++j) EXPECT_GE(pushed.steps[j].sole.x() - nominal.steps[j].sole.x(), expected - 3e-3) << "step " << j;
+  // A harder one: clipped at step_adjust_max_along.
+  const PushLog hard = PushedWalk(model, cfg, Vector3d(0.12, 0, 0), 0.1);
+  EXPECT_NEAR(hard.steps[1].sole.x() - nominal.steps[1].sole.x(), cfg.walking.step_adjust_max_along, 1e-3);
 }
 
 }  // namespace

@@ -5,7 +5,7 @@ recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
 the plots from the recording alone, and the metrics are checked.
 
     test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsNoise | StairsSteep | StairsLowClimbs |
-                    StairsLong | Determinism
+                    StairsLong | WalkPush | Determinism
 """
 import json
 import os
@@ -14,8 +14,11 @@ import sys
 import tempfile
 import unittest
 
+import yaml
+
 ROOT = os.environ["TOEHOLD_SOURCE_DIR"]
 BIN = os.environ["TOEHOLD_BIN_DIR"]
+os.environ.setdefault("TOEHOLD_BAG", os.path.join(BIN, "toehold-bag"))
 sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
 import analyze  # noqa: E402  (for KEYS and WALL_CLOCK_KEYS)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -188,6 +191,35 @@ class Walking(unittest.TestCase):
         m, _ = run_scenario(self, "stairs_low", plots=False)
         self.check_climbed(m, "stairs_low")
 
+    def test_walk_push(self):
+        # Issue 15: walk_flat pushed at the pelvis, 150 N for 0.1 s, forward,
+        # toward the swing foot, backward and toward the stance foot, each
+        # 0.03 s into a single support (checked on the recording: the robot
+        # was on one foot for the whole push). Over DDS: every step landed,
+        # no fall, the walk's height and touchdown bounds; the planner's ICP
+        # step adjustment is what saves it: without it (toehold-sim, the same
+        # run) the robot falls.
+        m, run = run_scenario(self, "walk_push", plots=False)
+        self.check_walked(m, "walk_push", 10)
+        self.assertLessEqual(m["com_height_error_max_m"], 0.01, m)
+        self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, m)
+        with tempfile.TemporaryDirectory() as tmp:
+            ref = analyze.load_topic(os.path.join(run, "recording.mcap"), "planner_reference", tmp)
+        t = ref["header.stamp_ns"] * 1e-9
+        state = ref["state"].astype(int)
+        with open(os.path.join(ROOT, "deploy", "scenarios", "walk_push.yaml")) as f:
+            pushes = yaml.safe_load(f)["perturbations"]
+        self.assertEqual(len(pushes), 4)
+        forces = sorted(tuple(p["force"]) for p in pushes)
+        self.assertEqual(forces, [(-150, 0, 0), (0, -150, 0), (0, 150, 0), (150, 0, 0)])
+        for p in pushes:
+            during = (t >= p["start"]) & (t <= p["start"] + p["duration"])
+            self.assertTrue(during.any())
+            self.assertTrue((state[during] == 2).all(), f"push {p} not all in single support")
+        off, _ = testkit.run_sim(self, "walk_push", ["walking.step_adjustment=false"], keep_recording=False)
+        self.assertTrue(off["fell"], off)
+        self.assertLess(off["steps_completed"], 10, off)
+
     def test_determinism(self):
         # Lockstep: two runs give the same metrics apart from wall-clock fields.
         a, _ = run_scenario(self, "stairs_paper", plots=False)
@@ -209,4 +241,4 @@ if __name__ == "__main__":
     testkit.main(Walking, {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
                            "StairsNoise": "test_stairs_noise",
                            "StairsSteep": "test_stairs_steep", "StairsLowClimbs": "test_stairs_low_climbs", "StairsLong": "test_stairs_long",
-                           "Determinism": "test_determinism"})
+                           "WalkPush": "test_walk_push", "Determinism": "test_determinism"})

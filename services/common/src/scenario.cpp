@@ -463,10 +463,19 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.toe_pitch_max = w.Number("toe_pitch_max", wc.toe_pitch_max, 0.1, 1.4);
       wc.fall_height_error = w.Number("fall_height_error", wc.fall_height_error, 0.05, 2.0);
       wc.torso_lean_fraction = w.Number("torso_lean_fraction", wc.torso_lean_fraction, 0.0, 1.0);
+      wc.step_adjustment = w.Bool("step_adjustment", wc.step_adjustment);
+      wc.step_adjust_cop_fraction = w.Number("step_adjust_cop_fraction", wc.step_adjust_cop_fraction, 0.0, 1.0);
+      wc.step_adjust_max_along = w.Number("step_adjust_max_along", wc.step_adjust_max_along, 0.0, 0.5);
+      wc.step_adjust_max_outward = w.Number("step_adjust_max_outward", wc.step_adjust_max_outward, 0.0, 0.5);
+      wc.step_adjust_max_inward = w.Number("step_adjust_max_inward", wc.step_adjust_max_inward, 0.0, 0.2);
+      wc.step_adjust_freeze = w.Number("step_adjust_freeze", wc.step_adjust_freeze, 0.0, 5.0);
+      wc.step_adjust_tread_margin = w.Number("step_adjust_tread_margin", wc.step_adjust_tread_margin, 0.0, 0.3);
       w.Done("steps, start_time, swing_time, swing_speed_max, transfer_time, step_length, step_width, com_height, height_start_fraction, "
              "com_behind_toe, orbital_energy_limit, pcmp_back, pcmp_back_flat, swing_clearance, swing_waypoint_back, swing_pitch, "
              "trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs, close_at_top, height_profile, icp_gate_along, "
-             "icp_gate_across, icp_gate_wait, toe_off_fraction, stance_knee_min, toe_pitch_max, fall_height_error, torso_lean_fraction");
+             "icp_gate_across, icp_gate_wait, toe_off_fraction, stance_knee_min, toe_pitch_max, fall_height_error, torso_lean_fraction, "
+             "step_adjustment, step_adjust_cop_fraction, step_adjust_max_along, step_adjust_max_outward, step_adjust_max_inward, "
+             "step_adjust_freeze, step_adjust_tread_margin");
     }
   }
   top.Done("name, description, duration, world, contact, solver, robot, sensors, perturbations, model_mismatch, walking");

@@ -130,6 +130,25 @@ struct WalkingConfig {
   // 4) and 10 of 20 with every link colliding (upright: 8); a third fell on
   // stairs_low (issue 11's note has the sweeps).
   double torso_lean_fraction = 0.5;
+  // ICP-based step adjustment (beyond the paper: the push recovery it lists
+  // as future work). In single support the measured ICP's error e about its
+  // reference, left alone, grows to e exp(omega0 T_left) by touchdown; the
+  // part of that the CoP can still remove inside the stance foot (this
+  // fraction of the foot's margin about the nominal pseudo-CMP, in the
+  // error's direction, times exp(omega0 T_left) - 1) stays with the
+  // controller, the rest moves the swing foot's target, within
+  // step_adjust_max_along / _outward / _inward of the planned footstep (in
+  // the stance foot's axes; inward: toward the stance foot) and on stairs
+  // within the tread. On flat ground every later footstep moves with it.
+  // The nominal walk never reaches the threshold (its ICP errors are a few
+  // mm): adjustment acts on disturbances only.
+  bool step_adjustment = true;
+  double step_adjust_cop_fraction = 0.5;
+  double step_adjust_max_along = 0.2;     // m
+  double step_adjust_max_outward = 0.15;  // m
+  double step_adjust_max_inward = 0.05;   // m
+  double step_adjust_freeze = 0.1;        // s before the swing's end: the target stays where it is
+  double step_adjust_tread_margin = 0.03; // m: an adjusted toe stays this far from the next riser
 };
 
 struct PlannerConfig {
@@ -185,6 +204,7 @@ class Planner {
   Transform RestingOnToes(int foot, double yaw, const Vector3d& toe, double pitch) const;
   double ToeRise(const Eigen::Matrix3d& R) const;
   Vector3d SingleSupportWaypoint(int stance, const Vector3d& next_toe, Vector3d* pcmp) const;
+  void AdjustStep(const PlannerInput& in, double tau);
   void BlendIcp(double t);
   void FollowIcp(const IcpPingPong& p, double t);
   void UpdateHeight(const PlannerInput& in);
@@ -233,6 +253,12 @@ class Planner {
   Eigen::Matrix3d swing_R0_ = Eigen::Matrix3d::Identity();
   Vector3d swing_rotation_ = Vector3d::Zero();  // log(R_target R0^T), world
   double swing_turn_time_ = 0.45;               // s into the swing when the foot has turned to its landing orientation
+  // Step adjustment: the swing target's offset from its footstep (world xy)
+  // and the swing's offset trajectory (one quintic per axis in time, from
+  // its state when the offset last changed to the offset at the swing's end).
+  Eigen::Vector2d adjust_ = Eigen::Vector2d::Zero();
+  std::array<Quintic, 2> adjust_path_{};
+  bool adjusting_ = false;
   // Torso lean (torso_lean_fraction): the spine pitch's index in q_u_d (-1:
   // the model has none) and its blend from `from` at t0 to `to` over T.
   int spine_pitch_ = -1;
