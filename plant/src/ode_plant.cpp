@@ -254,7 +254,7 @@ OdePlant::OdePlant(const model::Model& model, PlantConfig config)
       const Vector3d up_B = sole.X_body_frame.R.col(2);
       for (int k = 0; k < 4; ++k) {
         const model::Frame& cf = model_.frames()[hl.contact_frame[f][k]];
-        const Vector3d center_B = cf.X_body_frame.p + r * up_B - model_.bodies()[b].com_B;
+        const Vector3d center_B = cf.X_body_frame.p + config_.contact_offset[static_cast<size_t>(f)] + r * up_B - model_.bodies()[b].com_B;
         dGeomID g = dCreateSphere(w.space, r);
         dGeomSetBody(g, w.bodies[b]);
         dGeomSetOffsetPosition(g, center_B.x(), center_B.y(), center_B.z());

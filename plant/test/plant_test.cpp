@@ -335,6 +335,28 @@ TEST(Plant, ModelMismatchScalesOnlyThePlantsCopy) {
   EXPECT_NEAR(m.total_mass(), 100.51, 1e-9);
 }
 
+// The contact offset moves the plant's contact spheres, not the model's
+// frames: in free space (nothing moves: no gravity, no ground) each true
+// contact point is the URDF's plus the foot's offset in foot axes.
+TEST(Plant, ModelMismatchMovesTheFootContactSpheres) {
+  const Model& m = Robot();
+  PlantConfig nominal_cfg;
+  nominal_cfg.ground = false;
+  nominal_cfg.gravity = false;
+  PlantConfig cfg = nominal_cfg;
+  cfg.contact_offset = {Vector3d(-0.005, 0, 0), Vector3d(0, 0.005, 0)};
+  OdePlant nominal(m, nominal_cfg), moved(m, cfg);
+  for (int f = 0; f < 2; ++f) {
+    const Eigen::Matrix3d R = nominal.ground_truth().soles[static_cast<size_t>(f)].R;
+    for (int c = 0; c < 4; ++c) {
+      const size_t k = static_cast<size_t>(4 * f + c);
+      const Vector3d d = moved.ground_truth().contacts[k].position - nominal.ground_truth().contacts[k].position;
+      EXPECT_NEAR((d - R * cfg.contact_offset[static_cast<size_t>(f)]).norm(), 0, 1e-12) << "contact " << k;
+    }
+  }
+  EXPECT_NEAR(moved.model().total_mass(), m.total_mass(), 1e-12);
+}
+
 TEST(MockRobot, IntegratesJointTorques) {
   const Model& m = Robot();
   MockRobot robot(m);

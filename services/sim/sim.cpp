@@ -36,6 +36,7 @@ constexpr auto kGainFields = std::to_array<GainField>({
     {"min_com_height", &controller::Gains::min_com_height},
     {"max_cmp_offset", &controller::Gains::max_cmp_offset},
     {"toe_line_margin", &controller::Gains::toe_line_margin},
+    {"flat_corner_margin", &controller::Gains::flat_corner_margin},
     {"contact_radius", &controller::Gains::contact_radius},
     {"k_yaw", &controller::Gains::k_yaw},
     {"b_yaw", &controller::Gains::b_yaw},

@@ -93,6 +93,45 @@ TEST(Scenario, RefusesBadValues) {
   EXPECT_NE(ErrorOf("").find("empty"), std::string::npos);
 }
 
+TEST(Scenario, APushByMagnitudeAndHeadingIsAHorizontalForce) {
+  const Scenario s = ParseScenario(std::string(kMinimal) +
+                                       "perturbations: [{body: pelvis, start: 1, duration: 0.1, force_magnitude: 150, force_heading: 90},\n"
+                                       "                {body: pelvis, start: 2, duration: 0.1, force: [1, 2, 3]}]\n",
+                                   "test.yaml", Robot());
+  ASSERT_EQ(s.plant.perturbations.size(), 2u);
+  EXPECT_NEAR(s.plant.perturbations[0].wrench.tail<3>().x(), 0, 1e-12);
+  EXPECT_NEAR(s.plant.perturbations[0].wrench.tail<3>().y(), 150, 1e-12);
+  EXPECT_EQ(s.plant.perturbations[0].wrench.tail<3>().z(), 0);
+  EXPECT_EQ(s.plant.perturbations[1].wrench.tail<3>(), Eigen::Vector3d(1, 2, 3));
+  EXPECT_NE(ErrorOf(std::string(kMinimal) +
+                    "perturbations: [{body: pelvis, start: 1, duration: 0.1, force: [1, 0, 0], force_magnitude: 150, force_heading: 0}]\n")
+                .find("perturbations[0].force: expected either force or force_magnitude and force_heading, got both"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "perturbations: [{body: pelvis, start: 1, duration: 0.1, force_magnitude: 150}]\n")
+                .find("force_heading"),
+            std::string::npos);
+}
+
+TEST(Scenario, ModelMismatchScalesMassesAndMovesFootContacts) {
+  const Scenario s = ParseScenario(std::string(kMinimal) +
+                                       "model_mismatch: [{link: torso, mass_scale: 1.1}, {link: l_foot, contact_offset: [-0.005, 0, 0]},\n"
+                                       "                 {link: r_foot, mass_scale: 0.9, contact_offset: [0, 0.005, 0]}]\n",
+                                   "test.yaml", Robot());
+  ASSERT_EQ(s.plant.mass_scale.size(), 2u);  // a contact offset alone scales no mass
+  EXPECT_EQ(s.plant.mass_scale[0].link, "torso");
+  EXPECT_EQ(s.plant.mass_scale[1].link, "r_foot");
+  EXPECT_EQ(s.plant.contact_offset[0], Eigen::Vector3d(-0.005, 0, 0));
+  EXPECT_EQ(s.plant.contact_offset[1], Eigen::Vector3d(0, 0.005, 0));
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "model_mismatch: [{link: torso, contact_offset: [0, 0, 0.01]}]\n")
+                .find("model_mismatch[0].contact_offset: expected a foot link (contact points are on the feet), got 'torso'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "model_mismatch: [{link: l_foot, contact_offset: [0.1, 0, 0]}]\n")
+                .find("expected an offset of at most 0.05 m"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "model_mismatch: [{link: l_foot}]\n").find("mass_scale or contact_offset"),
+            std::string::npos);
+}
+
 TEST(Scenario, MissingFileIsAClearError) {
   try {
     LoadScenario("/nonexistent/x.yaml", Robot());

@@ -401,8 +401,17 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       if (model.FindBody(pert.body) < 0) p.Fail(p.KeyPath("body"), "a moving link of the URDF", "'" + pert.body + "'");
       pert.start = p.Number("start", std::nullopt, 0, 3600);
       pert.duration = p.Number("duration", std::nullopt, 0, 60);
-      pert.wrench << p.Vector("torque", Eigen::Vector3d::Zero()), p.Vector("force", Eigen::Vector3d::Zero());
-      p.Done("body, start, duration, force, torque");
+      // The force as a vector, or (a sweep's axes) a horizontal push by
+      // magnitude and heading (deg from the world's +x toward +y).
+      Eigen::Vector3d force = p.Vector("force", Eigen::Vector3d::Zero());
+      if (p.Has("force_magnitude") || p.Has("force_heading")) {
+        if (p.Has("force")) p.Fail(p.KeyPath("force"), "either force or force_magnitude and force_heading", "both");
+        const double magnitude = p.Number("force_magnitude", std::nullopt, 0, 1e5);
+        const double heading = p.Number("force_heading", std::nullopt, -360, 360) * M_PI / 180;
+        force = Eigen::Vector3d(magnitude * std::cos(heading), magnitude * std::sin(heading), 0);
+      }
+      pert.wrench << p.Vector("torque", Eigen::Vector3d::Zero()), force;
+      p.Done("body, start, duration, force, force_magnitude, force_heading, torque");
       pc.perturbations.push_back(pert);
     }
   }
@@ -414,9 +423,22 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       plant::MassScale s;
       s.link = m.String("link", std::nullopt);
       if (model.FindBody(s.link) < 0) m.Fail(m.KeyPath("link"), "a moving link of the URDF", "'" + s.link + "'");
-      s.scale = m.Number("mass_scale", std::nullopt, 0.1, 10);
-      m.Done("link, mass_scale");
-      pc.mass_scale.push_back(s);
+      if (!m.Has("mass_scale") && !m.Has("contact_offset")) m.Fail(m.KeyPath("mass_scale"), "mass_scale or contact_offset (or both)");
+      s.scale = m.Number("mass_scale", 1.0, 0.1, 10);
+      if (m.Has("contact_offset")) {
+        // A foot's four contact points where the plant has them, off the URDF's (foot body axes).
+        const int body = model.FindBody(s.link);
+        int foot = -1;
+        for (int f = 0; f < 2 && model.has_humanoid_layout(); ++f) {
+          if (model.humanoid().foot_body[f] == body) foot = f;
+        }
+        if (foot < 0) m.Fail(m.KeyPath("contact_offset"), "a foot link (contact points are on the feet)", "'" + s.link + "'");
+        const Eigen::Vector3d offset = m.Vector("contact_offset", std::nullopt);
+        if (!(offset.norm() <= 0.05)) m.Fail(m.KeyPath("contact_offset"), "an offset of at most 0.05 m", std::to_string(offset.norm()) + " m");
+        pc.contact_offset[static_cast<size_t>(foot)] += offset;
+      }
+      m.Done("link, mass_scale, contact_offset");
+      if (s.scale != 1.0) pc.mass_scale.push_back(s);
     }
   }
   {

@@ -96,6 +96,10 @@ struct PlantConfig {
   Eigen::VectorXd initial_v;  // nv; empty = zero
   std::vector<PerturbationConfig> perturbations;
   std::vector<MassScale> mass_scale;  // model mismatch: plant only
+  // Model mismatch: each foot's contact spheres moved off the URDF's contact
+  // points (foot body axes, left 0, right 1); the controller and estimator
+  // keep the URDF's. Ground truth reports where they really are.
+  std::array<Eigen::Vector3d, 2> contact_offset{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
 };
 
 // Per-contact-point truth.
