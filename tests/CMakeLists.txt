@@ -39,6 +39,17 @@ function(toehold_mp_gtest target)
   endforeach()
 endfunction()
 
+# toehold-fuzz: an outsider built from idl/ only (toehold_idl: the idlc output and Cyclone's C API, no
+# Toehold library) that publishes random and boundary samples on every input topic of a running stack.
+add_executable(toehold-fuzz fuzz/toehold_fuzz.cpp)
+target_link_libraries(toehold-fuzz PRIVATE toehold_idl)
+target_compile_definitions(toehold-fuzz PRIVATE TOEHOLD_CYCLONEDDS_CONFIG="${TOEHOLD_CYCLONEDDS_CONFIG}")
+toehold_warnings(toehold-fuzz)
+set_target_properties(toehold-fuzz PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
+# The stand stack under it (lockstep, recorded): no crash, no NaN out, the robot stands as it does unfuzzed.
+toehold_mp_test(fuzz_stand ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_fuzz.py Stand)
+set_tests_properties(fuzz_stand PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300)
+
 add_executable(toehold-test-controller integration/test_controller.cpp)
 target_link_libraries(toehold-test-controller PRIVATE toehold_service_common toehold_robot_service toehold_test_fixtures nlohmann_json::nlohmann_json)
 add_executable(plant_service_test integration/plant_service_test.cpp)

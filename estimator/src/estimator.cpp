@@ -51,6 +51,29 @@ bool Estimator::CheckInput(const SensorInput& s) {
     why_ = "IMU orientation: expected a unit quaternion, got norm " + std::to_string(qn);
     return false;
   }
+  for (int j = 0; j < nj; ++j) {
+    const model::JointInfo& joint = model_.joints()[j];
+    const bool limited = joint.upper > joint.lower;
+    if ((limited && (s.q(j) < joint.lower - cfg_.joint_limit_margin || s.q(j) > joint.upper + cfg_.joint_limit_margin)) ||
+        std::abs(s.qd(j)) > cfg_.max_joint_speed) {
+      why_ = "joint " + joint.name + ": expected within its limits (+-" + std::to_string(cfg_.joint_limit_margin) +
+             " rad) and " + std::to_string(cfg_.max_joint_speed) + " rad/s, got " + std::to_string(s.q(j)) + " rad, " +
+             std::to_string(s.qd(j)) + " rad/s";
+      return false;
+    }
+  }
+  if (s.imu_angular_velocity.norm() > cfg_.max_angular_rate || s.imu_linear_acceleration.norm() > cfg_.max_specific_force) {
+    why_ = "IMU: expected at most " + std::to_string(cfg_.max_angular_rate) + " rad/s and " +
+           std::to_string(cfg_.max_specific_force) + " m/s^2, got " + std::to_string(s.imu_angular_velocity.norm()) +
+           " rad/s and " + std::to_string(s.imu_linear_acceleration.norm()) + " m/s^2";
+    return false;
+  }
+  for (const auto& f : s.contact_normal_force)
+    for (double x : f)
+      if (std::abs(x) > cfg_.max_contact_force) {
+        why_ = "foot force: expected at most " + std::to_string(cfg_.max_contact_force) + " N, got " + std::to_string(x);
+        return false;
+      }
   return true;
 }
 

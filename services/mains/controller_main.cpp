@@ -35,12 +35,12 @@ int main(int argc, char** argv) {
     auto ref_topic = MakeTopic<toehold_msg_PlannerReference>(node.participant(), node.mode());
     auto cmd_topic = MakeTopic<toehold_msg_JointCommand>(node.participant(), node.mode());
     auto diag_topic = MakeTopic<toehold_msg_ControllerDiagnostics>(node.participant(), node.mode());
-    dds::Reader<toehold_msg_EstimatorState> est_reader(node.participant(), est_topic);
-    dds::Reader<toehold_msg_PlannerReference> ref_reader(node.participant(), ref_topic);
+    SourceReader<toehold_msg_EstimatorState> est_reader(node.participant(), est_topic);
+    SourceReader<toehold_msg_PlannerReference> ref_reader(node.participant(), ref_topic);
     dds::Writer<toehold_msg_JointCommand> cmd_writer(node.participant(), cmd_topic);
     dds::Writer<toehold_msg_ControllerDiagnostics> diag_writer(node.participant(), diag_topic);
-    node.Attach(est_reader, 1);
-    node.Attach(ref_reader, 2);
+    node.Attach(est_reader.reader(), 1);
+    node.Attach(ref_reader.reader(), 2);
     toehold_msg_EstimatorState s;
     toehold_msg_PlannerReference r;
     bool was_safe = true;
@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
         }
         node.NoteTick(out.command->header.tick);
       });
-      node.SetRejected(step.rejected());
+      node.SetRejected(step.rejected() + est_reader.refused() + ref_reader.refused());
     });
     return 0;
   });

@@ -26,23 +26,23 @@ int main(int argc, char** argv) {
   SetUpLogging("estimator", common.log_level);
   return GuardedMain("estimator", [&] {
     const model::Model model = model::Model::FromUrdfFile(urdf);
-    EstimatorStep step(model, cfg, frozen_limit);
+    EstimatorStep step(model, cfg, frozen_limit, /*lockstep=*/!common.realtime);
     ServiceNode node("estimator", common);
     auto in_topic = MakeTopic<toehold_msg_RobotState>(node.participant(), node.mode());
     auto out_topic = MakeTopic<toehold_msg_EstimatorState>(node.participant(), node.mode());
-    dds::Reader<toehold_msg_RobotState> reader(node.participant(), in_topic);
+    SourceReader<toehold_msg_RobotState> reader(node.participant(), in_topic);
     dds::Writer<toehold_msg_EstimatorState> writer(node.participant(), out_topic);
-    node.Attach(reader, 1);
+    node.Attach(reader.reader(), 1);
     toehold_msg_RobotState s;
     node.SetState(toehold_msg_SERVICE_RUNNING, "");
     node.Run([&](dds_attach_t) {
       while (reader.Take(s)) {
         const StepOutcome outcome = step.Process(s);
-        node.SetRejected(step.rejected());
         if (outcome == StepOutcome::kNone) continue;
         writer.Write(step.output());
         node.NoteTick(s.header.tick);
       }
+      node.SetRejected(step.rejected() + reader.refused());
     });
     return 0;
   });

@@ -33,15 +33,15 @@ int main(int argc, char** argv) {
       spdlog::info("scenario '{}': {} steps on {}, swing {:.2f} s, transfer {:.2f} s", sc.name, cfg.walking.steps,
                    cfg.walking.stairs ? "stairs" : "flat ground", cfg.walking.swing_time, cfg.walking.transfer_time);
     }
-    PlannerStep step(model, cfg);
+    PlannerStep step(model, cfg, /*lockstep=*/!common.realtime);
     ServiceNode node("planner", common);
     auto est_topic = MakeTopic<toehold_msg_EstimatorState>(node.participant(), node.mode());
     auto op_topic = MakeTopic<toehold_msg_OperatorCommand>(node.participant(), node.mode());
     auto out_topic = MakeTopic<toehold_msg_PlannerReference>(node.participant(), node.mode());
-    dds::Reader<toehold_msg_EstimatorState> est_reader(node.participant(), est_topic);
+    SourceReader<toehold_msg_EstimatorState> est_reader(node.participant(), est_topic);
     dds::Reader<toehold_msg_OperatorCommand> op_reader(node.participant(), op_topic);
     dds::Writer<toehold_msg_PlannerReference> writer(node.participant(), out_topic);
-    node.Attach(est_reader, 1);
+    node.Attach(est_reader.reader(), 1);
     node.Attach(op_reader, 2);
     toehold_msg_EstimatorState s;
     toehold_msg_OperatorCommand op;
@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
           node.NoteTick(s.header.tick);
         }
       }
-      node.SetRejected(step.rejected());
+      node.SetRejected(step.rejected() + est_reader.refused());
     });
     return 0;
   });

@@ -13,7 +13,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cfloat>
 #include <cmath>
+#include <functional>
 
 namespace toehold::services {
 namespace {
@@ -211,6 +213,129 @@ TEST(EstimatorStep, OneForgedHugeTickIsRefusedAndDoesNotStallTheChain) {
   ASSERT_EQ(step.Process(forged), StepOutcome::kPublish);
   EXPECT_TRUE(step.output().valid);
   EXPECT_EQ(step.output().header.tick, real_tick);
+}
+
+// Lockstep: a tick past the next is refused, and so is a run of forged
+// consecutive ticks far ahead (ten of them would confirm a jump on the
+// realtime gate); the next real tick is answered.
+TEST(EstimatorStep, LockstepRefusesTicksPastTheNextAndKeepsAnswering) {
+  PlantSamples robot;
+  EstimatorStep step(Robot(), estimator::EstimatorConfig{});
+  for (int k = 0; k < 5; ++k) ASSERT_EQ(step.Process(robot.Next()), StepOutcome::kPublish);
+  const uint64_t before = step.rejected();
+  const toehold_msg_RobotState real = robot.Next();
+  toehold_msg_RobotState forged = real;
+  forged.header.tick += 636;
+  EXPECT_EQ(step.Process(forged), StepOutcome::kNone);
+  for (uint64_t k = 0; k < 12; ++k) {
+    forged.header.tick = 100000 + k;
+    EXPECT_EQ(step.Process(forged), StepOutcome::kNone);
+  }
+  EXPECT_EQ(step.rejected(), before + 13);
+  ASSERT_EQ(step.Process(real), StepOutcome::kPublish);
+  EXPECT_TRUE(step.output().valid);
+  EXPECT_EQ(step.output().header.tick, real.header.tick);
+}
+
+// A finite but impossible reading (a glitch, a corrupt sample: the fuzz
+// test's DBL_MAX and 1e300 values) is refused, its tick answered invalid, and
+// the estimate goes on from where it was: integrated, one had left it
+// non-finite for good, published as valid.
+TEST(EstimatorStep, AnImpossibleReadingIsRefusedAndLeavesTheEstimateAsItWas) {
+  PlantSamples robot, twin;
+  EstimatorStep step(Robot(), estimator::EstimatorConfig{}), reference(Robot(), estimator::EstimatorConfig{});
+  for (int k = 0; k < 20; ++k) {
+    ASSERT_EQ(step.Process(robot.Next()), StepOutcome::kPublish);
+    reference.Process(twin.Next());
+  }
+  ASSERT_TRUE(step.output().valid);
+  const std::vector<std::function<void(toehold_msg_RobotState&)>> corruptions = {
+      [](auto& s) { s.imu.linear_acceleration.x = DBL_MAX; },
+      [](auto& s) { s.imu.angular_velocity.z = 1e300; },
+      [](auto& s) { s.qd[3] = 1e6; },
+      [](auto& s) { s.q[5] = 50; },
+      [](auto& s) { s.feet[0].contact_normal_force[1] = -1e9; },
+  };
+  for (const auto& corrupt : corruptions) {
+    toehold_msg_RobotState s = robot.Next();
+    reference.Process(twin.Next());
+    corrupt(s);
+    ASSERT_EQ(step.Process(s), StepOutcome::kPublish);
+    EXPECT_FALSE(step.output().valid);
+  }
+  ASSERT_EQ(step.Process(robot.Next()), StepOutcome::kPublish);
+  reference.Process(twin.Next());
+  ASSERT_TRUE(step.output().valid);
+  EXPECT_EQ(CheckFinite(step.output()), "");
+  // Five ticks not integrated: the estimate is the uncorrupted one's within millimetres.
+  const auto& a = step.output().com;
+  const auto& b = reference.output().com;
+  EXPECT_NEAR(a.x, b.x, 2e-3);
+  EXPECT_NEAR(a.y, b.y, 2e-3);
+  EXPECT_NEAR(a.z, b.z, 2e-3);
+}
+
+// An operator plan is refused when a footstep is out of reach of the sole
+// standing while it swings, or the same foot steps twice (the fuzz test's
+// forged plan with a step 1e6 m away was accepted).
+TEST(ReadFootstepPlan, RefusesAPlanOutOfReachOrNotAlternating) {
+  FootstepPlan plan;
+  plan.swing_time = 0.5;
+  for (int i = 0; i < 4; ++i) {
+    planner::Footstep f;
+    f.foot = i % 2 == 0 ? 0 : 1;
+    f.sole = model::Vector3d(0.2 * (i + 1), f.foot == 0 ? 0.1 : -0.1, 0);
+    plan.steps.push_back(f);
+  }
+  const toehold_msg_OperatorCommand good = MakeOperatorCommands(&plan, -1, -1).front();
+  std::array<model::Transform, 2> feet;
+  feet[0].p = model::Vector3d(0, 0.1, 0);
+  feet[1].p = model::Vector3d(0, -0.1, 0);
+  std::vector<planner::Footstep> read;
+  EXPECT_EQ(ReadFootstepPlan(good, read, &feet), "");
+  EXPECT_EQ(read.size(), 4u);
+  toehold_msg_OperatorCommand far = good;
+  far.footsteps[2].pose.position.x = 1e6;
+  read.clear();
+  EXPECT_EQ(ReadFootstepPlan(far, read), "footsteps[2].pose: expected within 1.2 m across and 0.6 m up or down of the "
+                                         "step before, got (1e+06, 0.2, 0) m away");
+  toehold_msg_OperatorCommand away = good;  // the whole plan 3 m ahead of the robot
+  for (uint32_t i = 0; i < away.footstep_count; ++i) away.footsteps[i].pose.position.x += 3;
+  read.clear();
+  EXPECT_EQ(ReadFootstepPlan(away, read), "") << "without the robot's soles only the steps' own distances are checked";
+  read.clear();
+  EXPECT_NE(ReadFootstepPlan(away, read, &feet).find("of the other foot's sole"), std::string::npos);
+  toehold_msg_OperatorCommand same = good;
+  same.footsteps[1].side = same.footsteps[0].side;
+  read.clear();
+  EXPECT_NE(ReadFootstepPlan(same, read).find("footsteps[1].side: expected the other foot"), std::string::npos);
+}
+
+// Commands stamped far ahead fill the planner's queue: the one due soonest
+// still gets in (the latest is dropped), so they cannot lock the operator out.
+TEST(PlannerStep, AFullQueueKeepsTheCommandsDueSoonest) {
+  PlantSamples robot;
+  EstimatorStep estimator(Robot(), estimator::EstimatorConfig{});
+  planner::PlannerConfig cfg;
+  cfg.walking = robot.scenario().walking;
+  PlannerStep step(Robot(), cfg);
+  for (int k = 0; k < 20; ++k) {
+    toehold_msg_OperatorCommand far{};
+    far.action = toehold_msg_OPERATOR_STOP;
+    far.header.stamp_ns = INT64_MAX - k;
+    step.Offer(far);
+  }
+  EXPECT_EQ(step.rejected(), 4u) << "16 wait; the 4 due after all of them are refused";
+  for (const auto& c : MakeOperatorCommands(nullptr, 0.05, -1)) step.Offer(c);
+  EXPECT_EQ(step.rejected(), 5u) << "the one due last dropped for the START";
+  int first_walking_tick = -1;
+  for (int k = 1; k <= 100 && first_walking_tick < 0; ++k) {
+    const toehold_msg_RobotState s = robot.Next();
+    if (estimator.Process(s) != StepOutcome::kPublish || !estimator.output().valid) continue;
+    ASSERT_EQ(step.Process(estimator.output()), StepOutcome::kPublish);
+    if (step.planner().state() != planner::WalkingState::kHalt) first_walking_tick = static_cast<int>(s.header.tick);
+  }
+  EXPECT_EQ(first_walking_tick, 50);
 }
 
 TEST(PlannerStep, AppliesOperatorCommandsAtTheirStampAndRefusesBadOnes) {

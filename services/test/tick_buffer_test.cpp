@@ -61,6 +61,43 @@ TEST(TickGate, AHugeJumpIsRefusedUntilTheSourceConfirmsIt) {
   }
 }
 
+// A lockstep chain answers every tick in order: only the next one is new, and
+// a run of consecutive ticks ahead (forged, or a corrupt counter) is never
+// taken as the source moving on (the fuzz test's first stall: one forged
+// robot_state 636 ticks ahead, inside the realtime window, made every real
+// one stale).
+TEST(TickGate, LockstepTakesOnlyTheNextTickAndNeverAJump) {
+  TickGate gate = TickGate::Lockstep();
+  EXPECT_EQ(gate.Check(7), TickGate::Verdict::kNew);  // the first, whatever it is (a late joiner)
+  gate.Accept(7);
+  EXPECT_EQ(gate.Check(8), TickGate::Verdict::kNew);
+  EXPECT_EQ(gate.Check(7), TickGate::Verdict::kRepeat);
+  EXPECT_EQ(gate.Check(6), TickGate::Verdict::kStale);
+  EXPECT_EQ(gate.Check(9), TickGate::Verdict::kJump);
+  EXPECT_EQ(gate.JumpReason(9), "tick: expected 8 (lockstep: the next tick), got 9 (ahead: another source or a forged sample)");
+  for (uint64_t t = 643; t < 663; ++t) {
+    ASSERT_EQ(gate.Check(t), TickGate::Verdict::kJump);
+    EXPECT_FALSE(gate.ConfirmJump(t)) << t;
+  }
+  EXPECT_EQ(gate.Check(8), TickGate::Verdict::kNew);
+}
+
+TEST(StreamSource, TakesTheFirstWriterAndAnotherOnlyOnceTheSourceIsGone) {
+  StreamSource source;
+  bool matched = true;
+  auto still_matched = [&](uint64_t) { return matched; };
+  EXPECT_TRUE(source.Admit(11, still_matched));
+  EXPECT_TRUE(source.Admit(11, still_matched));
+  EXPECT_FALSE(source.Admit(22, still_matched));
+  EXPECT_EQ(source.Reason(22), "writer: expected the stream's source 11, got 22 (a second writer on the topic: a replay, "
+                               "another stack or a forged sample)");
+  matched = false;  // the source went away (a restarted plant): the next writer heard takes its place
+  EXPECT_TRUE(source.Admit(22, still_matched));
+  matched = true;
+  EXPECT_FALSE(source.Admit(11, still_matched));
+  EXPECT_TRUE(source.Admit(22, still_matched));
+}
+
 TEST(RealtimeCommandGate, RefusesOldCommandsAndRearmsOnlyAfterAStreak) {
   RealtimeCommandGate gate(20, 10);
   // The robot at tick 100: a command for tick 79 is 21 ticks behind.

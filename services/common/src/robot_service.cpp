@@ -12,6 +12,29 @@ namespace toehold::services {
 namespace {
 constexpr dds_attach_t kCommandToken = 1, kPerturbationToken = 2;
 constexpr auto kPeriod = std::chrono::milliseconds(1);
+// A push from the wire is held to what a scenario file may ask for (scenario.cpp):
+constexpr double kMaxPushForce = 1e5;      // N, |f|
+constexpr double kMaxPushTorque = 1e5;     // N m, |tau|
+constexpr double kMaxPushDuration = 60;    // s
+constexpr double kMaxPushLead = 3600;      // s, how far ahead of now it may start
+
+// Why a push from the wire is refused (empty: acceptable). A finite but huge
+// wrench would make the simulation diverge; one that ended already, or
+// starts in an hour or more, can only pile up in the plant's list.
+std::string CheckPush(const plant::PerturbationConfig& p, double now) {
+  if (!p.wrench.allFinite() || p.wrench.tail<3>().norm() > kMaxPushForce || p.wrench.head<3>().norm() > kMaxPushTorque) {
+    return fmt::format("wrench: expected finite, |f| <= {:g} N and |tau| <= {:g} N m, got |f| = {:g}, |tau| = {:g}", kMaxPushForce,
+                       kMaxPushTorque, p.wrench.tail<3>().norm(), p.wrench.head<3>().norm());
+  }
+  if (!(p.duration >= 0 && p.duration <= kMaxPushDuration)) {
+    return fmt::format("duration: expected [0, {:g}] s, got {:g}", kMaxPushDuration, p.duration);
+  }
+  if (!(p.start + p.duration >= now && p.start <= now + kMaxPushLead)) {
+    return fmt::format("start: expected a push not over at t = {:.3f} s and starting within {:g} s, got [{:g}, {:g}] s", now,
+                       kMaxPushLead, p.start, p.start + p.duration);
+  }
+  return {};
+}
 }  // namespace
 
 void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options) {
@@ -60,7 +83,7 @@ RobotService::RobotService(ServiceNode& node, plant::RobotInterface& robot, uint
     throw std::invalid_argument("robot: expected " + std::to_string(kNumJoints) + " joints (the wire contract), got " +
                                 std::to_string(robot.num_joints()));
   }
-  node_.Attach(command_reader_, kCommandToken);
+  node_.Attach(command_reader_.reader(), kCommandToken);
   node_.Attach(perturbation_reader_, kPerturbationToken);
 }
 
@@ -177,6 +200,8 @@ void RobotService::OnCommands() {
     node_.SetState(toehold_msg_SERVICE_RUNNING, "");
     if (lockstep) Advance();
   }
+  node_.CountRejected(command_reader_.refused() - foreign_counted_);
+  foreign_counted_ = command_reader_.refused();
 }
 
 void RobotService::OnPerturbations() {
@@ -193,6 +218,11 @@ void RobotService::OnPerturbations() {
     cfg.duration = static_cast<double>(p.duration_ns) * 1e-9;
     cfg.wrench << p.wrench.torque.x, p.wrench.torque.y, p.wrench.torque.z, p.wrench.force.x, p.wrench.force.y,
         p.wrench.force.z;
+    if (const std::string why = CheckPush(cfg, static_cast<double>(robot_.Now()) * 1e-9); !why.empty()) {
+      node_.CountRejected();
+      bad_perturbation_.Report("perturbation on '" + cfg.body + "': " + why);
+      continue;
+    }
     try {
       sim_->AddPerturbation(cfg);
       spdlog::info("perturbation on {} at t = {:.3f} s for {:.3f} s: force ({:.1f}, {:.1f}, {:.1f}) N", cfg.body,
@@ -295,7 +325,7 @@ void RobotService::Run() {
     if (!acked) spdlog::warn("the last robot_state/ground_truth samples were not acknowledged within 2 s (a reader is gone or slow)");
   }
   spdlog::info("stopped at tick {} (t = {:.3f} s); refused {} joint_command samples", tick_,
-               static_cast<double>(robot_.Now()) * 1e-9, refused_.total());
+               static_cast<double>(robot_.Now()) * 1e-9, refused_commands());
 }
 
 }  // namespace toehold::services

@@ -4,6 +4,7 @@
 #include "toehold/services/wire_conversions.hpp"
 
 #include <cmath>
+#include <iterator>
 
 namespace toehold::services {
 
@@ -161,6 +162,12 @@ void ToMessage(const controller::Diagnostics& in, toehold_msg_ControllerDiagnost
 std::string CheckFinite(const toehold_msg_EstimatorState& s) {
   if (!Finite(s.q, kNumJoints) || !Finite(s.qd, kNumJoints)) return "non-finite joint state";
   if (!Finite(&s.pelvis.position.x, 7) || !Finite(&s.pelvis_twist.angular.x, 6)) return "non-finite pelvis state";
+  // What the planner reads too: CoM, ICP, feet.
+  const double v[] = {s.com.x, s.com.y, s.com.z, s.com_velocity.x, s.com_velocity.y, s.com_velocity.z, s.icp.x, s.icp.y,
+                      s.icp.z, s.omega0, s.foot_normal_force[0], s.foot_normal_force[1]};
+  if (!Finite(v, std::size(v)) || !Finite(&s.centroidal_momentum.angular.x, 6)) return "non-finite CoM, momentum or ICP";
+  for (const auto& f : s.feet)
+    if (!Finite(&f.position.x, 7)) return "non-finite foot pose";
   return {};
 }
 
@@ -170,9 +177,11 @@ std::string CheckFinite(const toehold_msg_PlannerReference& s) {
       return "non-finite foot reference";
     }
   }
-  const double v[] = {s.com_height, s.com_height_slope, s.com_height_curvature, s.icp.x, s.icp.y, s.icp_velocity.x,
-                      s.icp_velocity.y};
-  if (!Finite(v, 7) || !Finite(s.upper_body_q, 14) || !Finite(s.upper_body_qd, 14)) return "non-finite reference";
+  const double v[] = {s.com_height, s.com_height_slope, s.com_height_curvature};
+  if (!Finite(v, std::size(v)) || !Finite(&s.icp.x, 3) || !Finite(&s.icp_velocity.x, 3) || !Finite(&s.pcmp_nominal.x, 3) ||
+      !Finite(s.upper_body_q, 14) || !Finite(s.upper_body_qd, 14)) {
+    return "non-finite reference";
+  }
   return {};
 }
 

@@ -16,6 +16,11 @@ namespace toehold::services {
 namespace {
 constexpr size_t kMaxPendingOperatorCommands = 16;
 constexpr double kMaxSwingTime = 5.0;       // s, an operator plan's longest swing
+// An operator plan's footstep from the sole standing while it swings: twice
+// the longest step a scenario may ask for (walking.step_length, step_width
+// 0.6 m), and a rise above the steepest staircase's (0.35 m).
+constexpr double kMaxStepReach = 1.2;       // m, horizontal
+constexpr double kMaxStepRise = 0.6;        // m, up or down
 constexpr int64_t kProgressPeriodNs = 500'000'000;
 constexpr const char* kWalkingStateNames[] = {"halt", "transfer", "single support"};
 
@@ -24,8 +29,9 @@ double Seconds(int64_t ns) { return 1e-9 * static_cast<double>(ns); }
 
 // ---------------------------------------------------------------- estimator
 
-EstimatorStep::EstimatorStep(const model::Model& model, const estimator::EstimatorConfig& config, int frozen_limit)
-    : model_(model), est_(model, config), frozen_limit_(frozen_limit) {}
+EstimatorStep::EstimatorStep(const model::Model& model, const estimator::EstimatorConfig& config, int frozen_limit,
+                             bool lockstep)
+    : model_(model), est_(model, config), frozen_limit_(frozen_limit), gate_(TickGate::For(lockstep)) {}
 
 StepOutcome EstimatorStep::Process(const toehold_msg_RobotState& s) {
   const TickGate::Verdict verdict = gate_.Check(s.header.tick);
@@ -65,7 +71,15 @@ StepOutcome EstimatorStep::Process(const toehold_msg_RobotState& s) {
   std::memset(&out_, 0, sizeof out_);
   if (why.empty()) {
     ToMessage(est_.output(), out_);
-  } else {
+    if (const std::string bad = CheckFinite(out_); !bad.empty()) {
+      // Never sent as valid (readings within the estimator's limits should not
+      // give one); the filter starts over from the next loaded tick.
+      why = "estimate: " + bad + " (the estimator starts over)";
+      est_.Reset();
+      std::memset(&out_, 0, sizeof out_);
+    }
+  }
+  if (!why.empty()) {
     refused_.Report(why);
     out_.valid = false;
   }
@@ -110,7 +124,8 @@ std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan
   return commands;
 }
 
-std::string ReadFootstepPlan(const toehold_msg_OperatorCommand& op, std::vector<planner::Footstep>& plan) {
+std::string ReadFootstepPlan(const toehold_msg_OperatorCommand& op, std::vector<planner::Footstep>& plan,
+                             const std::array<model::Transform, 2>* feet) {
   if (op.footstep_count > kMaxFootsteps) {
     return "footstep_count: expected <= " + std::to_string(kMaxFootsteps) + ", got " + std::to_string(op.footstep_count);
   }
@@ -124,6 +139,19 @@ std::string ReadFootstepPlan(const toehold_msg_OperatorCommand& op, std::vector<
     planner::Footstep step;
     step.foot = f.side == toehold_msg_SUPPORT_LEFT ? 0 : 1;
     step.sole = X.p;
+    if (!plan.empty() && plan.back().foot == step.foot) {
+      return "footsteps[" + std::to_string(i) + "].side: expected the other foot than the step before, got the same";
+    }
+    const model::Vector3d* stance = !plan.empty() ? &plan.back().sole : feet ? &(*feet)[1 - step.foot].p : nullptr;
+    if (stance) {
+      const model::Vector3d d = step.sole - *stance;
+      if (d.head<2>().norm() > kMaxStepReach || std::abs(d.z()) > kMaxStepRise) {
+        return fmt::format("footsteps[{}].pose: expected within {:g} m across and {:g} m up or down of the {}, got ({:g}, {:g}, "
+                           "{:g}) m away",
+                           i, kMaxStepReach, kMaxStepRise, plan.empty() ? "other foot's sole" : "step before", d.x(), d.y(),
+                           d.z());
+      }
+    }
     step.yaw = model::Yaw(X.R);
     plan.push_back(step);
   }
@@ -133,8 +161,8 @@ std::string ReadFootstepPlan(const toehold_msg_OperatorCommand& op, std::vector<
   return {};
 }
 
-PlannerStep::PlannerStep(const model::Model& model, const planner::PlannerConfig& config)
-    : config_(config), planner_(model, config) {
+PlannerStep::PlannerStep(const model::Model& model, const planner::PlannerConfig& config, bool lockstep)
+    : config_(config), planner_(model, config), gate_(TickGate::For(lockstep)) {
   pending_.reserve(kMaxPendingOperatorCommands);
 }
 
@@ -146,8 +174,16 @@ void PlannerStep::Offer(const toehold_msg_OperatorCommand& op) {
   if (op.header.stamp_ns < 0) {
     why = "stamp_ns: expected >= 0 (0 = now), got " + std::to_string(op.header.stamp_ns);
   } else if (pending_.size() >= kMaxPendingOperatorCommands) {
-    why = "pending commands: expected < " + std::to_string(kMaxPendingOperatorCommands) + ", got " +
-          std::to_string(pending_.size()) + " waiting for their time";
+    // Full: the soonest are kept, so that commands stamped far ahead (forged
+    // or mistaken) cannot lock the operator out.
+    if (op.header.stamp_ns >= pending_.back().header.stamp_ns) {
+      why = "pending commands: expected < " + std::to_string(kMaxPendingOperatorCommands) + ", got " +
+            std::to_string(pending_.size()) + " waiting for their time, all due before this one";
+    } else {
+      refused_.Report("operator command: the pending one due last (t = " + std::to_string(Seconds(pending_.back().header.stamp_ns)) +
+                      " s) dropped for one due before it (" + std::to_string(kMaxPendingOperatorCommands) + " wait already)");
+      pending_.pop_back();
+    }
   }
   if (!why.empty()) {
     refused_.Report("operator command: " + why);
@@ -171,7 +207,7 @@ void PlannerStep::Apply(const toehold_msg_OperatorCommand& c) {
     spdlog::info("t = {:.3f} s: {}", Seconds(now_ns_), planner_.Stop());
   } else if (c.action == toehold_msg_OPERATOR_FOOTSTEP_PLAN) {
     std::vector<planner::Footstep> plan;
-    const std::string bad = ReadFootstepPlan(c, plan);
+    const std::string bad = ReadFootstepPlan(c, plan, have_plan_ ? &input_.feet : nullptr);
     if (!bad.empty()) {
       refused_.Report("footstep plan: " + bad);
       return;
@@ -233,7 +269,8 @@ ControllerStep::ControllerStep(const model::Model& model, const controller::Gain
       lockstep_(lockstep),
       max_reference_age_(max_reference_age),
       q_(model.NeutralConfiguration()),
-      v_(Eigen::VectorXd::Zero(model.nv())) {}
+      v_(Eigen::VectorXd::Zero(model.nv())),
+      done_(TickGate::For(lockstep)) {}
 
 void ControllerStep::OfferState(const toehold_msg_EstimatorState& s) {
   const TickGate::Verdict verdict = done_.Check(s.header.tick);
@@ -265,7 +302,11 @@ void ControllerStep::Answer(const toehold_msg_EstimatorState& s, const toehold_m
   } else {
     FromMessage(s, q_, v_);
     FromMessage(*r, ref_);
-    if (!ctrl_.Compute(q_, v_, ref_)) reason = ctrl_.diagnostics().reason;
+    if (!ctrl_.Compute(q_, v_, ref_)) {
+      reason = ctrl_.diagnostics().reason;
+    } else if (!ctrl_.tau().allFinite()) {
+      reason = "non-finite torques";  // the robot refuses them: damping is this tick's answer
+    }
   }
   const double compute_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   cmd_.header = s.header;

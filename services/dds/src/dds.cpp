@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
+#include <iterator>
 #include <mutex>
 #include <thread>
 
@@ -175,6 +176,15 @@ uint32_t RawReader::MatchedPublications() const {
   Check(dds_get_subscription_matched_status(reader_.handle(), &st), "dds_get_subscription_matched_status",
         topic_name_);
   return st.current_count;
+}
+
+bool RawReader::IsMatched(dds_instance_handle_t publication) const {
+  dds_instance_handle_t handles[64];
+  const dds_return_t n =
+      Check(dds_get_matched_publications(reader_.handle(), handles, std::size(handles)), "dds_get_matched_publications",
+            topic_name_);
+  if (static_cast<size_t>(n) > std::size(handles)) return true;  // more writers than we list: take it as there
+  return std::find(handles, handles + n, publication) != handles + n;
 }
 
 RawWriter::RawWriter(const Participant& participant, const Topic& topic) : topic_name_(topic.name()) {

@@ -51,6 +51,15 @@ struct EstimatorConfig {
   // ground under the first loaded contact points is z = 0.
   Eigen::Vector2d initial_pelvis_xy = Eigen::Vector2d::Zero();
   double dt = 1e-3;
+  // A reading beyond these is refused as impossible (a glitch or a corrupt
+  // sample), not integrated: one such value in the filter leaves the estimate
+  // far off, or non-finite, for good. Far above what the robot does (the
+  // URDF's joint speeds: 12 rad/s), so noise never trips them.
+  double joint_limit_margin = 0.5;    // rad beyond a joint's URDF limits
+  double max_joint_speed = 100;       // rad/s
+  double max_angular_rate = 100;      // rad/s, IMU
+  double max_specific_force = 1000;   // m/s^2, IMU (100 g)
+  double max_contact_force = 1e5;     // N per contact point, either sign
 };
 
 struct EstimatorOutput {
@@ -71,14 +80,15 @@ class Estimator {
   Estimator(const model::Model& model, EstimatorConfig config = {});
 
   // One tick; false (with why()) when the reading is refused: NaN or
-  // infinite values, wrong joint count. The state is then left as it was.
+  // infinite values, values beyond the config's limits, wrong joint count.
+  // The state is then left as it was.
   bool Update(const SensorInput& s);
   const EstimatorOutput& output() const { return out_; }
   const std::string& why() const { return why_; }
   void Reset() { initialized_ = false; }
 
  private:
-  bool CheckInput(const SensorInput& s);           // sizes, finite values, a unit quaternion (why_)
+  bool CheckInput(const SensorInput& s);           // sizes, finite and possible values, a unit quaternion (why_)
   void Attitude(const SensorInput& s);             // R_WI_, R_WP_, omega_W_ from the IMU
   void LegKinematics(const SensorInput& s);        // contact sphere centres r_, u_, roll_ (pelvis at the origin)
   bool PredictOrInitialize(const SensorInput& s);  // IMU prediction, or the world frame on the first loaded tick

@@ -68,7 +68,7 @@ class RobotService {
                plant::OdePlant* sim = nullptr, SensorFaults faults = {});
   void Run();
   uint64_t tick() const { return tick_; }
-  uint64_t refused_commands() const { return refused_.total(); }
+  uint64_t refused_commands() const { return refused_.total() + command_reader_.refused(); }
 
  private:
   void PublishState();
@@ -89,7 +89,7 @@ class RobotService {
   dds::Topic state_topic_, truth_topic_, command_topic_, perturbation_topic_;
   dds::Writer<toehold_msg_RobotState> state_writer_;
   dds::Writer<toehold_msg_GroundTruth> truth_writer_;
-  dds::Reader<toehold_msg_JointCommand> command_reader_;
+  SourceReader<toehold_msg_JointCommand> command_reader_;  // the controller's commands only
   dds::Reader<toehold_msg_Perturbation> perturbation_reader_;
 
   plant::SensorReading reading_;
@@ -99,6 +99,7 @@ class RobotService {
   uint64_t tick_ = 0;
   bool have_command_ = false;
   uint64_t samples_ = 0;
+  uint64_t foreign_counted_ = 0;  // command_reader_.refused() already in the node's count
   std::deque<std::pair<std::chrono::steady_clock::time_point, toehold_msg_RobotState>> delayed_;
   std::chrono::steady_clock::time_point last_publish_{}, last_valid_command_{}, next_tick_{};
   RateLimitedWarning refused_{"joint_command refused"};

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "toehold/dds/dds.hpp"
+#include "toehold/services/robot_messages.hpp"
 #include "toehold/services/tick.hpp"
 #include "toehold/services/topics.hpp"
 
@@ -60,7 +61,7 @@ class ServiceNode {
   toehold_msg_ServiceState state() const { return status_.state; }
   void NoteTick(uint64_t tick) { status_.last_tick = tick; }
   void CountOverrun() { ++status_.overruns; }
-  void CountRejected() { ++status_.rejected_inputs; }
+  void CountRejected(uint64_t n = 1) { status_.rejected_inputs += n; }
   // The count a library step keeps (EstimatorStep::rejected() and the like).
   void SetRejected(uint64_t n) { status_.rejected_inputs = n; }
   uint64_t rejected_inputs() const { return status_.rejected_inputs; }
@@ -89,6 +90,32 @@ class ServiceNode {
   toehold_msg_ServiceStatus status_{};
   std::chrono::steady_clock::time_point last_heartbeat_{};
   bool stop_ = false;
+};
+
+// A reader of a per-tick stream that takes its source's samples only
+// (StreamSource): another writer's are refused, counted and logged
+// rate-limited with what was expected and what was got.
+template <class T>
+class SourceReader {
+ public:
+  SourceReader(const dds::Participant& participant, const dds::Topic& topic)
+      : reader_(participant, topic), refused_(topic.name() + " refused") {}
+  // Takes the oldest sample of the source; false when none is left.
+  bool Take(T& out) {
+    dds_sample_info_t info;
+    while (reader_.Take(out, &info)) {
+      if (source_.Admit(info.publication_handle, [&](uint64_t w) { return reader_.IsMatched(w); })) return true;
+      refused_.Report(source_.Reason(info.publication_handle));
+    }
+    return false;
+  }
+  const dds::Reader<T>& reader() const { return reader_; }
+  uint64_t refused() const { return refused_.total(); }
+
+ private:
+  dds::Reader<T> reader_;
+  StreamSource source_;
+  RateLimitedWarning refused_;
 };
 
 // Copies a string into a fixed IDL char array, truncating and terminating.

@@ -4,9 +4,11 @@
 // toehold-sim runs the very same steps in one process.
 //
 // Each step owns its tick discipline (TickGate: a repeated tick is answered
-// from the cached output, an older one is refused), its input checks and its
-// refusal count (what the service reports in service_status). A refusal is
-// logged rate-limited with what was expected and what was got.
+// from the cached output, an older one is refused; in lockstep only the next
+// tick is new), its input checks and its refusal count (what the service
+// reports in service_status). A refusal is logged rate-limited with what was
+// expected and what was got. A tick the gate refuses is never taken: a corrupt
+// one must not make the source's later samples stale.
 #pragma once
 
 #include "toehold.h"
@@ -33,10 +35,12 @@ enum class StepOutcome {
 // robot_state -> estimator_state. A robot_state that cannot be trusted (wrong
 // joint-name hash, frozen sensor, non-finite values, a refusal of the
 // estimator) gives an estimator_state with valid = false for its tick, so the
-// controller damps instead of the chain stalling; a stale tick gives nothing.
+// controller damps instead of the chain stalling; a stale tick, or in
+// lockstep one past the next, gives nothing.
 class EstimatorStep {
  public:
-  EstimatorStep(const model::Model& model, const estimator::EstimatorConfig& config, int frozen_limit = 50);
+  EstimatorStep(const model::Model& model, const estimator::EstimatorConfig& config, int frozen_limit = 50,
+                bool lockstep = true);
   StepOutcome Process(const toehold_msg_RobotState& s);
   const toehold_msg_EstimatorState& output() const { return out_; }
   uint64_t rejected() const { return refused_.total(); }
@@ -60,7 +64,7 @@ class EstimatorStep {
 // them at the same tick every time.
 class PlannerStep {
  public:
-  PlannerStep(const model::Model& model, const planner::PlannerConfig& config);
+  PlannerStep(const model::Model& model, const planner::PlannerConfig& config, bool lockstep = true);
   // Queues a command; refuses (counted, logged) one with a negative stamp.
   void Offer(const toehold_msg_OperatorCommand& op);
   StepOutcome Process(const toehold_msg_EstimatorState& s);
@@ -94,8 +98,12 @@ class PlannerStep {
 // not sent). toehold-operator sends them; toehold-sim offers them itself.
 std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan* plan, double start_at, double stop_at);
 
-// A footstep plan from the wire; empty string when it is usable.
-std::string ReadFootstepPlan(const toehold_msg_OperatorCommand& op, std::vector<planner::Footstep>& plan);
+// A footstep plan from the wire; empty string when it is usable. Each
+// footstep must be within a step's reach of the sole standing while it swings
+// (the step before, or for the first one `feet`, the robot's soles now, when
+// given): a plan out of reach is not walked, it is refused.
+std::string ReadFootstepPlan(const toehold_msg_OperatorCommand& op, std::vector<planner::Footstep>& plan,
+                             const std::array<model::Transform, 2>* feet = nullptr);
 
 // estimator_state + planner_reference -> joint_command (+ controller_diagnostics).
 // Lockstep: tick k is answered when the estimator_state and the
@@ -111,7 +119,7 @@ class ControllerStep {
     const toehold_msg_ControllerDiagnostics* diagnostics = nullptr;  // nullptr: a re-sent command
   };
   ControllerStep(const model::Model& model, const controller::Gains& gains, bool lockstep, int max_reference_age = 50);
-  // Refuses (counted) a state older than the last tick answered.
+  // Refuses (counted) a state older than the last tick answered, or (lockstep) past the next.
   void OfferState(const toehold_msg_EstimatorState& s);
   void OfferReference(const toehold_msg_PlannerReference& r);
   // Answers what can be answered now; `send` gets each output in tick order.

@@ -18,12 +18,23 @@ namespace toehold::services {
 // unless the source really moved on: ConfirmJump takes the jump after
 // kJumpConfirmations increasing ticks in a row, each within max_jump of the
 // one before, with no regular tick accepted in between.
+//
+// Lockstep() is the gate of a lockstep chain, where every tick is answered in
+// order and a source never skips one: only last + 1 is new, and a jump is
+// never taken (a run of ten consecutive forged ticks would confirm one, and
+// every real tick after it would be stale: the chain stalls).
 class TickGate {
  public:
   enum class Verdict { kNew, kRepeat, kStale, kJump };
   static constexpr uint64_t kDefaultMaxJump = 1000;  // ticks (1 s at 1 kHz)
   static constexpr int kJumpConfirmations = 10;
   explicit TickGate(uint64_t max_jump = kDefaultMaxJump) : max_jump_(max_jump) {}
+  static TickGate Lockstep() {
+    TickGate gate(1);
+    gate.confirm_jumps_ = false;
+    return gate;
+  }
+  static TickGate For(bool lockstep) { return lockstep ? Lockstep() : TickGate(); }
   Verdict Check(uint64_t tick) const {
     if (!have_) return Verdict::kNew;
     if (tick > last_) return tick - last_ > max_jump_ ? Verdict::kJump : Verdict::kNew;
@@ -31,6 +42,7 @@ class TickGate {
   }
   // Call on every kJump; true: take this tick as new (the jump is confirmed).
   bool ConfirmJump(uint64_t tick) {
+    if (!confirm_jumps_) return false;
     jumps_ = jumps_ > 0 && tick > jump_last_ && tick - jump_last_ <= max_jump_ ? jumps_ + 1 : 1;
     jump_last_ = tick;
     if (jumps_ < kJumpConfirmations) return false;
@@ -48,6 +60,10 @@ class TickGate {
     return "tick: expected > " + std::to_string(last_) + ", got " + std::to_string(tick) + " (stale or out of order)";
   }
   std::string JumpReason(uint64_t tick) const {
+    if (!confirm_jumps_) {
+      return "tick: expected " + std::to_string(last_ + 1) + " (lockstep: the next tick), got " + std::to_string(tick) +
+             " (ahead: another source or a forged sample)";
+    }
     return "tick: expected <= " + std::to_string(last_) + " + " + std::to_string(max_jump_) + ", got " +
            std::to_string(tick) + " (a jump: another source or a forged sample; taken after " +
            std::to_string(kJumpConfirmations) + " consistent ticks)";
@@ -55,10 +71,45 @@ class TickGate {
 
  private:
   uint64_t max_jump_;
+  bool confirm_jumps_ = true;
   bool have_ = false;
   uint64_t last_ = 0;
   int jumps_ = 0;
   uint64_t jump_last_ = 0;
+};
+
+// One writer per stream. Each per-tick topic has one source (robot_state:
+// the plant or bridge; estimator_state: the estimator; planner_reference: the
+// planner; joint_command: the controller). A second writer on it (a replay,
+// another stack on the domain, a forger) must not feed the tick discipline:
+// its sample for the next tick takes that tick, however it is refused after
+// (the estimator answers an untrusted robot_state with an invalid state for
+// its tick, so that a faulty robot does not stall the chain), and a run of
+// them walks the gate ahead of the source, whose samples are then stale (two
+// forged robot_state samples stalled the fuzz test's stack so). The first writer heard
+// becomes the source; another writer's samples are refused while the source
+// is still matched; once it is gone the next writer heard takes its place.
+// Not authentication: a writer there before the source, or one forging its
+// identity, is not stopped (that is DDS Security's).
+class StreamSource {
+ public:
+  // `writer`: the sample's publication handle; `matched(source)`: whether
+  // the source is still a matched writer. True: the sample may be used.
+  template <class Matched>
+  bool Admit(uint64_t writer, Matched&& matched) {
+    if (have_ && writer != source_ && matched(source_)) return false;
+    have_ = true;
+    source_ = writer;
+    return true;
+  }
+  std::string Reason(uint64_t writer) const {
+    return "writer: expected the stream's source " + std::to_string(source_) + ", got " + std::to_string(writer) +
+           " (a second writer on the topic: a replay, another stack or a forged sample)";
+  }
+
+ private:
+  bool have_ = false;
+  uint64_t source_ = 0;
 };
 
 // Samples kept by tick (header.tick), oldest first, in storage reserved once:

@@ -127,6 +127,8 @@ class RawReader {
   const std::string& topic_name() const { return topic_name_; }
   // Number of writers matched right now.
   uint32_t MatchedPublications() const;
+  // Whether the writer with this publication handle (dds_sample_info_t's) is matched right now.
+  bool IsMatched(dds_instance_handle_t publication) const;
   // Samples the middleware reports lost on this reader so far.
   uint64_t SamplesLost() const;
 
