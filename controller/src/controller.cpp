@@ -147,9 +147,8 @@ bool MomentumController::FindSupport(const Reference& ref) {
       Vec2 p = P2(contacts_[f][c]);
       if (toe_line) p += G.toe_line_margin * (P2(contacts_[f][1 - c]) - p).normalized();
       if (!toe_line && G.flat_corner_margin > 0 && ref.feet[1 - f].constraint == FootConstraint::kFree) {
-        // In along both foot axes (contacts 0, 1 the toes, 2, 3 the heels; 0, 2 on the left).
-        const Vec2 along = P2(contacts_[f][c < 2 ? c + 2 : c - 2]) - p, across = P2(contacts_[f][c ^ 1]) - p;
-        p += G.flat_corner_margin * (along.normalized() + across.normalized());
+        // In across the foot (contacts 0, 1 the toes, 2, 3 the heels; 0, 2 on the left).
+        p += G.flat_corner_margin * (P2(contacts_[f][c ^ 1]) - p).normalized();
       }
       pts.Add(p);
       all.Add(p);

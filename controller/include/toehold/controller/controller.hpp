@@ -49,13 +49,15 @@ struct Gains {
   double max_cmp_offset = 0.05;       // m
   double toe_line_margin = 0.015;     // m, a toe line's CoP stays this far inside its ends
   // m: a flat foot standing alone (single support) keeps its CoP this far
-  // inside its edges along both foot axes. A CoP on a corner puts the whole
-  // load on one contact point, which has no friction torque against yaw: a
-  // 150 N push at 45 deg (forward and toward the swing foot) spun the stance
-  // foot 0.5 rad about its inner toe, the estimate's world frame with it.
-  // Not in double support (there it cost the paper's stairs 0.6 mm of ICP
-  // error at the switch, past their 2.5 mm bound); never on a toe line.
-  double flat_corner_margin = 0.02;
+  // inside its sides (across the foot). A CoP on a corner puts the whole load on one contact
+  // point, which has no friction torque against yaw: a 150 N push at 45 deg
+  // (forward and toward the swing foot) spins the stance foot 0.5 rad about
+  // its inner toe, and the estimate's world frame with it. 0.02 takes that
+  // push, but 0.35 m steps on flat ground then fall at step 4, and 0.01
+  // costs them 4 of 10 steps (not landed): off by default, a
+  // knob (toehold-sim --gain) until the foot's yaw torque is limited by the
+  // friction torque its CoP leaves.
+  double flat_corner_margin = 0.0;
   // m: the toe and heel rounding; contact points are the bottoms of spheres of
   // this radius (the estimator's contact_radius, the ODE plant's sphere_radius).
   double contact_radius = model::HumanoidLayout::kContactRadius;
