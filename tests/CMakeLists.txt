@@ -77,9 +77,18 @@ toehold_mp_gtest(recorder_test
   Recorder.TheMcapEcosystemsReadersDecodeEveryMessage
   Recorder.AfterSigkillTheFileIsReadableUpToTheLastChunk
   Recorder.StoresTheScenarioItIsGivenAsMetadata
+  Recorder.ClosesChunksOnATimerAndSyncsTheFile
   Bag.PlaysARecordingBackWithItsSourceTimestamps
   Bag.SlicesAndExports
   Bag.CorruptOrTruncatedFilesGiveAClearErrorWithTheOffset)
+
+# The recorder decoupled from the stack it records (issue 13): the stand stack in lockstep goes on at its
+# pace and runs to its end while the recorder is stopped (SIGSTOP), slow (--write-delay-us), on a full disk
+# (a small tmpfs, else RLIMIT_FSIZE) or killed; what it dropped is counted, reported and recorded.
+foreach(case Stalled Slow DiskFull Killed)
+  toehold_mp_test(recorder_stack_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_recorder_stack.py ${case})
+  set_tests_properties(recorder_stack_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300)
+endforeach()
 
 add_executable(recorder-bench bench/recorder_bench.cpp)
 target_link_libraries(recorder-bench PRIVATE toehold_service_common toehold_robot_service toehold_test_fixtures nlohmann_json::nlohmann_json)

@@ -13,6 +13,8 @@ defaults:
 services:
   - name: recorder
     when: "{record}"
+    # The stack runs on when the recorder dies (the launch then exits 1: the recording is incomplete).
+    optional: true
     # The file starts with the scenario (its name and YAML text, metadata "toehold.scenario").
     command: [toehold-recorder, -o, "{recording}", --scenario, "{scenario}", "{mode}"]
   - name: plant

@@ -1,5 +1,6 @@
 // toehold-bag: work with recordings (MCAP files written by toehold-recorder).
-//   info FILE                       duration, counts, types, rates, size, metadata (the scenario)
+//   info FILE                       duration, counts, types, rates, size, metadata (the scenario,
+//                                   what the recorder dropped)
 //   play FILE [--topics] [--rate X | --fast]   publish back onto DDS
 //   slice FILE OUT --from S --to S  copy a time window (and the metadata) to a new file
 //   export FILE --topic T [-o CSV]  one topic as CSV, one column per field
@@ -10,6 +11,7 @@
 // off by a crash is read up to its last complete chunk.
 #include "bag.hpp"
 
+#include "../recorder/recorder.hpp"
 #include "../recorder/scenario_record.hpp"
 #include "toehold/mcap/mcap.hpp"
 #include "toehold/services/idl_schema.hpp"
@@ -82,6 +84,22 @@ int Info(const std::string& path) {
                 n_overrides == 1 ? "" : "s");
   } else {
     std::printf("Scenario:          not recorded (no %s metadata)\n", kScenarioMetadataName);
+  }
+  // What toehold-recorder says it could not record (recorder.hpp), when it wrote that.
+  if (const mcap::Metadata* rec = r.FindMetadata(kRecorderMetadataName)) {
+    const auto get = [&](const std::string& key) {
+      const auto it = rec->values.find(key);
+      return it == rec->values.end() ? std::string("?") : it->second;
+    };
+    std::printf("Recorder:          %s recorded, %s dropped; ended: %s\n", get("recorded").c_str(), get("dropped").c_str(),
+                get("ended").c_str());
+    std::string dropped;
+    for (const auto& [key, value] : rec->values) {
+      const size_t dot = key.rfind(".dropped");
+      if (dot == std::string::npos || dot + 8 != key.size() || dot == 0 || value == "0") continue;
+      dropped += (dropped.empty() ? "" : ", ") + key.substr(0, dot) + " " + value;
+    }
+    if (!dropped.empty()) std::printf("Dropped:           %s\n", dropped.c_str());
   }
   std::printf("Topic information:\n");
   for (const auto& [id, ch] : r.channels()) {

@@ -1,16 +1,22 @@
 // toehold-recorder: records the DDS traffic of every topic (or --topics) as
 // received CDR into an MCAP file that Foxglove and the MCAP tools open.
 // SIGINT or SIGTERM closes the file with its summary; a file cut off by a
-// SIGKILL stays readable up to its last complete chunk. With --scenario the
-// file starts with the scenario's "toehold.scenario" metadata record (its
-// name and YAML text: scenario_record.hpp), so the recording says which
-// world it was made in.
+// SIGKILL stays readable up to its last complete chunk (chunks close by size
+// and on a timer, --chunk-seconds; fsync every --fsync-seconds and on close).
+// With --scenario the file starts with the scenario's "toehold.scenario"
+// metadata record (its name and YAML text: scenario_record.hpp), so the
+// recording says which world it was made in. It never holds the stack back
+// and counts what it could not record (recorder.hpp). Exit status 0, or 5
+// when a write error (a full disk) ended the recording early: the file then
+// holds what came before it; 2, 3, 4 as every service (GuardedMain).
 #include "../recorder/recorder.hpp"
 #include "../recorder/scenario_record.hpp"
 #include "toehold/model/model.hpp"
 #include "toehold/services/scenario.hpp"
 
 #include <spdlog/spdlog.h>
+
+#include <csignal>
 
 using namespace toehold;
 using namespace toehold::services;
@@ -30,10 +36,21 @@ int main(int argc, char** argv) {
                  "the stack's scenario (name or path): recorded in the file as its toehold.scenario metadata");
   app.add_option("--urdf", urdf, "robot description (to read the scenario; its SHA-256 is recorded with it)");
   double chunk_seconds = 1.0;
-  app.add_option("--chunk-seconds", chunk_seconds, "log time that closes a chunk too (bounds what a crash loses)")
+  app.add_option("--chunk-seconds", chunk_seconds, "seconds after its first message that a chunk closes, on a timer too (bounds what a crash loses)")
       ->check(CLI::Range(0.01, 3600.0));
+  app.add_option("--fsync-seconds", opt.fsync_interval_s, "fsync the file this often (0: only when it is closed)")
+      ->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--history-depth", opt.history_depth,
+                 "unread samples each reader keeps per topic (and key) before the oldest is dropped and counted")
+      ->check(CLI::Range(1, 1 << 20));
+  int64_t write_delay_us = 0;
+  app.add_option("--write-delay-us", write_delay_us, "testing only: pause before writing each message (a slow disk)")
+      ->check(CLI::Range(int64_t{0}, int64_t{10000000}));
   CLI11_PARSE(app, argc, argv);
   opt.mcap.chunk_duration_ns = static_cast<uint64_t>(chunk_seconds * 1e9);
+  opt.write_delay = std::chrono::microseconds(write_delay_us);
+  // A file-size limit (RLIMIT_FSIZE) is a write error the recorder handles (EFBIG), as a full disk, not a kill.
+  std::signal(SIGXFSZ, SIG_IGN);
   SetUpLogging("recorder", common.log_level);
   return GuardedMain("recorder", [&] {
     opt.topics = ParseTopicList(topics);
@@ -49,6 +66,6 @@ int main(int argc, char** argv) {
     Recorder recorder(node, opt);
     recorder.Run();
     recorder.Close();
-    return 0;
+    return recorder.write_error().empty() ? 0 : 5;
   });
 }

@@ -12,6 +12,9 @@
 #include <map>
 #include <sstream>
 #include <tuple>
+#include <csignal>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 namespace toehold::mcap {
@@ -412,6 +415,108 @@ TEST(McapWriter, RefusesMetadataWithoutANameOrAnOpenFile) {
   const Reader r(path);
   ASSERT_EQ(r.metadata().size(), 1u);
   EXPECT_TRUE(r.metadata()[0].values.empty());
+  std::remove(path.c_str());
+}
+
+TEST(McapWriter, SaysWhenTheOpenChunkIsDueToCloseOnATimer) {
+  const std::string path = Tmp("due.mcap");
+  Writer w;
+  Writer::Options opt;
+  opt.chunk_duration_ns = 500;
+  w.Open(path, opt);
+  const uint16_t ch = w.AddChannel(w.AddSchema("test::Msg", "omgidl", "module test { struct Msg { double x; }; };"), "a", "cdr");
+  EXPECT_EQ(w.ChunkDueAt(), std::nullopt) << "no chunk open";
+  w.Write(ch, 0, 1000, 1000, "x", 1);
+  w.Write(ch, 1, 1200, 1200, "y", 1);
+  EXPECT_EQ(w.ChunkDueAt(), std::optional<uint64_t>(1500)) << "first message's log time + chunk_duration_ns";
+  w.FlushChunk();  // what a caller's timer does when no message comes to close it
+  EXPECT_EQ(w.ChunkDueAt(), std::nullopt);
+  EXPECT_EQ(w.statistics().chunk_count, 1u);
+  w.Close();
+  std::remove(path.c_str());
+}
+
+// 400 messages of a deterministic payload in uncompressed chunks of ~2 KiB,
+// then (if anything failed) FinishAfterError with a record saying what.
+// Returns 0: written and closed; 1: a write failed and the summary was
+// written after it; 2: a write failed and the file was left as it was.
+int WriteUntilFull(const std::string& path) {
+  Writer w;
+  Writer::Options opt;
+  opt.compression = "";
+  opt.chunk_size = 2048;
+  w.Open(path, opt);
+  const uint16_t ch = w.AddChannel(w.AddSchema("test::Msg", "omgidl", "module test { struct Msg { double x; }; };"), "a", "cdr");
+  try {
+    for (uint32_t i = 0; i < 400; ++i) {
+      const std::string payload = "payload-" + std::to_string(i) + std::string(40, static_cast<char>('a' + i % 26));
+      w.Write(ch, i, 1000 + i, 1000 + i, payload.data(), payload.size());
+    }
+    w.Close();
+    return 0;
+  } catch (const WriteError& e) {
+    if (e.code() != EFBIG) return 3;
+    return w.FinishAfterError({{"why", {{"error", e.what()}}}}) ? 1 : 2;
+  }
+}
+
+// WriteUntilFull in a child process whose files may not grow past `limit`
+// bytes (RLIMIT_FSIZE: a write beyond it fails with EFBIG, as one on a full
+// disk fails with ENOSPC, partly written first). Returns its exit code.
+int WriteUntilFullInAChild(const std::string& path, uint64_t limit) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);
+    const rlimit rl{limit, limit};
+    setrlimit(RLIMIT_FSIZE, &rl);
+    _exit(WriteUntilFull(path));
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// A disk that fills mid-recording: the write that does not fit is cut back
+// off, so the file ends at its last complete chunk; then the summary (and a
+// record saying what happened) goes in when it fits, else the file stays as
+// it is and reads by scanning. Either way every message in it reads back,
+// in order, counted right.
+TEST(McapWriter, AFailedWriteLeavesAFileEndingAtItsLastCompleteChunk) {
+  const std::string path = Tmp("full.mcap");
+  ASSERT_EQ(WriteUntilFull(path), 0);
+  const Reader whole(path);
+  ASSERT_GE(whole.chunk_indexes().size(), 6u);
+  // Where the fourth chunk starts: the first three with their message indexes end there.
+  const uint64_t three_chunks = whole.chunk_indexes()[3].chunk_start_offset;
+  uint64_t in_three = 0;
+  whole.ForEachMessage([&](const Message& m) {
+    in_three += m.log_time <= whole.chunk_indexes()[2].message_end_time;
+    return true;
+  });
+  for (const auto& [room, code] : {std::pair<uint64_t, int>{1500, 1}, {10, 2}}) {
+    SCOPED_TRACE("room after three chunks: " + std::to_string(room));
+    ASSERT_EQ(WriteUntilFullInAChild(path, three_chunks + room), code);
+    const std::string d = Slurp(path);
+    const Reader r(path);
+    uint32_t n = 0;
+    r.ForEachMessage([&](const Message& m) {
+      EXPECT_EQ(m.sequence, n);
+      ++n;
+      return true;
+    });
+    EXPECT_EQ(n, in_three) << "the fourth chunk did not fit and is not in the file";
+    EXPECT_EQ(r.statistics().message_count, n);
+    EXPECT_EQ(r.statistics().chunk_count, 3u);
+    if (code == 1) {
+      EXPECT_TRUE(r.has_summary()) << r.recovery_note();
+      ASSERT_NE(r.FindMetadata("why"), nullptr);
+      EXPECT_NE(r.FindMetadata("why")->values.at("error").find("File too large"), std::string::npos);
+      EXPECT_LE(d.size(), three_chunks + room);
+    } else {
+      EXPECT_FALSE(r.has_summary());
+      EXPECT_EQ(d.size(), three_chunks) << "cut back to the end of the last complete chunk";
+    }
+  }
   std::remove(path.c_str());
 }
 

@@ -53,6 +53,43 @@ TEST(CdrEncoder, EveryWireTypeEncodesAsCycloneWritesIt) {
   ExpectEncodesAsCyclone<toehold_msg_Perturbation>(9);
 }
 
+template <class T>
+void ExpectHeaderSeq(uint64_t seed) {
+  T sample{};
+  testkit::FillSample(sample, seed);
+  const TopicInfo& info = TopicOf<T>::kInfo;
+  CdrEncoder encoder(*info.descriptor);
+  const std::vector<uint8_t>& cdr = encoder.Encode(&sample);
+  const std::string_view bytes(reinterpret_cast<const char*>(cdr.data()), cdr.size());
+  SCOPED_TRACE(std::string(info.name) + " seed " + std::to_string(seed));
+  EXPECT_EQ(HeaderSeq(info, bytes), std::optional<uint64_t>(sample.header.seq));
+  EXPECT_EQ(HeaderSeq(info, bytes.substr(0, 12)), std::nullopt) << "too short for the header";
+}
+
+// The recorder counts what it missed from each writer's header.seq, read
+// straight from the CDR it records (ServiceStatus: after its key string).
+TEST(HeaderSeq, ReadsEveryWireTypesSeqFromItsCdr) {
+  for (uint64_t seed : {0u, 1u, 7u, 1234u}) {
+    ExpectHeaderSeq<toehold_msg_RobotState>(seed);
+    ExpectHeaderSeq<toehold_msg_GroundTruth>(seed);
+    ExpectHeaderSeq<toehold_msg_EstimatorState>(seed);
+    ExpectHeaderSeq<toehold_msg_PlannerReference>(seed);
+    ExpectHeaderSeq<toehold_msg_JointCommand>(seed);
+    ExpectHeaderSeq<toehold_msg_ControllerDiagnostics>(seed);
+    ExpectHeaderSeq<toehold_msg_OperatorCommand>(seed);
+    ExpectHeaderSeq<toehold_msg_ServiceStatus>(seed);
+    ExpectHeaderSeq<toehold_msg_Perturbation>(seed);
+  }
+  // Big-endian CDR (encapsulation 0x0000): tick, stamp_ns, then seq = 0x0102030405060708.
+  std::string be("\x00\x00\x00\x00", 4);
+  be += std::string(16, '\0');
+  be += std::string("\x01\x02\x03\x04\x05\x06\x07\x08", 8);
+  EXPECT_EQ(HeaderSeq(TopicOf<toehold_msg_JointCommand>::kInfo, be), std::optional<uint64_t>(0x0102030405060708ull));
+  EXPECT_EQ(HeaderSeq(TopicOf<toehold_msg_JointCommand>::kInfo, "\x00\x02\x00\x00" + std::string(24, '\0')),
+            std::nullopt)
+      << "not plain CDR";
+}
+
 std::string OverrideError(const std::string& yaml, const std::vector<std::string>& a) {
   try {
     OverrideScenario(yaml, a, "t.yaml");

@@ -1,14 +1,16 @@
 // recorder-bench: how fast toehold-recorder takes the full set of per-tick
 // topics. A publisher in this process writes one sample on each of the six
 // per-tick topics per "tick" (robot_state, ground_truth, estimator_state,
-// planner_reference, joint_command, controller_diagnostics) as fast as the
-// reliable, KEEP_ALL recorder lets it, for --ticks ticks; then the recording
-// is read back and counted. Prints JSON:
+// planner_reference, joint_command, controller_diagnostics) at --rate for
+// --ticks ticks; then the recording is read back and counted. Prints JSON:
 //   build/bin/recorder-bench [--ticks 20000] [--rate 7500]
 // --rate paces the publisher (ticks/s; 0 = flat out). The per-tick writers
-// use the lockstep profile (reliable, keep-last 64), so a publisher more than
-// 64 samples ahead of the recorder loses the oldest: "dropped_samples" counts
-// what did not reach the file. Run it at 5x the full stack's lockstep rate.
+// use the lockstep profile (reliable, keep-last 64) and the recorder's
+// readers keep 1000 unread samples (--history-depth): a recorder that falls
+// further behind loses the oldest, never slows the publisher, and counts
+// them ("recorder_dropped", from its toehold.recorder record);
+// "dropped_samples" counts what did not reach the file. Run it at 5x the
+// full stack's lockstep rate.
 #include "../fixtures/sample_fill.hpp"
 #include "child_process.hpp"
 #include "toehold/mcap/mcap.hpp"
@@ -79,6 +81,9 @@ int main(int argc, char** argv) {
     if (rate > 0) std::this_thread::sleep_until(t0 + std::chrono::nanoseconds(static_cast<int64_t>(t * 1e9 / rate)));
     rs.header.tick = gt.header.tick = es.header.tick = pr.header.tick = jc.header.tick = cd.header.tick =
         static_cast<uint64_t>(t);
+    // Numbered as every Toehold writer numbers its samples: the recorder counts the gaps.
+    rs.header.seq = gt.header.seq = es.header.seq = pr.header.seq = jc.header.seq = cd.header.seq =
+        static_cast<uint64_t>(t) + 1;
     for (int k = 0; k < 6; ++k) writers[static_cast<size_t>(k)]->WriteSample(samples[k]);
   }
   for (auto& w : writers) dds_wait_for_acks(w->handle(), DDS_SECS(60));
@@ -96,6 +101,8 @@ int main(int argc, char** argv) {
   j["published_samples"] = published;
   j["recorded_samples"] = recorded;
   j["dropped_samples"] = published - recorded;
+  const mcap::Metadata* stats = r.FindMetadata("toehold.recorder");
+  j["recorder_dropped"] = stats ? std::stoull(stats->values.at("dropped")) : 0;
   j["elapsed_s"] = elapsed;
   j["samples_per_s"] = static_cast<double>(recorded) / elapsed;
   j["payload_mb_per_s"] = static_cast<double>(bytes_per_tick) * ticks / elapsed / 1e6;

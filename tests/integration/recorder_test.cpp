@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <csignal>
 #include <cstring>
@@ -88,7 +89,17 @@ bool IsTestStatus(const std::string& topic, std::string_view payload) {
 TEST(Recorder, EverySampleIsRecordedByteIdenticalInOrder) {
   const mcap::Reader r(Recording());
   ASSERT_TRUE(r.has_summary()) << r.recovery_note();
-  EXPECT_TRUE(r.metadata().empty()) << "no --scenario: no scenario record";
+  // No --scenario: no scenario record, only the recorder's own, written last: nothing dropped.
+  ASSERT_EQ(r.metadata().size(), 1u);
+  const mcap::Metadata& rec = r.metadata()[0];
+  EXPECT_EQ(rec.name, "toehold.recorder");
+  EXPECT_EQ(rec.values.at("ended"), "stopped");
+  EXPECT_EQ(rec.values.at("recorded"), std::to_string(r.statistics().message_count));
+  EXPECT_EQ(rec.values.at("dropped"), "0");
+  for (const auto& [id, ch] : r.channels()) {
+    EXPECT_EQ(rec.values.at(ch.topic + ".recorded"), std::to_string(r.statistics().channel_message_counts.at(id))) << ch.topic;
+    EXPECT_EQ(rec.values.at(ch.topic + ".dropped"), "0") << ch.topic;
+  }
   const auto expected = ExpectedPayloads(kCount);
   std::map<std::string, int> seen;
   r.ForEachMessage([&](const mcap::Message& m) {
@@ -221,6 +232,75 @@ TEST(Recorder, AfterSigkillTheFileIsReadableUpToTheLastChunk) {
   std::remove(file.c_str());
 }
 
+std::string FileText(const std::string& path);
+
+// A recorder that gets few messages (here robot_state only, five samples
+// from this process, then nothing) still closes its chunk on the timer, so a reader of the
+// growing file sees them before the recorder stops (or is killed), and it
+// syncs the file on its interval (fdatasync, seen by strace when there is one).
+TEST(Recorder, ClosesChunksOnATimerAndSyncsTheFile) {
+  const std::string file = TempPath("timer.mcap");
+  auto rec = StartRecorder(file, {"--topics", "toehold/robot_state", "--chunk-seconds", "0.3", "--fsync-seconds", "0.2",
+                                  "--log-level", "debug"});
+  const std::string strace_log = TempPath("timer.strace");
+  std::unique_ptr<ChildProcess> strace;
+  if (access("/usr/bin/strace", X_OK) == 0) {
+    strace = std::make_unique<ChildProcess>(
+        std::vector<std::string>{"/usr/bin/strace", "-f", "-e", "trace=fdatasync,fsync", "-o", strace_log, "-p",
+                                 std::to_string(rec->pid())},
+        std::map<std::string, std::string>{}, strace_log + ".out");
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // attached
+    if (!strace->Running()) {
+      std::printf("SKIP (the fdatasync check): strace could not attach: %s\n", strace->ReadLog().c_str());
+      strace.reset();
+    }
+  } else {
+    std::printf("SKIP (the fdatasync check): /usr/bin/strace not found\n");
+  }
+  dds::Participant participant(dds::ResolveDomainConfig(std::nullopt));
+  auto topic = services::MakeTopic<toehold_msg_RobotState>(participant, services::TimeMode::kLockstep);
+  dds::Writer<toehold_msg_RobotState> writer(participant, topic);
+  ASSERT_TRUE(writer.WaitForSubscribers(1, std::chrono::seconds(20)));
+  const auto t0 = std::chrono::steady_clock::now();
+  for (uint64_t seed = 0; seed < 5; ++seed) {
+    toehold_msg_RobotState sample;
+    testkit::FillSample(sample, seed);
+    writer.Write(sample);
+  }
+  ASSERT_TRUE(writer.WaitForAcks(std::chrono::seconds(10)));
+  // No message comes after the fifth to close its chunk: the timer does, within 0.3 s (and a wake-up).
+  std::string info;
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (std::chrono::steady_clock::now() < deadline) {
+    info = Shell(BinaryPath("toehold-bag") + " info " + file, &status);
+    if (status == 0 && info.find("Messages:          5\n") != std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const double seen_after = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_NE(info.find("Messages:          5\n"), std::string::npos) << info;
+  EXPECT_NE(info.find("Recovered:"), std::string::npos) << "read while the recorder runs: no summary yet\n" << info;
+  std::printf("the five samples were readable from the growing file %.2f s after they were written\n", seen_after);
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));  // a sync interval or two after the chunk
+  if (strace) {
+    strace->Signal(SIGINT);  // detaches
+    strace->Wait(std::chrono::seconds(10));
+    const std::string calls = FileText(strace_log);
+    EXPECT_NE(calls.find("fdatasync("), std::string::npos) << "no fdatasync while recording:\n" << calls;
+    size_t syncs = 0;
+    for (size_t at = calls.find("fdatasync("); at != std::string::npos; at = calls.find("fdatasync(", at + 1)) ++syncs;
+    std::printf("strace saw %zu fdatasync calls while the recorder ran\n", syncs);
+  }
+  EXPECT_NE(rec->ReadLog().find("synced"), std::string::npos) << rec->ReadLog();
+  rec->Signal(SIGKILL);
+  rec->Wait(std::chrono::seconds(5));
+  const mcap::Reader r(file);
+  EXPECT_EQ(r.statistics().message_count, 5u) << "what the timer closed survives a SIGKILL";
+  std::remove(file.c_str());
+  std::remove(strace_log.c_str());
+  std::remove((strace_log + ".out").c_str());
+}
+
 std::string FileText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream ss;
@@ -237,10 +317,12 @@ TEST(Recorder, StoresTheScenarioItIsGivenAsMetadata) {
   rec->Signal(SIGINT);
   EXPECT_TRUE(ExitedCleanly(rec->Wait(std::chrono::seconds(10)))) << rec->ReadLog();
   const std::string scenario_file = std::string(std::getenv("TOEHOLD_SOURCE_DIR")) + "/deploy/scenarios/stairs_paper.yaml";
-  // The project's reader: one record, the scenario's name and its file's full text.
+  // The project's reader: the scenario's record first (its name and its file's full
+  // text), the recorder's own last.
   const mcap::Reader r(file);
   ASSERT_TRUE(r.has_summary()) << r.recovery_note();
-  ASSERT_EQ(r.metadata().size(), 1u);
+  ASSERT_EQ(r.metadata().size(), 2u);
+  EXPECT_EQ(r.metadata()[1].name, "toehold.recorder");
   const mcap::Metadata& m = r.metadata()[0];
   EXPECT_EQ(m.name, "toehold.scenario");
   EXPECT_EQ(m.values.at("name"), "stairs_paper");
@@ -248,7 +330,7 @@ TEST(Recorder, StoresTheScenarioItIsGivenAsMetadata) {
   EXPECT_EQ(m.values.at("yaml"), FileText(scenario_file));
   EXPECT_EQ(m.values.at("overrides"), "");
   EXPECT_EQ(m.values.at("urdf_sha256").size(), 64u);
-  EXPECT_EQ(r.statistics().metadata_count, 1u);
+  EXPECT_EQ(r.statistics().metadata_count, 2u);
   uint64_t states = 0;
   r.ForEachMessage([&](const mcap::Message& msg) {
     states += r.channels().at(msg.channel_id).topic == "toehold/robot_state";
@@ -259,7 +341,11 @@ TEST(Recorder, StoresTheScenarioItIsGivenAsMetadata) {
   int status = 0;
   const std::string info = Shell(BinaryPath("toehold-bag") + " info " + file, &status);
   EXPECT_EQ(status, 0) << info;
-  EXPECT_NE(info.find("Metadata:          toehold.scenario\n"), std::string::npos) << info;
+  EXPECT_NE(info.find("Metadata:          toehold.scenario, toehold.recorder\n"), std::string::npos) << info;
+  EXPECT_NE(info.find("Recorder:          " + std::to_string(r.statistics().message_count) +
+                      " recorded, 0 dropped; ended: stopped\n"),
+            std::string::npos)
+      << info;
   EXPECT_NE(info.find("Scenario:          stairs_paper (from "), std::string::npos) << info;
   // The MCAP ecosystem's indexed reader finds it through the summary's Metadata Index.
   if (std::system("command -v npm >/dev/null 2>&1") == 0) {
@@ -267,9 +353,10 @@ TEST(Recorder, StoresTheScenarioItIsGivenAsMetadata) {
     const std::string json = TempPath("metadata.json");
     const std::string out = Shell("(node '" + script + "' '" + file + "' --metadata '" + json + "' > /dev/null)", &status);
     ASSERT_EQ(status, 0) << out;
-    EXPECT_NE(out.find("1 metadata records"), std::string::npos) << out;
+    EXPECT_NE(out.find("2 metadata records"), std::string::npos) << out;
     const nlohmann::json j = nlohmann::json::parse(FileText(json));
-    ASSERT_EQ(j.size(), 1u) << j.dump();
+    ASSERT_EQ(j.size(), 2u) << j.dump();
+    EXPECT_EQ(j[1]["name"], "toehold.recorder");
     EXPECT_EQ(j[0]["name"], "toehold.scenario");
     EXPECT_EQ(j[0]["metadata"]["name"], "stairs_paper");
     EXPECT_EQ(j[0]["metadata"]["yaml"], FileText(scenario_file));

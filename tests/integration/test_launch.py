@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """deploy/launch against real service processes: a crashing service ends the
-launch non-zero and is named; SIGINT to the launcher ends every child,
-including one that ignores SIGINT (escalation) and grandchildren."""
+launch non-zero and is named, an optional one is named and the others run on;
+SIGINT to the launcher ends every child, including one that ignores SIGINT
+(escalation) and grandchildren."""
 import os
 import re
 import signal
@@ -128,6 +129,34 @@ services:
         self.assertEqual(p.returncode, 2, out)
         self.assertIn("'when' expected one of", out)
         self.assertIn("got 'maybe'", out)
+
+    def test_an_optional_service_dies_and_the_others_run_on(self):
+        # The recorder's case (deploy/stacks/sim.yaml): killed mid-run, it is named at once and at the end; the
+        # service that ends the launch still runs to its end; the launch exits 1 (what it produced is incomplete).
+        p = self.launch("""
+services:
+  - name: recorder
+    optional: true
+    command: [/bin/sh, -c, "sleep 0.5; kill -KILL $$"]
+  - name: plant
+    command: [/bin/sh, -c, "sleep 2; echo plant ran to its end"]
+    ends_launch: true
+  - name: controller
+    command: [/bin/sh, -c, "sleep 30"]
+""")
+        out, _ = p.communicate(timeout=30)
+        self.assertEqual(p.returncode, 1, out)
+        self.assertIn("ERROR: optional service 'recorder' exited unexpectedly (killed by SIGKILL); "
+                      "the other services run on without it", out)
+        self.assertIn("plant ran to its end", out)
+        self.assertIn("service 'plant' finished; stopping the others", out)
+        self.assertIn("optional service 'recorder' died during the run (killed by SIGKILL); the others ran on", out)
+        self.assertNotIn("did not stop cleanly", out)
+        self.assertLess(out.index("optional service 'recorder' exited"), out.index("plant ran to its end"))
+        p = self.launch("services:\n  - name: x\n    command: [true]\n    optional: true\n    ends_launch: true\n")
+        out, _ = p.communicate(timeout=10)
+        self.assertEqual(p.returncode, 2, out)
+        self.assertIn("cannot be both 'optional' and 'ends_launch'", out)
 
     def test_malformed_launch_file_is_refused(self):
         p = self.launch("services:\n  - name: x\n    comand: [true]\n")

@@ -20,6 +20,29 @@ uint16_t RecordingChannels::Add(mcap::Writer& writer, const TopicInfo& info, Tim
                            {{"qos_profile", dds::ToString(ProfileFor(info.kind, mode))}});
 }
 
+std::optional<uint64_t> HeaderSeq(const TopicInfo& info, std::string_view cdr) {
+  // Encapsulation identifier (big-endian on the wire): 0x0000 CDR_BE, 0x0001 CDR_LE.
+  if (cdr.size() < 4 || cdr[0] != 0 || (cdr[1] != 0 && cdr[1] != 1)) return std::nullopt;
+  const bool little = cdr[1] == 1;
+  const std::string_view body = cdr.substr(4);  // XCDR1 aligns relative to here
+  auto u = [&](size_t at, int bytes) -> std::optional<uint64_t> {
+    if (at + static_cast<size_t>(bytes) > body.size()) return std::nullopt;
+    uint64_t v = 0;
+    for (int i = 0; i < bytes; ++i) {
+      const uint64_t b = static_cast<uint8_t>(body[at + static_cast<size_t>(i)]);
+      v |= b << (8 * (little ? i : bytes - 1 - i));
+    }
+    return v;
+  };
+  size_t header = 0;
+  if (info.descriptor == &toehold_msg_ServiceStatus_desc) {
+    const auto length = u(0, 4);  // string<32> service: uint32 length (with its NUL), the bytes
+    if (!length || *length > body.size()) return std::nullopt;
+    header = (4 + static_cast<size_t>(*length) + 7) / 8 * 8;  // Header starts with a uint64: 8-aligned
+  }
+  return u(header + 16, 8);  // Header { uint64 tick; int64 stamp_ns; uint64 seq; }
+}
+
 namespace {
 constexpr uint32_t kXcdr1 = 1;                      // CDR_ENC_VERSION_1 (q_protocol.h)
 constexpr uint8_t kCdrLittleEndian[2] = {0x00, 0x01};  // encapsulation identifier CDR_LE, big-endian on the wire

@@ -133,6 +133,13 @@ Qos Qos::LosslessReader(QosProfile profile) {
   return q;
 }
 
+Qos Qos::RecorderReader(QosProfile profile, int32_t depth) {
+  if (depth < 1) throw std::invalid_argument("recorder reader history depth: expected >= 1, got " + std::to_string(depth));
+  Qos q(profile);
+  dds_qset_history(q.qos_, DDS_HISTORY_KEEP_LAST, depth);
+  return q;
+}
+
 Participant::Participant(const DomainConfig& config) : domain_id_(config.domain_id) {
   const std::string what = "domain " + std::to_string(config.domain_id) + ", config " + config.source;
   if (!config.cyclone_config.empty()) {

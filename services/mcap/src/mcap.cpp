@@ -3,6 +3,9 @@
 #include <zlib.h>
 #include <zstd.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstring>
 #include <limits>
@@ -174,41 +177,73 @@ bool ParseDefinition(uint8_t op, Cursor c, std::map<uint16_t, Schema>& schemas, 
 // ------------------------------------------------------------------ Writer
 
 Writer::~Writer() {
-  if (file_) {
+  if (fd_ >= 0) {
     try {
       Close();
     } catch (...) {
+      CloseFile();
     }
   }
 }
 
 void Writer::Raw(const void* data, size_t size) {
-  if (std::fwrite(data, 1, size, file_) != size) {
-    throw std::runtime_error(std::string("MCAP write failed: ") + std::strerror(errno));
+  const char* p = static_cast<const char*>(data);
+  size_t done = 0;
+  while (done < size) {
+    const ssize_t n = ::pwrite(fd_, p + done, size - done, static_cast<off_t>(offset_ + done));
+    if (n > 0) {
+      done += static_cast<size_t>(n);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    const int code = n < 0 ? errno : ENOSPC;  // a write of 0 bytes: no room
+    // The part that made it goes again, so the file ends at its last complete record.
+    if (done > 0 && ::ftruncate(fd_, static_cast<off_t>(offset_)) != 0) {
+      throw WriteError(code, "MCAP write to '" + path_ + "' failed at byte " + std::to_string(offset_ + done) + ": " +
+                                 std::strerror(code) + " (and cutting the partial record off failed: " +
+                                 std::strerror(errno) + ")");
+    }
+    throw WriteError(code, "MCAP write to '" + path_ + "' failed at byte " + std::to_string(offset_ + done) + ": " +
+                               std::strerror(code));
   }
   offset_ += size;
 }
 
-void Writer::Flush() {
-  if (std::fflush(file_) != 0) throw std::runtime_error(std::string("MCAP flush failed: ") + std::strerror(errno));
+void Writer::Sync() {
+  if (fd_ < 0) return;
+  if (::fdatasync(fd_) != 0) {
+    const int code = errno;
+    throw WriteError(code, "MCAP sync of '" + path_ + "' failed: " + std::strerror(code));
+  }
+}
+
+void Writer::CloseFile() {
+  if (fd_ < 0) return;
+  ::close(fd_);
+  fd_ = -1;
 }
 
 void Writer::Open(const std::string& path, const Options& options) {
   if (options.compression != "zstd" && !options.compression.empty()) {
     throw std::invalid_argument("MCAP compression: expected 'zstd' or '', got '" + options.compression + "'");
   }
+  if (fd_ >= 0) throw std::logic_error("MCAP writer is already open on '" + path_ + "'");
   opt_ = options;
-  file_ = std::fopen(path.c_str(), "wb");
-  if (!file_) throw std::runtime_error("cannot create '" + path + "': " + std::strerror(errno));
-  std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd_ < 0) throw std::runtime_error("cannot create '" + path + "': " + std::strerror(errno));
+  path_ = path;
   std::string head(reinterpret_cast<const char*>(kMagic), 8);
   std::string h;
   PutString(h, opt_.profile);
   PutString(h, opt_.library);
   PutRecord(head, kHeader, h);
+  try {
+    Raw(head.data(), head.size());
+  } catch (...) {
+    CloseFile();
+    throw;
+  }
   data_crc_ = Crc32(head.data(), head.size());
-  Raw(head.data(), head.size());
-  Flush();
 }
 
 uint16_t Writer::AddSchema(const std::string& name, const std::string& encoding, const std::string& data) {
@@ -230,7 +265,7 @@ uint16_t Writer::AddChannel(uint16_t schema_id, const std::string& topic, const 
 
 void Writer::Write(uint16_t channel_id, uint32_t sequence, uint64_t log_time, uint64_t publish_time, const void* data,
                    size_t size) {
-  if (!file_) throw std::logic_error("MCAP writer is not open");
+  if (fd_ < 0) throw std::logic_error("MCAP writer is not open");
   if (channel_id == 0 || channel_id > channels_.size()) throw std::invalid_argument("Write: unknown channel id");
   const Channel& ch = channels_[channel_id - 1];
   // Schema and channel go into the chunk that first needs them, so every
@@ -238,10 +273,12 @@ void Writer::Write(uint16_t channel_id, uint32_t sequence, uint64_t log_time, ui
   if (!schema_in_file_[ch.schema_id - 1]) {
     PutRecord(chunk_, kSchema, SchemaContent(schemas_[ch.schema_id - 1]));
     schema_in_file_[ch.schema_id - 1] = true;
+    chunk_new_schemas_.push_back(ch.schema_id);
   }
   if (!channel_in_file_[channel_id - 1]) {
     PutRecord(chunk_, kChannel, ChannelContent(ch));
     channel_in_file_[channel_id - 1] = true;
+    chunk_new_channels_.push_back(channel_id);
   }
   chunk_index_entries_[channel_id].emplace_back(log_time, chunk_.size());
   PutU8(chunk_, kMessage);
@@ -262,20 +299,25 @@ void Writer::Write(uint16_t channel_id, uint32_t sequence, uint64_t log_time, ui
 }
 
 void Writer::AddMetadata(const std::string& name, const std::map<std::string, std::string>& values) {
-  if (!file_) throw std::logic_error("MCAP writer is not open");
+  if (fd_ < 0) throw std::logic_error("MCAP writer is not open");
   if (name.empty()) throw std::invalid_argument("AddMetadata: expected a record name, got an empty one");
   FlushChunk();  // Metadata records stand between chunks, never in one
   std::string out;
   PutRecord(out, kMetadata, MetadataContent(name, values));
-  metadata_indexes_.push_back({offset_, out.size(), name});
+  const uint64_t at = offset_;
+  Raw(out.data(), out.size());  // in the OS at once: survives a SIGKILL, as a complete chunk does
+  metadata_indexes_.push_back({at, out.size(), name});
   data_crc_ = Crc32(out.data(), out.size(), data_crc_);
-  Raw(out.data(), out.size());
-  Flush();  // survives a SIGKILL, as a complete chunk does
   ++stats_.metadata_count;
 }
 
+std::optional<uint64_t> Writer::ChunkDueAt() const {
+  if (fd_ < 0 || !chunk_has_messages_) return std::nullopt;
+  return chunk_start_ + opt_.chunk_duration_ns;
+}
+
 void Writer::FlushChunk() {
-  if (!file_ || chunk_.empty()) return;
+  if (fd_ < 0 || chunk_.empty()) return;
   const uint32_t crc = Crc32(chunk_.data(), chunk_.size());
   const std::string_view records = [&]() -> std::string_view {
     if (opt_.compression.empty()) return chunk_;
@@ -315,18 +357,58 @@ void Writer::FlushChunk() {
     PutRecord(out, kMessageIndex, mi);
   }
   idx.message_index_length = offset_ + out.size() - index_start;
+  Raw(out.data(), out.size());  // a complete chunk reaches the OS in one piece: it survives a SIGKILL
   data_crc_ = Crc32(out.data(), out.size(), data_crc_);
-  Raw(out.data(), out.size());
-  Flush();  // a complete chunk reaches the OS: it survives a SIGKILL
   chunk_indexes_.push_back(std::move(idx));
   ++stats_.chunk_count;
   chunk_.clear();
+  chunk_new_schemas_.clear();
+  chunk_new_channels_.clear();
   chunk_index_entries_.clear();
   chunk_has_messages_ = false;
 }
 
+std::map<uint16_t, uint64_t> Writer::DiscardOpenChunk() {
+  std::map<uint16_t, uint64_t> discarded;
+  if (!chunk_has_messages_) return discarded;
+  // The summary counts what the file holds.
+  for (const auto& [channel, entries] : chunk_index_entries_) {
+    stats_.message_count -= entries.size();
+    stats_.channel_message_counts[channel] -= entries.size();
+    discarded[channel] += entries.size();
+  }
+  stats_.message_start_time = stats_.message_end_time = 0;
+  for (size_t i = 0; i < chunk_indexes_.size(); ++i) {
+    const ChunkIndex& idx = chunk_indexes_[i];
+    if (i == 0 || idx.message_start_time < stats_.message_start_time) stats_.message_start_time = idx.message_start_time;
+    if (i == 0 || idx.message_end_time > stats_.message_end_time) stats_.message_end_time = idx.message_end_time;
+  }
+  // A schema or channel first defined in the dropped chunk is not in the file.
+  for (uint16_t id : chunk_new_schemas_) schema_in_file_[id - 1] = false;
+  for (uint16_t id : chunk_new_channels_) channel_in_file_[id - 1] = false;
+  chunk_new_schemas_.clear();
+  chunk_new_channels_.clear();
+  chunk_.clear();
+  chunk_index_entries_.clear();
+  chunk_has_messages_ = false;
+  return discarded;
+}
+
+bool Writer::FinishAfterError(const std::vector<Metadata>& metadata) {
+  if (fd_ < 0) return false;
+  DiscardOpenChunk();
+  try {
+    for (const Metadata& m : metadata) AddMetadata(m.name, m.values);
+    Close();
+    return true;
+  } catch (const WriteError&) {
+    CloseFile();  // the file ends at its last complete record
+    return false;
+  }
+}
+
 void Writer::Close() {
-  if (!file_) return;
+  if (fd_ < 0) return;
   FlushChunk();
   std::string out;
   {
@@ -427,9 +509,16 @@ void Writer::Close() {
   PutU32(out, Crc32(out.data() + crc_from, crc_to - crc_from));
   out.append(reinterpret_cast<const char*>(kMagic), 8);
   Raw(out.data(), out.size());
-  FILE* f = file_;
-  file_ = nullptr;
-  if (std::fclose(f) != 0) throw std::runtime_error(std::string("MCAP close failed: ") + std::strerror(errno));
+  if (::fsync(fd_) != 0) {
+    const int code = errno;
+    throw WriteError(code, "MCAP fsync of '" + path_ + "' failed: " + std::strerror(code));
+  }
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) {
+    const int code = errno;
+    throw WriteError(code, "MCAP close of '" + path_ + "' failed: " + std::strerror(code));
+  }
 }
 
 // ------------------------------------------------------------------ Reader

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -23,6 +24,12 @@ class RecordingChannels {
  private:
   std::map<std::string_view, uint16_t> schema_of_;
 };
+
+// The header.seq of a sample as a writer put it on the wire (`cdr`: the
+// encapsulation header and the XCDR1 body, either byte order): every type
+// starts with its Header but ServiceStatus, whose key string comes first.
+// nullopt when the bytes are too short for it or not plain CDR.
+std::optional<uint64_t> HeaderSeq(const TopicInfo& info, std::string_view cdr);
 
 // A sample of an IDL type -> the CDR a Cyclone DDS writer puts on the wire
 // for it (encapsulation header, little-endian body, XCDR1 as for these

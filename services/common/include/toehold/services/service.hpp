@@ -61,6 +61,8 @@ class ServiceNode {
   toehold_msg_ServiceState state() const { return status_.state; }
   void NoteTick(uint64_t tick) { status_.last_tick = tick; }
   void CountOverrun() { ++status_.overruns; }
+  // The count a library object keeps (the recorder's dropped samples).
+  void SetOverruns(uint64_t n) { status_.overruns = n; }
   void CountRejected(uint64_t n = 1) { status_.rejected_inputs += n; }
   // The count a library step keeps (EstimatorStep::rejected() and the like).
   void SetRejected(uint64_t n) { status_.rejected_inputs = n; }

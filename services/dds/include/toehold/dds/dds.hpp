@@ -75,10 +75,21 @@ const char* ToString(QosProfile profile);
 class Qos {
  public:
   explicit Qos(QosProfile profile);
-  // A reader that must not lose samples (a recorder): reliable profiles get
-  // KEEP_ALL history, which makes writers wait rather than overwrite unread
-  // samples; best-effort ones a deep KEEP_LAST.
+  // A test's reader that must not lose samples: reliable profiles get
+  // KEEP_ALL history (unbounded: it grows while the reader does not take);
+  // best-effort ones a deep KEEP_LAST.
   static Qos LosslessReader(QosProfile profile);
+  // A recorder's reader: the profile's reliability and durability with a
+  // bounded KEEP_LAST `depth` (per instance): a recorder that falls behind
+  // loses its oldest unread samples instead of growing. (In Cyclone 0.10 no
+  // reader holds back our writers: every profile is KEEP_LAST, and a
+  // KEEP_LAST writer drops its oldest unacknowledged sample beyond its depth
+  // and never blocks, ddsi_endpoint.c/dds_whc.c. The receive thread stores
+  // and acknowledges into a reader's history whatever the application does,
+  // so KEEP_ALL grows without bound while the recorder is slow, and KEEP_ALL
+  // with resource limits makes that thread retry a rejected reliable sample
+  // until it fits, stalling every delivery to the recorder's process.)
+  static Qos RecorderReader(QosProfile profile, int32_t depth);
   Qos(const Qos&) = delete;
   Qos& operator=(const Qos&) = delete;
   Qos(Qos&& o) noexcept : qos_(o.qos_) { o.qos_ = nullptr; }

@@ -2,10 +2,12 @@
 // written from the specification because no C++ MCAP library is packaged in
 // Debian. Chunks are zstd-compressed (or uncompressed) with CRC32s on every
 // chunk and on the summary; each chunk is followed by its message indexes and
-// flushed to the OS, so a writer killed mid-run leaves a file readable up to
-// its last complete chunk. Metadata records (named string maps) go into the
-// data section between chunks, each with a Metadata Index in the summary.
-// No DDS here.
+// written to the OS in one piece, so a writer killed mid-run leaves a file
+// readable up to its last complete chunk. A write that fails (a full disk)
+// is cut back off, so the file always ends at a complete record, and
+// the writer can still end it with its summary if that fits (FinishAfterError).
+// Metadata records (named string maps) go into the data section between
+// chunks, each with a Metadata Index in the summary. No DDS here.
 #pragma once
 
 #include <cstdint>
@@ -49,6 +51,17 @@ class McapError : public std::runtime_error {
 
  private:
   uint64_t offset_;
+};
+
+// A write to the file failed (ENOSPC, EFBIG, EIO, ...): `code()` is the errno.
+// The file still ends at its last complete record.
+class WriteError : public std::runtime_error {
+ public:
+  WriteError(int code, const std::string& what) : std::runtime_error(what), code_(code) {}
+  int code() const { return code_; }
+
+ private:
+  int code_;
 };
 
 // CRC-32 (IEEE 802.3), as MCAP uses it.
@@ -122,7 +135,7 @@ class Writer {
   // Throws std::runtime_error when the file cannot be created.
   void Open(const std::string& path, const Options& options);
   void Open(const std::string& path) { Open(path, Options{}); }
-  bool is_open() const { return file_ != nullptr; }
+  bool is_open() const { return fd_ >= 0; }
   uint16_t AddSchema(const std::string& name, const std::string& encoding, const std::string& data);
   uint16_t AddChannel(uint16_t schema_id, const std::string& topic, const std::string& message_encoding,
                       const std::map<std::string, std::string>& metadata = {});
@@ -133,17 +146,37 @@ class Writer {
   // the OS; its Metadata Index goes into the summary. Throws
   // std::invalid_argument for an empty name.
   void AddMetadata(const std::string& name, const std::map<std::string, std::string>& values);
-  // Ends the current chunk now (and flushes it to the OS).
+  // Ends the current chunk now (and writes it to the OS).
   void FlushChunk();
-  // Writes the last chunk, data end, summary, summary offsets and footer.
+  // The log time at which the open chunk is due to close (its first
+  // message's log time + chunk_duration_ns); nullopt when no chunk is open.
+  // Write() closes a chunk when a message arrives that late; a caller that
+  // gets few messages closes it on a timer with FlushChunk().
+  std::optional<uint64_t> ChunkDueAt() const;
+  // fdatasync: what was written so far reaches the disk.
+  void Sync();
+  // Writes the last chunk, data end, summary, summary offsets and footer,
+  // then fsyncs and closes the file.
   void Close();
+  // Drops the open chunk unwritten (after a WriteError: the chunk that did
+  // not fit); its messages leave the statistics. Returns their counts by channel.
+  std::map<uint16_t, uint64_t> DiscardOpenChunk();
+  // After a WriteError: drops the open chunk and tries to end the file with
+  // `metadata` records (e.g. what went wrong) and the summary. When that does
+  // not fit either, the file is closed as it is, ending at its last complete
+  // record, which a reader recovers by scanning. Returns whether the summary
+  // was written.
+  bool FinishAfterError(const std::vector<Metadata>& metadata = {});
   const Statistics& statistics() const { return stats_; }
   uint64_t bytes_written() const { return offset_; }
 
  private:
+  // Writes one whole record (or several) at offset_; on failure cuts the
+  // bytes that made it back off and throws WriteError.
   void Raw(const void* data, size_t size);
-  void Flush();  // fflush, checked
-  std::FILE* file_ = nullptr;
+  void CloseFile();  // close(2) without writing more
+  int fd_ = -1;
+  std::string path_;
   Options opt_;
   uint64_t offset_ = 0;
   uint32_t data_crc_ = 0;
@@ -157,6 +190,7 @@ class Writer {
   std::string chunk_;
   uint64_t chunk_start_ = 0, chunk_end_ = 0;
   bool chunk_has_messages_ = false;
+  std::vector<uint16_t> chunk_new_schemas_, chunk_new_channels_;  // first defined in the open chunk
   std::map<uint16_t, std::vector<std::pair<uint64_t, uint64_t>>> chunk_index_entries_;
   std::string compressed_;
 };
