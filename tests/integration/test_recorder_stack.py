@@ -84,7 +84,11 @@ class RecorderStack(unittest.TestCase):
     def start(self, stack, recording):
         """The watcher, then the stack; returns (launch, watcher, the stack recorder's pid) once the plant ticks."""
         self.watch = os.path.join(self.dir, "watch.mcap")
-        watcher = subprocess.Popen([RECORDER, "-o", self.watch, "--topics", "toehold/robot_state,toehold/service_status"],
+        # Deep enough never to drop (the whole run's samples of both topics): a
+        # watcher starved of CPU by tests running beside it lost 413 ticks in a
+        # clean-clone CI run with the default depth of 1000.
+        watcher = subprocess.Popen([RECORDER, "-o", self.watch, "--topics", "toehold/robot_state,toehold/service_status",
+                                    "--history-depth", "100000"],
                                    stdout=open(os.path.join(self.dir, "watch.log"), "w"), stderr=subprocess.STDOUT)
         self.addCleanup(lambda: watcher.poll() is not None or (watcher.kill(), watcher.wait()))
         # The plant's tick 0 waits for three robot_state readers: the estimator, the recorder, the watcher.
