@@ -123,11 +123,13 @@ class RecorderStack(unittest.TestCase):
 
     def ticks(self):
         """(wall time ns, tick) of the first robot_state sample of every tick the watcher got, in tick order
-        (the plant repeats tick 0 until the chain answers it); no tick missing."""
+        (the plant repeats tick 0 until the chain answers it); no tick missing. The wall time is the
+        sample's source timestamp, when the plant published it, not when the watcher got it: a watcher
+        starved of CPU by tests beside it received a burst after 1.1 s in a clean-clone CI run."""
         rows = export(self.watch, "robot_state", os.path.join(self.dir, "watch_rs.csv"))
         first = {}
         for r in rows:
-            first.setdefault(int(r["header.tick"]), int(r["log_time_ns"]))
+            first.setdefault(int(r["header.tick"]), int(r["publish_time_ns"]))
         got = sorted(first.items())
         ticks = [t for t, _ in got]
         self.assertEqual(ticks, list(range(ticks[0], ticks[0] + len(ticks))), "a tick missing or repeated")
