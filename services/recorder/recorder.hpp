@@ -49,7 +49,10 @@ struct RecorderOptions {
   // The "toehold.scenario" metadata record's values (ScenarioMetadata), written
   // first in the file; empty: no scenario record.
   std::map<std::string, std::string> scenario_metadata;
-  int32_t history_depth = 1000;  // unread samples a reader keeps per topic (and key); about 1 s at 1 kHz
+  // Unread samples a reader keeps per topic (and key): 10 s at 1 kHz. With
+  // 1 s (1000) a recorder starved of CPU beside a live viewer and Chromium in a
+  // clean-clone CI run dropped robot_state samples of a normal climb.
+  int32_t history_depth = 10000;
   double fsync_interval_s = 1.0;  // 0: fsync only when the file is closed
   std::chrono::microseconds write_delay{0};  // testing only: a pause before each message is written (a slow disk)
 };

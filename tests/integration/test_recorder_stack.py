@@ -197,7 +197,8 @@ class RecorderStack(unittest.TestCase):
     # ------------------------------------------------------------ cases
 
     def test_stalled(self):
-        launch, watcher, pid = self.start(self.stack_file(), os.path.join(self.dir, "recording.mcap"))
+        # A 1 s history (the default keeps 10 s): the 2 s stall must overflow it.
+        launch, watcher, pid = self.start(self.stack_file(("--history-depth", "1000")), os.path.join(self.dir, "recording.mcap"))
         time.sleep(STALL_AFTER_S)
         os.kill(pid, signal.SIGSTOP)
         t_stop = time.time_ns()
