@@ -120,8 +120,11 @@ foreach(case Flat Stairs PaperGround)
   toehold_mp_test(gait_envelope_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_gait_envelope.py ${case})
   set_tests_properties(gait_envelope_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
+# deploy/bench --quick: every benchmark runs and writes every key (no budget asserted).
+toehold_mp_test(bench_quick ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_bench.py Quick)
+set_tests_properties(bench_quick PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 # toehold-sim (one process, no DDS) against the DDS stack: the same run.
-foreach(case WalkFlat StairsPaper)
+foreach(case WalkFlat StairsPaper StairsPaperPipeline)
   toehold_mp_test(sim_matches_stack_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_sim.py ${case})
   set_tests_properties(sim_matches_stack_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()

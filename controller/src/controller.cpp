@@ -43,7 +43,10 @@ MomentumController::MomentumController(const Model& model, Gains gains)
       d_(model),
       tau_(Eigen::VectorXd::Zero(model.nj())),
       vdot_(Eigen::VectorXd::Zero(model.nv())),
-      v_u_(Eigen::VectorXd::Zero(static_cast<int>(model.humanoid().upper_body_joints.size()))) {
+      v_u_(Eigen::VectorXd::Zero(static_cast<int>(model.humanoid().upper_body_joints.size()))),
+      q_pred_(Eigen::VectorXd::Zero(model.nq())),
+      v_pred_(Eigen::VectorXd::Zero(model.nv())),
+      v_mid_(Eigen::VectorXd::Zero(model.nv())) {
   for (int f = 0; f < 2; ++f) {
     if (model.humanoid().leg_joints[f].size() != 6) throw model::ModelError("controller: each leg needs 6 joints");
   }
@@ -53,6 +56,7 @@ bool MomentumController::Fail(const char* reason) {
   diag_.mode = Mode::kSafeDamping;
   diag_.reason = reason;
   tau_.setZero();
+  have_vdot_ = false;  // the robot is damped: no commanded acceleration to predict with
   return false;
 }
 
@@ -113,6 +117,28 @@ bool MomentumController::Compute(const Eigen::VectorXd& q, const Eigen::VectorXd
   diag_ = Diagnostics{};
   if (q.size() != model_.nq() || v.size() != model_.nv()) return Fail("state of the wrong size");
   if (!q.allFinite() || !v.allFinite()) return Fail("non-finite estimated state");
+  const double delay = gains_.actuation_delay;
+  if (!(delay > 0) || !have_vdot_) return ComputeAt(q, v, ref);
+  // The torques act `delay` after the state was read: control the state
+  // then, carried forward under the accelerations the last tick commanded
+  // (those act meanwhile). Base twist and joints: q (+) (v + a dt/2) dt.
+  v_mid_ = v + (0.5 * delay) * vdot_;
+  v_pred_ = v + delay * vdot_;
+  model::Integrate(model_, q, v_mid_, delay, q_pred_);
+  // The reference at the same instant, along its own rates.
+  ref_pred_ = ref;
+  ref_pred_.icp_d += delay * ref.icp_velocity_d;
+  ref_pred_.q_u_d += delay * ref.v_u_d;
+  for (FootReference& f : ref_pred_.feet) {
+    const Vector3d w = f.V_d.head<3>();
+    f.X_d.p += delay * f.V_d.tail<3>() + (0.5 * delay * delay) * f.A_ff.tail<3>();
+    if (w.norm() > 0) f.X_d.R = Eigen::AngleAxisd(w.norm() * delay, w.normalized()).toRotationMatrix() * f.X_d.R;
+    f.V_d += delay * f.A_ff;
+  }
+  return ComputeAt(q_pred_, v_pred_, ref_pred_);
+}
+
+bool MomentumController::ComputeAt(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref) {
   // Kinematics once per tick, then A and Adot v (eq. 25).
   model::CalcForwardKinematics(model_, d_, q, v);
   model::CalcCentroidalMomentumMatrixFromKinematics(model_, d_, v);
@@ -351,6 +377,7 @@ bool MomentumController::InverseDynamics(const Eigen::VectorXd& v) {
   diag_.residual.head<3>() -= r.cross(d_.base_wrench.tail<3>());
   tau_ = d_.tau;
   if (!tau_.allFinite() || !vdot_.allFinite()) return Fail("non-finite torques");
+  have_vdot_ = true;
   diag_.mode = Mode::kTorque;
   return true;
 }

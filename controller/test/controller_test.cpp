@@ -212,9 +212,68 @@ TEST(MomentumController, ATickAllocatesNothing) {
   v(3) = 0.1;
   const Reference ref = HaltReference(q);
   ASSERT_TRUE(c.Compute(q, v, ref));  // warm-up
+  Gains delayed_gains;
+  delayed_gains.actuation_delay = 1e-3;  // the pipelined plant's: predicts the state (and copies the reference)
+  MomentumController delayed(m, delayed_gains);
+  ASSERT_TRUE(delayed.Compute(q, v, ref));
+  ASSERT_TRUE(delayed.Compute(q, v, ref));  // warm-up of the prediction
   const long before = testkit::HeapAllocationCount();
   for (int i = 0; i < 100; ++i) c.Compute(q, v, ref);
+  for (int i = 0; i < 100; ++i) delayed.Compute(q, v, ref);
   EXPECT_EQ(testkit::HeapAllocationCount() - before, 0);
+}
+
+// actuation_delay: a tick controls the state one delay ahead, carried
+// forward by the accelerations the previous tick commanded, against the
+// reference moved along its own rates; the first tick (and the first after
+// a damped one) has no commanded acceleration and controls the state as read.
+TEST(MomentumController, ActuationDelayControlsThePredictedStateAndReference) {
+  const Model& m = Robot();
+  constexpr double kDelay = 1e-3;
+  Gains delayed_gains;
+  delayed_gains.actuation_delay = kDelay;
+  MomentumController plain(m), delayed(m, delayed_gains);
+  const Eigen::VectorXd q = Standing(0.5);
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+  v(0) = 0.05;  // base drifting forward and rolling a little
+  v(3) = 0.2;
+  Reference ref = HaltReference(q);
+  ref.icp_velocity_d = Vector3d(0.3, -0.1, 0);
+  ref.feet[1].constraint = FootConstraint::kFree;
+  ref.feet[1].V_d << 0, 0.5, 0, 0.4, 0, 0.2;
+  ref.feet[1].A_ff << 0, 0, 0, 1.0, 0, -2.0;
+  ASSERT_TRUE(plain.Compute(q, v, ref));
+  ASSERT_TRUE(delayed.Compute(q, v, ref));
+  EXPECT_LT((plain.tau() - delayed.tau()).norm(), 1e-12) << "the first tick has nothing to predict with";
+  const Eigen::VectorXd a = delayed.vdot();
+
+  // The prediction by hand: q (+) (v + a dt/2) dt, v + a dt, the reference along its rates.
+  Eigen::VectorXd q1(m.nq());
+  model::Integrate(m, q, v + 0.5 * kDelay * a, kDelay, q1);
+  const Eigen::VectorXd v1 = v + kDelay * a;
+  Reference ref1 = ref;
+  ref1.icp_d += kDelay * ref.icp_velocity_d;
+  const Vector3d w = ref.feet[1].V_d.head<3>();
+  ref1.feet[1].X_d.p += kDelay * ref.feet[1].V_d.tail<3>() + 0.5 * kDelay * kDelay * ref.feet[1].A_ff.tail<3>();
+  ref1.feet[1].X_d.R = Eigen::AngleAxisd(w.norm() * kDelay, w.normalized()).toRotationMatrix() * ref.feet[1].X_d.R;
+  ref1.feet[1].V_d += kDelay * ref.feet[1].A_ff;
+  ASSERT_TRUE(plain.Compute(q1, v1, ref1));
+  ASSERT_TRUE(delayed.Compute(q, v, ref));
+  EXPECT_LT((plain.tau() - delayed.tau()).norm(), 1e-9 * plain.tau().norm());
+  // Not the same as controlling the state as read.
+  MomentumController again(m);
+  ASSERT_TRUE(again.Compute(q, v, ref));
+  ASSERT_TRUE(again.Compute(q, v, ref));
+  EXPECT_GT((again.tau() - delayed.tau()).norm(), 1e-3);
+
+  // A damped tick leaves no commanded acceleration: the next reads the state as is.
+  Reference none = ref;
+  none.feet[0].constraint = none.feet[1].constraint = FootConstraint::kFree;
+  EXPECT_FALSE(delayed.Compute(q, v, none));
+  EXPECT_FALSE(again.Compute(q, v, none));
+  ASSERT_TRUE(delayed.Compute(q, v, ref));
+  ASSERT_TRUE(again.Compute(q, v, ref));
+  EXPECT_LT((again.tau() - delayed.tau()).norm(), 1e-12);
 }
 
 // eq. (14)/(15): with a constant pseudo-CMP the closed form matches RK4.

@@ -1,12 +1,19 @@
 # The simulated stack in lockstep: plant (ODE) -> estimator -> planner ->
 # controller -> plant, and the recorder. deploy/run fills {scenario},
-# {recording} and {mode} (empty, or --realtime); without the recorder
+# {recording}, {mode} (empty, or --realtime) and {pipeline} (empty, or
+# --pipeline: the plant steps tick k+1 with tick k-1's command, the
+# controller controls the state one tick ahead); without the recorder
 # (deploy/run --no-record): record=0, state_readers=1, truth_readers=0,
 # operator_readers=1.
 sigint_timeout: 3.0
 sigterm_timeout: 2.0
 defaults:
   record: "1"
+  pipeline: ""            # --pipeline: one tick of actuation delay, the plant overlapping the chain
+  duration: "-1"          # simulated seconds; -1: the scenario's
+  rt_priority: "0"        # SCHED_FIFO priority of plant, estimator, planner, controller (deploy/run --realtime: 50)
+  plant_cpu: "-1"         # CPU the plant is pinned to, chain_cpu the estimator's, planner's and controller's
+  chain_cpu: "-1"         # (-1: any; deploy/run --realtime: 1 and 0, so a plant step never holds the chain back)
   state_readers: "2"      # robot_state readers tick 0 waits for: estimator, recorder
   truth_readers: "1"      # ground_truth readers: the recorder
   operator_readers: "2"   # operator_command readers: planner, recorder
@@ -20,14 +27,15 @@ services:
   - name: plant
     # Tick 0 waits for the estimator and the recorder, so the recording starts at tick 0.
     command: [toehold-plant, --scenario, "{scenario}", --wait-state-readers, "{state_readers}",
-              --wait-truth-readers, "{truth_readers}", "{mode}"]
+              --wait-truth-readers, "{truth_readers}", "--duration={duration}", "{mode}", "{pipeline}",
+              "--rt-priority={rt_priority}", "--cpu={plant_cpu}"]
     ends_launch: true
   - name: estimator
-    command: [toehold-estimator, "{mode}"]
+    command: [toehold-estimator, "{mode}", "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]
   - name: planner
-    command: [toehold-planner, --scenario, "{scenario}", "{mode}"]
+    command: [toehold-planner, --scenario, "{scenario}", "{mode}", "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]
   - name: operator
     # Sends once the planner and the recorder both listen.
     command: [toehold-operator, --scenario, "{scenario}", --stay, --wait-readers, "{operator_readers}", "{mode}"]
   - name: controller
-    command: [toehold-controller, "{mode}"]
+    command: [toehold-controller, "{mode}", "{pipeline}", "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]

@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   app.add_option("--safe-timeout", opt.safe_timeout_s, "realtime: seconds without a valid command before damping");
   AddCommandGateOptions(app, opt);
   AddSensorFaultOptions(app, faults);
+  app.add_option("--wait-state-readers", opt.wait_state_readers,
+                 "before tick 0, wait for this many robot_state readers (e.g. estimator and recorder)");
   CLI11_PARSE(app, argc, argv);
   SetUpLogging("bridge-mock", common.log_level);
   return GuardedMain("bridge-mock", [&] {

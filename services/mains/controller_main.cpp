@@ -25,7 +25,11 @@ int main(int argc, char** argv) {
   app.add_option("--k-tilt", gains.k_tilt, "pelvis roll/pitch stiffness through the CMP offset (low gain, paper VI-C)")
       ->check(CLI::Range(0.0, 200.0));
   app.add_option("--max-reference-age", max_reference_age, "realtime: ticks a planner_reference stays usable");
+  bool pipeline = false;
+  app.add_flag("--pipeline", pipeline,
+               "the plant runs pipelined (toehold-plant --pipeline): control the state one tick ahead, when the torques act");
   CLI11_PARSE(app, argc, argv);
+  if (pipeline) gains.actuation_delay = kPipelineActuationDelay;
   SetUpLogging("controller", common.log_level);
   return GuardedMain("controller", [&] {
     const model::Model model = model::Model::FromUrdfFile(urdf);

@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
   app.add_option("--sole-stiffness", opt.sole_stiffness,
                  "N/m per contact point: the estimator's sole compliance (0: rigid; as toehold-estimator)")
       ->check(CLI::Range(0.0, 1e12));
+  app.add_flag("--pipeline", opt.pipeline,
+               "step tick k -> k+1 with the command of tick k-1 (one tick of actuation delay, as toehold-plant --pipeline)");
   app.add_option("--summary", summary_path, "write the run's summary as JSON here");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));

@@ -55,6 +55,7 @@ constexpr auto kGainFields = std::to_array<GainField>({
     {"escape_gain", &controller::Gains::escape_gain},
     {"escape_knee_angle", &controller::Gains::escape_knee_angle},
     {"damping", &controller::Gains::damping},
+    {"actuation_delay", &controller::Gains::actuation_delay},
 });
 
 }  // namespace
@@ -147,6 +148,7 @@ SimSummary RunSim(const SimOptions& opt) {
   const model::Model model = model::Model::FromUrdfFile(opt.urdf);
   const Scenario scenario = LoadScenario(ScenarioPath(opt.scenario), model, opt.scenario_overrides);
   controller::Gains gains;
+  if (opt.pipeline) gains.actuation_delay = kPipelineActuationDelay;
   for (const std::string& g : opt.gain_overrides) SetControllerGain(gains, g);
   const double duration = opt.duration >= 0 ? opt.duration : scenario.duration;
 
@@ -203,6 +205,20 @@ SimSummary RunSim(const SimOptions& opt) {
     record(state);
   };
   publish();
+  toehold_msg_JointCommand previous{};
+  auto apply = [&](const toehold_msg_JointCommand& cmd, uint64_t pending) {
+    const std::string why = CheckJointCommand(cmd, hash, pending, /*exact_tick=*/true);
+    if (why.empty()) {
+      robot.WriteCommand(FromMessage(cmd));
+    } else {
+      ++refused;
+      refused_warning.Report(why);
+      robot.WriteCommand(damping);
+    }
+  };
+  // Pipelined (toehold-plant --pipeline): the step k -> k+1 takes the
+  // command of tick k-1, as the plant applies it while the chain computes
+  // tick k; the order of the two inside one process changes nothing.
   for (bool finished = false;;) {
     bool answered = false;
     if (estimator.Process(state) == StepOutcome::kPublish) {
@@ -228,14 +244,14 @@ SimSummary RunSim(const SimOptions& opt) {
                                ": expected a joint_command from the chain, got none (estimator, planner or controller "
                                "held the tick back)");
     }
-    const std::string why = CheckJointCommand(command, hash, tick, /*exact_tick=*/true);
-    if (why.empty()) {
-      robot.WriteCommand(FromMessage(command));
+    if (!opt.pipeline) {
+      apply(command, tick);
+    } else if (tick == 0) {
+      robot.WriteCommand(damping);  // pipelined: no command exists for 0 -> 1
     } else {
-      ++refused;
-      refused_warning.Report(why);
-      robot.WriteCommand(damping);
+      apply(previous, tick - 1);    // pipelined: tick k-1's command drives k -> k+1
     }
+    previous = command;
     robot.Step();
     ++tick;
     publish();

@@ -25,6 +25,7 @@ struct SimOptions {
   std::string plan;                             // operator footstep plan file (toehold-operator --plan)
   double start_at = -1, stop_at = -1;           // s; < 0: the scenario's start, no stop
   double safe_damping = 8.0;                    // N m s/rad, the robot seam's damping before the first command
+  bool pipeline = false;                        // step k -> k+1 with the command of tick k-1 (toehold-plant --pipeline)
   double sole_stiffness = 0;                    // N/m, the estimator's sole compliance (toehold-estimator --sole-stiffness)
 };
 

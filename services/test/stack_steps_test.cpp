@@ -453,6 +453,46 @@ TEST(ControllerStep, LockstepWaitsForTheReferenceOfItsTickAndDampsAnInvalidTickA
   EXPECT_EQ(step.rejected(), 1u);
 }
 
+// Pipelined (toehold-plant --pipeline) the state of tick k+1 can come while
+// tick k still waits for its reference: it waits its turn, and each tick is
+// answered once, in order; a tick beyond the next is still refused.
+TEST(ControllerStep, LockstepTakesTheNextStateWhileATickWaitsForItsReference) {
+  PlantSamples robot;
+  EstimatorStep estimator(Robot(), estimator::EstimatorConfig{});
+  planner::PlannerConfig cfg;
+  PlannerStep planner(Robot(), cfg);
+  ControllerStep step(Robot(), controller::Gains{}, /*lockstep=*/true);
+  std::vector<uint64_t> answered;
+  auto collect = [&](const ControllerStep::Output& o) { answered.push_back(o.command->header.tick); };
+  do {
+    estimator.Process(robot.Next());
+    step.OfferState(estimator.output());
+    if (planner.Process(estimator.output()) == StepOutcome::kPublish) step.OfferReference(planner.output());
+    step.Process(collect);
+  } while (!estimator.output().valid);
+  answered.clear();
+  // Ticks k and k+1 from the estimator before the planner's k.
+  ASSERT_EQ(estimator.Process(robot.Next()), StepOutcome::kPublish);
+  const toehold_msg_EstimatorState k = estimator.output();
+  ASSERT_EQ(estimator.Process(robot.Next()), StepOutcome::kPublish);
+  const toehold_msg_EstimatorState k1 = estimator.output();
+  step.OfferState(k);
+  step.OfferState(k1);
+  toehold_msg_EstimatorState far = k1;
+  far.header.tick = k1.header.tick + 2;
+  step.OfferState(far);
+  EXPECT_EQ(step.rejected(), 1u) << "a tick past the next offered one";
+  step.Process(collect);
+  EXPECT_TRUE(answered.empty());
+  ASSERT_EQ(planner.Process(k), StepOutcome::kPublish);
+  step.OfferReference(planner.output());
+  step.Process(collect);
+  ASSERT_EQ(planner.Process(k1), StepOutcome::kPublish);
+  step.OfferReference(planner.output());
+  step.Process(collect);
+  EXPECT_EQ(answered, (std::vector<uint64_t>{k.header.tick, k1.header.tick}));
+}
+
 }  // namespace
 }  // namespace toehold::services
 

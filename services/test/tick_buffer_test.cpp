@@ -147,5 +147,20 @@ TEST(TickBuffer, KeepsTicksOrderedReplacesRepeatsAndDropsTheOldestWhenFull) {
   EXPECT_TRUE(b.empty());
 }
 
+// The hot path's latency histogram: percentiles to the 1 us bin, the max exact.
+TEST(LatencyHistogram, PercentilesToTheMicrosecondAndTheExactMaximum) {
+  LatencyHistogram h;
+  EXPECT_EQ(h.PercentileUs(0.5), 0.0);
+  for (int us = 1; us <= 100; ++us) h.Add(us - 0.5);  // 0.5, 1.5, ..., 99.5
+  h.Add(123456.0);  // beyond the last bin: counted there, the max stays exact
+  EXPECT_EQ(h.count(), 101u);
+  EXPECT_DOUBLE_EQ(h.PercentileUs(0.5), 51.0);   // the 51st of 101 is 50.5 us, in bin [50, 51)
+  EXPECT_DOUBLE_EQ(h.PercentileUs(0.99), 100.0);  // the 100th: 99.5 us
+  EXPECT_DOUBLE_EQ(h.PercentileUs(1.0), 123456.0);
+  EXPECT_DOUBLE_EQ(h.max_us(), 123456.0);
+  h.Add(std::nan(""));  // a clock that went wrong counts as 0, never corrupts the bins
+  EXPECT_EQ(h.count(), 102u);
+}
+
 }  // namespace
 }  // namespace toehold::services

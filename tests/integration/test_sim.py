@@ -4,7 +4,11 @@ ways gives the same metrics.json (apart from wall-clock fields) and the same
 samples, field by field, on every per-tick topic (apart from the
 controller's own compute time).
 
-    test_sim.py WalkFlat | StairsPaper
+    test_sim.py WalkFlat | StairsPaper | StairsPaperPipeline
+
+StairsPaperPipeline: both in the pipelined lockstep (toehold-plant and
+toehold-controller --pipeline, toehold-sim --pipeline): one tick of
+actuation delay, still deterministic, the climb still complete.
 """
 import csv
 import json
@@ -20,7 +24,7 @@ sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import analyze  # noqa: E402
 import testkit  # noqa: E402
-from test_walking import run_scenario  # noqa: E402
+from test_walking import CLIMB_STEPS, run_scenario  # noqa: E402
 
 # Per-tick topics and the columns that are the wall clock, not the run.
 TOPICS = {"robot_state": (), "ground_truth": (), "estimator_state": (), "planner_reference": (),
@@ -49,9 +53,9 @@ def samples_by_tick(test, recording, topic, ignore, tmp):
 
 
 class SimMatchesStack(unittest.TestCase):
-    def check(self, scenario):
-        dds, dds_run = run_scenario(self, scenario, plots=False)
-        sim, sim_run = testkit.run_sim(self, scenario)
+    def check(self, scenario, pipeline=False):
+        dds, dds_run = run_scenario(self, scenario, plots=False, sets=["pipeline=--pipeline"] if pipeline else [])
+        sim, sim_run = testkit.run_sim(self, scenario, args=["--pipeline"] if pipeline else [])
         for k in analyze.WALL_CLOCK_KEYS:
             dds.pop(k)
             sim.pop(k)
@@ -70,6 +74,7 @@ class SimMatchesStack(unittest.TestCase):
                 differ = [k for k in common if a[k] != b[k]]
                 self.assertEqual(differ[:5], [], f"{topic}: {len(differ)} ticks differ, first {differ[:5]}")
                 print(f"{scenario} {topic}: {len(common)} ticks field-for-field equal", flush=True)
+        return dds
 
     def test_walk_flat(self):
         self.check("walk_flat")
@@ -77,6 +82,17 @@ class SimMatchesStack(unittest.TestCase):
     def test_stairs_paper(self):
         self.check("stairs_paper")
 
+    def test_stairs_paper_pipeline(self):
+        m = self.check("stairs_paper", pipeline=True)
+        self.assertFalse(m["fell"])
+        self.assertEqual(m["steps_completed"], CLIMB_STEPS)
+        # The paper's bounds in this mode, said, not asserted: one tick of
+        # actuation delay costs them (see the issue's closing note).
+        for key, bound in (("touchdown_error_mm_mean", 3.0), ("icp_error_at_single_support_mm_mean", 2.5),
+                           ("com_height_error_max_m", 0.01), ("seconds_per_10_steps", 7.9)):
+            print(f"pipelined {key} = {m[key]} ({'within' if m[key] <= bound else 'OVER'} the paper's {bound})", flush=True)
+
 
 if __name__ == "__main__":
-    testkit.main(SimMatchesStack, {"WalkFlat": "test_walk_flat", "StairsPaper": "test_stairs_paper"})
+    testkit.main(SimMatchesStack, {"WalkFlat": "test_walk_flat", "StairsPaper": "test_stairs_paper",
+                                   "StairsPaperPipeline": "test_stairs_paper_pipeline"})

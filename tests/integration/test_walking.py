@@ -27,8 +27,9 @@ import testkit  # noqa: E402
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
-def run_scenario(test, scenario, plots=True, operator_args=()):
-    """Launches the stack for `scenario`, analyses its recording, returns (metrics, run dir)."""
+def run_scenario(test, scenario, plots=True, operator_args=(), sets=()):
+    """Launches the stack for `scenario` (`sets`: more deploy/launch --set NAME=VALUE, e.g.
+    "pipeline=--pipeline"), analyses its recording, returns (metrics, run dir)."""
     run = tempfile.mkdtemp(prefix=f"toehold-{scenario}-")
     recording = os.path.join(run, "recording.mcap")
     stack = os.path.join(ROOT, "deploy", "stacks", "sim.yaml")
@@ -44,7 +45,7 @@ def run_scenario(test, scenario, plots=True, operator_args=()):
     launch = subprocess.run(
         [os.path.join(ROOT, "deploy", "launch"), stack, "--bin-dir", BIN,
          "--log", os.path.join(run, "launch.log"), "--set", f"scenario={scenario}", "--set", "mode=",
-         "--set", f"recording={recording}"],
+         "--set", f"recording={recording}"] + [a for v in sets for a in ("--set", v)],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=240)
     test.assertEqual(launch.returncode, 0, launch.stdout[-4000:])
     env = dict(os.environ, TOEHOLD_BAG=os.path.join(BIN, "toehold-bag"))

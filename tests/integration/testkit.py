@@ -22,19 +22,20 @@ def analyze_run(test, run, scenario):
         return json.load(f)
 
 
-def run_sim(test, scenario, sets=(), keep_recording=True):
-    """toehold-sim on `scenario` with --set overrides, analysed: (metrics, run dir)."""
+def run_sim(test, scenario, sets=(), keep_recording=True, args=()):
+    """toehold-sim on `scenario` with --set overrides and more options (`args`), analysed: (metrics, run dir)."""
     run = tempfile.mkdtemp(prefix=f"toehold-sim-{scenario}-")
     cmd = [os.path.join(BIN, "toehold-sim"), "--scenario", scenario, "-o", os.path.join(run, "recording.mcap"),
            "--log-level", "error"]
     for s in sets:
         cmd += ["--set", s]
+    cmd += list(args)
     sim = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
     test.assertEqual(sim.returncode, 0, sim.stdout[-4000:])
     m = analyze_run(test, run, scenario)
     if not keep_recording:
         os.remove(os.path.join(run, "recording.mcap"))
-    print(f"toehold-sim {scenario} {' '.join(sets)}: {json.dumps(m)}", flush=True)
+    print(f"toehold-sim {scenario} {' '.join(list(sets) + list(args))}: {json.dumps(m)}", flush=True)
     return m, run
 
 

@@ -48,6 +48,9 @@ void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options) {
                  "lockstep: seconds without a valid joint_command for the pending tick before joint damping (0: off)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3600.0));
+  app.add_flag("--pipeline", options.pipeline,
+               "lockstep: step tick k -> k+1 with the joint_command of tick k-1 while the chain computes tick k "
+               "(one tick of actuation delay; deterministic)");
 }
 
 void AddSensorFaultOptions(CLI::App& app, SensorFaults& f) {
@@ -121,6 +124,7 @@ void RobotService::PublishState() {
   }
   Flush(false);
   last_publish_ = std::chrono::steady_clock::now();
+  published_[tick_ % kPublishRing] = last_publish_;
   node_.NoteTick(tick_);
 }
 
@@ -133,14 +137,26 @@ void RobotService::Flush(bool force) {
 }
 
 void RobotService::Advance() {
+  if (stepped_++ == 0) first_step_ = std::chrono::steady_clock::now();
+  // From the first command on, a step on an older command than its tick's is a missed deadline.
+  if (node_.mode() == TimeMode::kRealtime && have_applied_ && applied_tick_ != tick_) ++missed_;
   robot_.Step();
   ++tick_;
   PublishState();
+  last_step_ = last_publish_;
   if (opt_.duration_s > 0 && static_cast<double>(robot_.Now()) * 1e-9 >= opt_.duration_s - 1e-12) {
     Flush(true);
     finished_ = true;  // commands already queued must not step past the end
     node_.Stop();
   }
+}
+
+// Lockstep, after the command of tick `c` (or damping instead of it) was
+// written: the step it drives. Pipelined, tick 0's command waits for the
+// step 1 -> 2, so 0 -> 1 runs first in the damping the robot is held in.
+void RobotService::StepOn(uint64_t c) {
+  if (opt_.pipeline && tick_ == c) Advance();
+  if (!finished_) Advance();
 }
 
 void RobotService::EnterSafe(const std::string& why) {
@@ -163,7 +179,7 @@ void RobotService::OnCommands() {
     // Lockstep wants exactly the pending tick; realtime a command newer than
     // the last admitted one, at most max_command_age behind the robot and not
     // ahead of it (RealtimeCommandGate).
-    const uint64_t min_tick = lockstep ? tick_ : gate_.MinTick(tick_);
+    const uint64_t min_tick = lockstep ? pending_command_tick() : gate_.MinTick(tick_);
     std::string why = CheckJointCommand(cmd, hash_, min_tick, lockstep);
     if (!lockstep && why.empty() && cmd.header.tick > tick_) {
       why = "tick: expected <= " + std::to_string(tick_) + ", got " + std::to_string(cmd.header.tick) + " (from the future)";
@@ -173,9 +189,9 @@ void RobotService::OnCommands() {
     if (!why.empty()) {
       node_.CountRejected();
       refused_.Report(why);
-      if (lockstep && cmd.header.tick == tick_) {
-        EnterSafe("refused joint_command for tick " + std::to_string(tick_) + ": " + why);
-        Advance();
+      if (lockstep && cmd.header.tick == pending_command_tick()) {
+        EnterSafe("refused joint_command for tick " + std::to_string(cmd.header.tick) + ": " + why);
+        StepOn(cmd.header.tick);
       }
       if (!lockstep) gate_.Refuse();
       continue;
@@ -192,13 +208,22 @@ void RobotService::OnCommands() {
                                                    std::to_string(gate_.rearm()) + " valid joint_command in a row");
       continue;
     }
+    if (lockstep && opt_.pipeline && tick_ == cmd.header.tick) {
+      Advance();  // pipelined, tick 0: the chain is there; 0 -> 1 in damping, tick 0's command drives 1 -> 2
+      if (finished_) break;
+    }
     robot_.WriteCommand(FromMessage(cmd));
+    have_applied_ = true;
+    applied_tick_ = cmd.header.tick;
+    if (tick_ - cmd.header.tick < kPublishRing) {
+      latency_.Add(std::chrono::duration<double, std::micro>(last_valid_command_ - published_[cmd.header.tick % kPublishRing]).count());
+    }
     if (safe_) {
       spdlog::info("valid joint_command again at tick {}: leaving safe mode", cmd.header.tick);
       safe_ = false;
     }
     node_.SetState(toehold_msg_SERVICE_RUNNING, "");
-    if (lockstep) Advance();
+    if (lockstep) Advance();  // pipelined, tick 0 -> 1 ran above
   }
   node_.CountRejected(command_reader_.refused() - foreign_counted_);
   foreign_counted_ = command_reader_.refused();
@@ -247,7 +272,7 @@ void RobotService::CheckWatchdog(bool lockstep) {
   const auto due = WatchdogDue(lockstep);
   if (!due || std::chrono::steady_clock::now() <= *due) return;
   if (lockstep) {
-    EnterSafe("lockstep: no valid joint_command for tick " + std::to_string(tick_) + " within " +
+    EnterSafe("lockstep: no valid joint_command for tick " + std::to_string(pending_command_tick()) + " within " +
               std::to_string(static_cast<int>(opt_.lockstep_timeout_s * 1e3)) +
               " ms (the hardware does not wait: it would keep the last torque)");
   } else {
@@ -273,6 +298,10 @@ void RobotService::Run() {
   safe_ = true;
   last_valid_command_ = std::chrono::steady_clock::now();
   PublishState();
+  if (!lockstep && opt_.pipeline) spdlog::warn("--pipeline is a lockstep mode: ignored with --realtime");
+  if (lockstep && opt_.pipeline) {
+    spdlog::info("pipelined lockstep: tick k+1 steps with the joint_command of tick k-1 (one tick of actuation delay)");
+  }
   next_tick_ = std::chrono::steady_clock::now() + kPeriod;
   const auto republish = std::chrono::duration_cast<std::chrono::nanoseconds>(
       std::chrono::duration<double>(opt_.republish_s));
@@ -326,6 +355,22 @@ void RobotService::Run() {
   }
   spdlog::info("stopped at tick {} (t = {:.3f} s); refused {} joint_command samples", tick_,
                static_cast<double>(robot_.Now()) * 1e-9, refused_commands());
+  if (!lockstep) {
+    spdlog::info("realtime: {} of {} ticks stepped without their own joint_command (missed deadlines, {:.3f} %, from the first command on)", missed_,
+                 stepped_, stepped_ ? 100.0 * static_cast<double>(missed_) / static_cast<double>(stepped_) : 0.0);
+  }
+  spdlog::info("command latency (state publish -> its joint_command received): p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us "
+               "over {} commands",
+               latency_.PercentileUs(0.5), latency_.PercentileUs(0.99), latency_.max_us(), latency_.count());
+  // From the first step to the last: the stack's pace, without start-up and shutdown.
+  const double wall_s = stepped_ > 1 ? std::chrono::duration<double>(last_step_ - first_step_).count() : 0.0;
+  const double sim_s = static_cast<double>(stepped_ > 1 ? stepped_ - 1 : 0) * kTickPeriodSeconds;
+  spdlog::info(R"(timing: {{"mode": "{}", "ticks_stepped": {}, "missed_deadlines": {}, "commands": {}, )"
+               R"("latency_us_p50": {:.1f}, "latency_us_p99": {:.1f}, "latency_us_max": {:.1f}, )"
+               R"("wall_s": {:.4f}, "realtime_factor": {:.4f}}})",
+               lockstep ? (opt_.pipeline ? "pipeline" : "lockstep") : "realtime", stepped_, missed_, latency_.count(),
+               latency_.PercentileUs(0.5), latency_.PercentileUs(0.99), latency_.max_us(), wall_s,
+               wall_s > 0 ? sim_s / wall_s : 0.0);
 }
 
 }  // namespace toehold::services

@@ -1,8 +1,13 @@
 #include "toehold/services/service.hpp"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
+#include <sched.h>
 #include <spdlog/spdlog.h>
+#include <sys/mman.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <stdexcept>
 
@@ -23,6 +28,41 @@ void AddCommonOptions(CLI::App& app, CommonOptions& options) {
                "Per-tick topics best-effort/keep-last-1 (wall-clock operation) instead of lockstep");
   app.add_option("--heartbeat", options.heartbeat_s, "service_status period in seconds")
       ->check(CLI::Range(0.01, 60.0));
+  app.add_option("--rt-priority", options.rt_priority,
+                 "SCHED_FIFO priority for the service and its DDS threads, memory locked (0: normal scheduling)")
+      ->check(CLI::Range(0, 98));
+  app.add_option("--cpu", options.cpu, "pin the service to this CPU (-1: any)")->check(CLI::Range(-1, 1023));
+}
+
+std::string ApplyScheduling(const CommonOptions& o) {
+  std::string what = "normal scheduling";
+  if (o.rt_priority > 0) {
+    sched_param param{};
+    param.sched_priority = o.rt_priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {
+      spdlog::warn("--rt-priority {}: SCHED_FIFO not permitted ({}; needs root, CAP_SYS_NICE or an rtprio limit): "
+                   "running with normal scheduling",
+                   o.rt_priority, std::strerror(errno));
+    } else {
+      what = "SCHED_FIFO priority " + std::to_string(o.rt_priority);
+      if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+        spdlog::warn("mlockall: memory not locked ({}): a page fault may cost a deadline", std::strerror(errno));
+      } else {
+        what += ", memory locked";
+      }
+    }
+  }
+  if (o.cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(o.cpu, &set);
+    if (sched_setaffinity(0, sizeof set, &set) != 0) {
+      spdlog::warn("--cpu {}: not pinned ({}): running on any CPU", o.cpu, std::strerror(errno));
+    } else {
+      what += ", pinned to CPU " + std::to_string(o.cpu);
+    }
+  }
+  return what;
 }
 
 void SetUpLogging(const std::string& service, const std::string& level) {
@@ -51,6 +91,7 @@ ServiceNode::ServiceNode(std::string name, const CommonOptions& options)
     : name_(std::move(name)),
       mode_(options.realtime ? TimeMode::kRealtime : TimeMode::kLockstep),
       heartbeat_(std::chrono::nanoseconds(static_cast<int64_t>(options.heartbeat_s * 1e9))),
+      scheduling_(ApplyScheduling(options)),
       participant_(dds::ResolveDomainConfig(options.domain)),
       shutdown_guard_(participant_),
       waitset_(participant_),
@@ -61,8 +102,8 @@ ServiceNode::ServiceNode(std::string name, const CommonOptions& options)
   CopyString(status_.service, name_);
   status_.pid = static_cast<int32_t>(getpid());
   status_.state = toehold_msg_SERVICE_STARTING;
-  spdlog::info("{} on DDS domain {} ({} mode)", name_, participant_.domain_id(),
-               mode_ == TimeMode::kLockstep ? "lockstep" : "realtime");
+  spdlog::info("{} on DDS domain {} ({} mode, {})", name_, participant_.domain_id(),
+               mode_ == TimeMode::kLockstep ? "lockstep" : "realtime", scheduling_);
   PublishStatus();
 }
 

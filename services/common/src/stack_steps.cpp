@@ -273,16 +273,18 @@ ControllerStep::ControllerStep(const model::Model& model, const controller::Gain
       done_(TickGate::For(lockstep)) {}
 
 void ControllerStep::OfferState(const toehold_msg_EstimatorState& s) {
-  const TickGate::Verdict verdict = done_.Check(s.header.tick);
+  TickGate& gate = lockstep_ ? offered_ : done_;
+  const TickGate::Verdict verdict = gate.Check(s.header.tick);
   if (verdict == TickGate::Verdict::kStale) {
-    refused_.Report("estimator_state " + done_.StaleReason(s.header.tick));
+    refused_.Report("estimator_state " + gate.StaleReason(s.header.tick));
     return;
   }
-  if (verdict == TickGate::Verdict::kJump && !done_.ConfirmJump(s.header.tick)) {
-    refused_.Report("estimator_state " + done_.JumpReason(s.header.tick));
+  if (verdict == TickGate::Verdict::kJump && !gate.ConfirmJump(s.header.tick)) {
+    refused_.Report("estimator_state " + gate.JumpReason(s.header.tick));
     return;
   }
   states_.Put(s);
+  if (lockstep_ && verdict == TickGate::Verdict::kNew) offered_.Accept(s.header.tick);
 }
 
 void ControllerStep::OfferReference(const toehold_msg_PlannerReference& r) { refs_.Put(r); }

@@ -70,6 +70,11 @@ struct Gains {
   double dls_epsilon = 0.04, dls_lambda_max = 0.05;  // damped least squares (smallest singular value)
   double escape_gain = 20.0, escape_knee_angle = 0.25;  // singularity escape, rad/s^2 and rad
   double damping = 8.0;                // safe mode joint damping, N m s/rad
+  // s between the state a tick reads and the time its torques start to act
+  // (toehold-plant --pipeline: one tick, 0.001). When > 0 the tick controls
+  // the state predicted that far ahead, q and v carried forward by the last
+  // tick's commanded accelerations; 0: the state as read.
+  double actuation_delay = 0.0;
   // No friction limit is imposed on the desired forces: eq. (7) puts each
   // foot's force on the line from its CoP through r - delta, so |f_t| / f_n
   // = |r - r_cop - delta|_xy / (z - z_cop), at most 0.29 walking and on all
@@ -141,6 +146,7 @@ class MomentumController {
   // Section IV-D: torques by inverse dynamics with the feet's wrenches (tau_).
   bool InverseDynamics(const Eigen::VectorXd& v);
   bool Fail(const char* reason);
+  bool ComputeAt(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref);
   Vector6d FootAcceleration(int foot, const FootReference& r);
   void DampedInverse(const Matrix6d& J, Matrix6d& J_pinv, double& sigma_min, Vector6d& v_min);
 
@@ -150,6 +156,9 @@ class MomentumController {
   Diagnostics diag_;
   Eigen::VectorXd tau_, vdot_;
   Eigen::VectorXd v_u_;  // scratch
+  Eigen::VectorXd q_pred_, v_pred_, v_mid_;  // the state actuation_delay ahead
+  Reference ref_pred_;                       // the reference actuation_delay ahead
+  bool have_vdot_ = false;                   // vdot_ is the last tick's command
   double z_pcop_prev_ = 0, omega_prev_ = 3.0;
   bool have_prev_ = false;
   std::array<model::ExternalWrench, 2> f_ext_{};

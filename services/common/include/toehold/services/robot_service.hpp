@@ -9,6 +9,13 @@
 // tick k is re-sent (the very same sample) so a late-joining controller
 // still gets it.
 //
+// Pipelined lockstep (`pipeline`): the state of tick k is published, then
+// the plant steps k -> k+1 with the command of tick k-1 while estimator,
+// planner and controller compute the command of tick k — a fixed one-tick
+// actuation delay, as on hardware, and still deterministic. The plant
+// waits at tick 0 for the chain's first command (late joiners get state 0
+// again), steps 0 -> 1 in joint damping, and 1 -> 2 with tick 0's command.
+//
 // Realtime: wall clock at 1 kHz, zero-order hold on the newest valid
 // command; after `safe_timeout` without one, joint damping and state SAFE.
 #pragma once
@@ -18,6 +25,7 @@
 #include "toehold/services/service.hpp"
 #include "toehold/services/tick.hpp"
 
+#include <array>
 #include <chrono>
 #include <deque>
 #include <optional>
@@ -32,6 +40,9 @@ struct RobotServiceOptions {
   // while it waits (the plant: off); a robot's hardware does not, and keeps
   // applying the last command (a bridge: on).
   double lockstep_timeout_s = 0;
+  // Lockstep: step k -> k+1 with the command of tick k-1 (one tick of
+  // actuation delay, the plant's step overlapping the chain's compute).
+  bool pipeline = false;
   // Realtime: a command at most this many ticks behind the robot's tick, and
   // this many admissible commands in a row before torque resumes after safe mode.
   uint64_t max_command_age = RealtimeCommandGate::kDefaultMaxAge;
@@ -68,12 +79,16 @@ class RobotService {
                plant::OdePlant* sim = nullptr, SensorFaults faults = {});
   void Run();
   uint64_t tick() const { return tick_; }
+  // The tick whose joint_command the lockstep plant waits for.
+  // Pipelined: tick 0's before the first step, then tick k-1's at tick k.
+  uint64_t pending_command_tick() const { return opt_.pipeline && tick_ > 0 ? tick_ - 1 : tick_; }
   uint64_t refused_commands() const { return refused_.total() + command_reader_.refused(); }
 
  private:
   void PublishState();
   void Flush(bool force);
   void Advance();
+  void StepOn(uint64_t command_tick);
   void OnCommands();
   void OnPerturbations();
   std::optional<std::chrono::steady_clock::time_point> WatchdogDue(bool lockstep) const;
@@ -107,6 +122,17 @@ class RobotService {
   bool safe_ = false;
   bool finished_ = false;
   RealtimeCommandGate gate_;
+  // Timing, logged at exit ("timing: {json}", deploy/bench reads it): when
+  // each recent tick's state went out, the latency from there to the
+  // receipt of that tick's command, and (realtime) the ticks stepped
+  // without their own command: the missed deadlines.
+  static constexpr uint64_t kPublishRing = 64;
+  std::array<std::chrono::steady_clock::time_point, kPublishRing> published_{};
+  LatencyHistogram latency_;
+  uint64_t stepped_ = 0, missed_ = 0;
+  std::chrono::steady_clock::time_point first_step_{}, last_step_{};  // the run's wall time, for its realtime factor
+  bool have_applied_ = false;
+  uint64_t applied_tick_ = 0;  // the tick of the command the robot applies
 };
 
 }  // namespace toehold::services

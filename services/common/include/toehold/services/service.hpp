@@ -27,14 +27,23 @@ struct CommonOptions {
   std::string log_level = "info";
   bool realtime = false;
   double heartbeat_s = 0.5;
+  int rt_priority = 0;  // SCHED_FIFO priority of the service and its DDS threads; 0: normal scheduling
+  int cpu = -1;         // pin to this CPU; -1: any
 };
 
-// --domain, --log-level, --realtime, --heartbeat.
+// --domain, --log-level, --realtime, --heartbeat, --rt-priority, --cpu.
 void AddCommonOptions(CLI::App& app, CommonOptions& options);
 
 // spdlog default logger for the service: "[time] [level] message" on stderr
 // (the launcher prefixes the service name).
 void SetUpLogging(const std::string& service, const std::string& level);
+
+// What the platform offers a control loop, as asked (before the DDS
+// participant exists, so its threads inherit it): CPU affinity, SCHED_FIFO
+// at rt_priority, and with it all memory locked (mlockall, no page fault on
+// the hot path). What is not permitted gets one clear warning and the
+// service runs on with normal scheduling. Returns what took effect.
+std::string ApplyScheduling(const CommonOptions& options);
 
 // Wraps a main: parses nothing, catches what escapes and turns it into a
 // clear message and an exit code (2 configuration/input, 3 DDS, 4 other).
@@ -84,6 +93,7 @@ class ServiceNode {
   std::string name_;
   TimeMode mode_;
   std::chrono::nanoseconds heartbeat_;
+  std::string scheduling_;  // ApplyScheduling's, before the participant
   dds::Participant participant_;
   dds::GuardCondition shutdown_guard_;
   dds::WaitSet waitset_;

@@ -145,6 +145,10 @@ class ControllerStep {
   Eigen::VectorXd q_, v_;
   controller::Reference ref_;
   TickGate done_;
+  // Lockstep: the ticks offered, apart from those answered. Pipelined
+  // (toehold-plant --pipeline) state k+1 can arrive while tick k still
+  // waits for the planner: the next state is the last offered + 1.
+  TickGate offered_ = TickGate::Lockstep();
   uint64_t seq_ = 0;
   bool was_safe_ = true, resent_ = false;
   const char* safe_reason_ = "no input yet";

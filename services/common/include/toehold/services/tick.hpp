@@ -3,12 +3,19 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace toehold::services {
+
+// The stack's control period: one tick of every per-tick topic.
+constexpr double kTickPeriodSeconds = 1e-3;
+// The pipelined lockstep (toehold-plant --pipeline) applies tick k's
+// command on the step k+1 -> k+2: one tick after the state it was computed from.
+constexpr double kPipelineActuationDelay = kTickPeriodSeconds;
 
 // The lockstep tick discipline of a service that answers each input tick
 // once: a repeated tick (the chain re-sent it for a late joiner) is answered
@@ -198,6 +205,39 @@ class RealtimeCommandGate {
   bool have_ = false, armed_ = false;
   uint64_t last_ = 0;
   int streak_ = 0;
+};
+
+// Latencies on the hot path (state publish -> command receipt): a fixed
+// histogram of 1 us bins up to kMaxUs (the last bin takes everything above),
+// so adding one never allocates; percentiles to the bin, the maximum exact.
+class LatencyHistogram {
+ public:
+  static constexpr int kMaxUs = 20000;
+  void Add(double us) {
+    if (!(us >= 0)) us = 0;
+    const size_t bin = static_cast<size_t>(std::min(us, static_cast<double>(kMaxUs)));
+    ++bins_[bin];
+    ++count_;
+    max_ = std::max(max_, us);
+  }
+  uint64_t count() const { return count_; }
+  double max_us() const { return max_; }
+  // The upper edge of the bin holding the p-quantile (p in [0, 1]), us; 0 when empty.
+  double PercentileUs(double p) const {
+    if (count_ == 0) return 0;
+    const uint64_t rank = std::max<uint64_t>(1, static_cast<uint64_t>(p * static_cast<double>(count_) + 0.999999));
+    uint64_t seen = 0;
+    for (size_t b = 0; b < bins_.size(); ++b) {
+      seen += bins_[b];
+      if (seen >= rank) return b == kMaxUs ? max_ : std::min(static_cast<double>(b + 1), max_);  // the last bin: above kMaxUs
+    }
+    return max_;
+  }
+
+ private:
+  std::array<uint32_t, kMaxUs + 1> bins_{};
+  uint64_t count_ = 0;
+  double max_ = 0;
 };
 
 }  // namespace toehold::services
