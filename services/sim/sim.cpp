@@ -206,10 +206,12 @@ SimSummary RunSim(const SimOptions& opt) {
   };
   publish();
   toehold_msg_JointCommand previous{};
+  plant::JointCommandIn command_in{plant::CommandMode::kDamping, Eigen::VectorXd::Zero(kNumJoints), 0};
   auto apply = [&](const toehold_msg_JointCommand& cmd, uint64_t pending) {
     const std::string why = CheckJointCommand(cmd, hash, pending, /*exact_tick=*/true);
     if (why.empty()) {
-      robot.WriteCommand(FromMessage(cmd));
+      FromMessage(cmd, command_in);
+      robot.WriteCommand(command_in);
     } else {
       ++refused;
       refused_warning.Report(why);

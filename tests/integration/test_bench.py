@@ -2,7 +2,8 @@
 """deploy/bench --quick: every benchmark runs and bench/results.json has
 every key of every group, each figure a finite number (budgets are read from
 the output, never asserted here: this machine is shared and noisy), and the
-table names the command behind each figure.
+table names the command behind each figure. Not a timing: no running
+service allocates on the heap per tick outside Cyclone DDS (heaptrack).
 
     test_bench.py Quick
 """
@@ -66,6 +67,12 @@ class Bench(unittest.TestCase):
         self.assertGreaterEqual(results["realtime_plant"]["ticks_stepped"], 2900)
         self.assertGreaterEqual(results["realtime_mock"]["ticks_stepped"], 2900)
         self.assertGreater(results["dds"]["round_trip_us"], 0)
+        # No service loop allocates per tick outside Cyclone (its serdata: one per sample received, two per
+        # sample written); one allocation a tick of ours would read 1.0 here.
+        for service, n in results["allocations"]["outside_cyclone_per_tick"].items():
+            self.assertLess(n, 0.1, f"{service}: {n} heap allocations per tick outside libddsc")
+        for service, n in results["allocations"]["per_tick"].items():
+            self.assertGreater(n, 0, f"{service}: heaptrack saw no allocation at all (Cyclone allocates per sample)")
         for row in table.splitlines()[2:]:
             self.assertRegex(row, r"^\| .+ \| .+ \| `.+` \|$")
 

@@ -79,13 +79,17 @@ std::string CheckJointCommand(const toehold_msg_JointCommand& cmd, uint64_t expe
   return {};
 }
 
-plant::JointCommandIn FromMessage(const toehold_msg_JointCommand& cmd) {
-  plant::JointCommandIn in;
+void FromMessage(const toehold_msg_JointCommand& cmd, plant::JointCommandIn& in) {
   in.mode = cmd.mode == toehold_msg_COMMAND_TORQUE    ? plant::CommandMode::kTorque
             : cmd.mode == toehold_msg_COMMAND_DAMPING ? plant::CommandMode::kDamping
                                                       : plant::CommandMode::kOff;
-  in.tau = Eigen::Map<const Eigen::VectorXd>(cmd.tau, kNumJoints);
+  in.tau = Eigen::Map<const Eigen::VectorXd>(cmd.tau, kNumJoints);  // no allocation once in.tau has kNumJoints
   in.damping = cmd.damping;
+}
+
+plant::JointCommandIn FromMessage(const toehold_msg_JointCommand& cmd) {
+  plant::JointCommandIn in;
+  FromMessage(cmd, in);
   return in;
 }
 

@@ -114,13 +114,16 @@ void RobotService::PublishState() {
     truth_writer_.Write(truth_msg_);
   }
   const bool drop = faults_.drop_every > 0 && samples_ % static_cast<uint64_t>(faults_.drop_every) == 0;
-  if (!drop) {
+  const bool twice = faults_.duplicate_every > 0 && samples_ % static_cast<uint64_t>(faults_.duplicate_every) == 0;
+  if (!drop && !(faults_.delay_ms > 0)) {
+    // Straight out: the queue below (a deque node per ~900 B sample) is for the delay fault only.
+    state_writer_.Write(state_msg_);
+    if (twice) state_writer_.Write(state_msg_);
+  } else if (!drop) {
     const auto due = std::chrono::steady_clock::now() +
                      std::chrono::microseconds(static_cast<int64_t>(faults_.delay_ms * 1000));
     delayed_.emplace_back(due, state_msg_);
-    if (faults_.duplicate_every > 0 && samples_ % static_cast<uint64_t>(faults_.duplicate_every) == 0) {
-      delayed_.emplace_back(due, state_msg_);
-    }
+    if (twice) delayed_.emplace_back(due, state_msg_);
   }
   Flush(false);
   last_publish_ = std::chrono::steady_clock::now();
@@ -212,7 +215,8 @@ void RobotService::OnCommands() {
       Advance();  // pipelined, tick 0: the chain is there; 0 -> 1 in damping, tick 0's command drives 1 -> 2
       if (finished_) break;
     }
-    robot_.WriteCommand(FromMessage(cmd));
+    FromMessage(cmd, command_in_);
+    robot_.WriteCommand(command_in_);
     have_applied_ = true;
     applied_tick_ = cmd.header.tick;
     if (tick_ - cmd.header.tick < kPublishRing) {

@@ -32,6 +32,8 @@ constexpr double kMaxJointDamping = 200.0;
 std::string CheckJointCommand(const toehold_msg_JointCommand& cmd, uint64_t expected_hash, uint64_t min_tick,
                               bool exact_tick);
 plant::JointCommandIn FromMessage(const toehold_msg_JointCommand& cmd);
+// Into `in` (the hot path's: no allocation once in.tau has the joint count).
+void FromMessage(const toehold_msg_JointCommand& cmd, plant::JointCommandIn& in);
 
 // Logs a recurring problem at most once per period, with how many happened since.
 class RateLimitedWarning {

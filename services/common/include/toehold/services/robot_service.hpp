@@ -108,6 +108,7 @@ class RobotService {
   dds::Reader<toehold_msg_Perturbation> perturbation_reader_;
 
   plant::SensorReading reading_;
+  plant::JointCommandIn command_in_{plant::CommandMode::kDamping, Eigen::VectorXd::Zero(kNumJoints), 0};
   toehold_msg_RobotState state_msg_{};
   toehold_msg_GroundTruth truth_msg_{};
   toehold_msg_RobotState frozen_{};
