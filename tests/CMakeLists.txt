@@ -120,6 +120,10 @@ foreach(case Flat Stairs PaperGround)
   toehold_mp_test(gait_envelope_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_gait_envelope.py ${case})
   set_tests_properties(gait_envelope_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
+# The tree is formatted as .clang-format says (STYLE.md): every tracked C++ file, Debian's clang-format.
+find_program(CLANG_FORMAT clang-format REQUIRED)
+add_test(NAME format_check COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/format_check.py ${CLANG_FORMAT}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 # deploy/bench --quick: every benchmark runs and writes every key (no budget asserted).
 toehold_mp_test(bench_quick ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_bench.py Quick)
 set_tests_properties(bench_quick PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)

@@ -1,7 +1,6 @@
 #include "toehold/controller/controller.hpp"
 
 #include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <cmath>
 
@@ -31,8 +30,8 @@ Vector6d ClassicalToSpatial(const Vector6d& classical, const Vector3d& p, const 
 Vector6d PoseFeedback(const Transform& X, const Vector6d& V, const FootReference& r, const Gains& g) {
   Vector6d a;
   // Orientation error on SO(3) (geodesic) and position error in world.
-  a.head<3>() = g.kp_foot_rot * model::LogSO3(r.X_d.R * X.R.transpose()) + g.kd_foot_rot * (r.V_d.head<3>() - V.head<3>()) +
-                r.A_ff.head<3>();
+  a.head<3>() = g.kp_foot_rot * model::LogSO3(r.X_d.R * X.R.transpose()) +
+                g.kd_foot_rot * (r.V_d.head<3>() - V.head<3>()) + r.A_ff.head<3>();
   a.tail<3>() = g.kp_foot * (r.X_d.p - X.p) + g.kd_foot * (r.V_d.tail<3>() - V.tail<3>()) + r.A_ff.tail<3>();
   return a;
 }
@@ -73,7 +72,8 @@ void MomentumController::DampedInverse(const Matrix6d& J, Matrix6d& J_pinv, doub
   v_min = eig.eigenvectors().col(0);
   const double eps = gains_.dls_epsilon;
   const double lambda2 =
-      sigma_min >= eps ? 0.0 : gains_.dls_lambda_max * gains_.dls_lambda_max * (1.0 - (sigma_min / eps) * (sigma_min / eps));
+      sigma_min >= eps ? 0.0
+                       : gains_.dls_lambda_max * gains_.dls_lambda_max * (1.0 - (sigma_min / eps) * (sigma_min / eps));
   Vector6d inv;
   for (int i = 0; i < 6; ++i) inv(i) = 1.0 / (s2(i) + lambda2);
   Matrix6d VinvVt;
@@ -159,8 +159,8 @@ bool MomentumController::FindSupport(const Reference& ref) {
     // only) the ground touches it r sin(pitch) ahead of the URDF point.
     const Vector3d centre_up = G.contact_radius * model::FramePose(model_, d_, hl.sole_frame[f]).R.col(2);
     for (int c = 0; c < 4; ++c) {
-      contacts_[f][c] = model::FramePose(model_, d_, hl.contact_frame[f][c]).p + centre_up -
-                        Vector3d(0, 0, G.contact_radius);
+      contacts_[f][c] =
+          model::FramePose(model_, d_, hl.contact_frame[f][c]).p + centre_up - Vector3d(0, 0, G.contact_radius);
     }
     diag_.support[f] = ref.feet[f].constraint != FootConstraint::kFree;
     if (!diag_.support[f]) continue;
@@ -227,7 +227,8 @@ MomentumController::CopSplit MomentumController::DistributeOverFeet(const Vec2& 
   return out;
 }
 
-bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref) {
+bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                                              const Reference& ref) {
   const Gains& G = gains_;
   const double m = model_.total_mass();
   const double g = -model_.gravity().z();
@@ -252,7 +253,8 @@ bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Ei
   const Vec2 kdot_tilt(G.tilt_inertia * G.k_tilt * tilt.x() - G.b_tilt * k_c.x(),
                        G.tilt_inertia * G.k_tilt * tilt.y() - G.b_tilt * k_c.y());
   if (!have_prev_) {
-    z_pcop_prev_ = diag_.support[0] && diag_.support[1] ? 0.5 * (foot_z[0] + foot_z[1]) : (diag_.support[0] ? foot_z[0] : foot_z[1]);
+    z_pcop_prev_ = diag_.support[0] && diag_.support[1] ? 0.5 * (foot_z[0] + foot_z[1])
+                                                        : (diag_.support[0] ? foot_z[0] : foot_z[1]);
     omega_prev_ = std::sqrt(g / std::max(r.z() - z_pcop_prev_, G.min_com_height));
   }
   // The ICP, the desired pseudo-CMP and z_PCoP depend on omega0 and omega0 on
@@ -306,7 +308,8 @@ bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Ei
   return true;
 }
 
-void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref) {
+void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                                                 const Reference& ref) {
   const auto& hl = model_.humanoid();
   const Gains& G = gains_;
   const double m = model_.total_mass();
@@ -321,7 +324,8 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
     const int j = upper[k];
     const double qd_d = ref.v_u_d.size() ? ref.v_u_d(static_cast<int>(k)) : 0.0;
     const double q_d = ref.q_u_d.size() ? ref.q_u_d(static_cast<int>(k)) : 0.0;
-    v_u_(static_cast<int>(k)) = G.k_u * (q_d - q(Model::PositionIndex(j))) + G.b_u * (qd_d - v(Model::VelocityIndex(j)));
+    v_u_(static_cast<int>(k)) =
+        G.k_u * (q_d - q(Model::PositionIndex(j))) + G.b_u * (qd_d - v(Model::VelocityIndex(j)));
   }
   // Legs (29): vdot_l,i = J_i+ c_i - J_i+ vdot_p, c_i = Tdot_i - Jdot_i v_l,i.
   Matrix6d J_pinv[2];
@@ -351,7 +355,8 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
       rhs.noalias() -= d_.Ag.col(col) * c_leg[f](k);
     }
   }
-  for (size_t k = 0; k < upper.size(); ++k) rhs.noalias() -= d_.Ag.col(Model::VelocityIndex(upper[k])) * v_u_(static_cast<int>(k));
+  for (size_t k = 0; k < upper.size(); ++k)
+    rhs.noalias() -= d_.Ag.col(Model::VelocityIndex(upper[k])) * v_u_(static_cast<int>(k));
   const Eigen::PartialPivLU<Matrix6d> lu(M6);
   const Vector6d vdot_p = lu.solve(rhs);
   vdot_.head<6>() = vdot_p;
@@ -369,9 +374,11 @@ bool MomentumController::InverseDynamics(const Eigen::VectorXd& v) {
   int n_ext = 0;
   for (int f = 0; f < 2; ++f) {
     if (!diag_.support[f]) continue;
-    f_ext_[static_cast<size_t>(n_ext++)] = {hl.foot_body[f], model::WrenchAtPointToWorld(diag_.foot_cop[f], diag_.foot_wrench[f])};
+    f_ext_[static_cast<size_t>(n_ext++)] = {hl.foot_body[f],
+                                            model::WrenchAtPointToWorld(diag_.foot_cop[f], diag_.foot_wrench[f])};
   }
-  model::CalcInverseDynamicsFromKinematics(model_, d_, v, vdot_, std::span<const model::ExternalWrench>(f_ext_.data(), static_cast<size_t>(n_ext)));
+  model::CalcInverseDynamicsFromKinematics(
+      model_, d_, v, vdot_, std::span<const model::ExternalWrench>(f_ext_.data(), static_cast<size_t>(n_ext)));
   // The residual, moved to the CoM like the momenta.
   diag_.residual = d_.base_wrench;
   diag_.residual.head<3>() -= r.cross(d_.base_wrench.tail<3>());

@@ -59,8 +59,10 @@ bool ClipLine(const Polygon& hull, const Vec2& o, const Vec2& d, double& t0, dou
       continue;
     }
     const double t = num / den;
-    if (den > 0) t0 = std::max(t0, t);
-    else t1 = std::min(t1, t);
+    if (den > 0)
+      t0 = std::max(t0, t);
+    else
+      t1 = std::min(t1, t);
     if (t0 > t1 + 1e-12) return false;
   }
   return true;
@@ -70,9 +72,8 @@ bool ClipLine(const Polygon& hull, const Vec2& o, const Vec2& d, double& t0, dou
 
 Polygon ConvexHull(const Polygon& points) {
   Polygon sorted = points;
-  std::sort(sorted.v.begin(), sorted.v.begin() + sorted.n, [](const Vec2& a, const Vec2& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
+  std::sort(sorted.v.begin(), sorted.v.begin() + sorted.n,
+            [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
   // Drop exact duplicates.
   Polygon p;
   for (int i = 0; i < sorted.n; ++i)

@@ -2,14 +2,15 @@
 // to the desired total wrench, every CoP lies in its foot's polygon, the
 // accelerations are compatible (zero inverse-dynamics residual), the ICP
 // closed form matches integration, safe mode, and no allocation per tick.
-#include "allocation_counter.hpp"
-#include "robot_fixtures.hpp"
 #include "toehold/controller/controller.hpp"
-#include "toehold/controller/icp.hpp"
 
 #include <gtest/gtest.h>
 
 #include <random>
+
+#include "allocation_counter.hpp"
+#include "robot_fixtures.hpp"
+#include "toehold/controller/icp.hpp"
 
 namespace toehold::controller {
 namespace {

@@ -9,7 +9,11 @@ using model::Transform;
 using model::Vector3d;
 
 Estimator::Estimator(const Model& model, EstimatorConfig config)
-    : model_(model), cfg_(config), d_(model), q_rel_(model.NeutralConfiguration()), v_rel_(Eigen::VectorXd::Zero(model.nv())) {
+    : model_(model),
+      cfg_(config),
+      d_(model),
+      q_rel_(model.NeutralConfiguration()),
+      v_rel_(Eigen::VectorXd::Zero(model.nv())) {
   out_.q = model.NeutralConfiguration();
   out_.v = Eigen::VectorXd::Zero(model.nv());
   model.humanoid();  // throws if the model lacks the frames the estimator needs
@@ -54,7 +58,8 @@ bool Estimator::CheckInput(const SensorInput& s) {
   for (int j = 0; j < nj; ++j) {
     const model::JointInfo& joint = model_.joints()[j];
     const bool limited = joint.upper > joint.lower;
-    if ((limited && (s.q(j) < joint.lower - cfg_.joint_limit_margin || s.q(j) > joint.upper + cfg_.joint_limit_margin)) ||
+    if ((limited &&
+         (s.q(j) < joint.lower - cfg_.joint_limit_margin || s.q(j) > joint.upper + cfg_.joint_limit_margin)) ||
         std::abs(s.qd(j)) > cfg_.max_joint_speed) {
       why_ = "joint " + joint.name + ": expected within its limits (+-" + std::to_string(cfg_.joint_limit_margin) +
              " rad) and " + std::to_string(cfg_.max_joint_speed) + " rad/s, got " + std::to_string(s.q(j)) + " rad, " +
@@ -62,7 +67,8 @@ bool Estimator::CheckInput(const SensorInput& s) {
       return false;
     }
   }
-  if (s.imu_angular_velocity.norm() > cfg_.max_angular_rate || s.imu_linear_acceleration.norm() > cfg_.max_specific_force) {
+  if (s.imu_angular_velocity.norm() > cfg_.max_angular_rate ||
+      s.imu_linear_acceleration.norm() > cfg_.max_specific_force) {
     why_ = "IMU: expected at most " + std::to_string(cfg_.max_angular_rate) + " rad/s and " +
            std::to_string(cfg_.max_specific_force) + " m/s^2, got " + std::to_string(s.imu_angular_velocity.norm()) +
            " rad/s and " + std::to_string(s.imu_linear_acceleration.norm()) + " m/s^2";
@@ -71,7 +77,8 @@ bool Estimator::CheckInput(const SensorInput& s) {
   for (const auto& f : s.contact_normal_force)
     for (double x : f)
       if (std::abs(x) > cfg_.max_contact_force) {
-        why_ = "foot force: expected at most " + std::to_string(cfg_.max_contact_force) + " N, got " + std::to_string(x);
+        why_ =
+            "foot force: expected at most " + std::to_string(cfg_.max_contact_force) + " N, got " + std::to_string(x);
         return false;
       }
   return true;

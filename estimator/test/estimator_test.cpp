@@ -1,14 +1,15 @@
 // The estimator against the ODE plant's ground truth: noise-free sensors
 // give the CoM within 1 mm while standing and swaying; with sensor noise the
 // error is reported; untrustworthy readings are refused.
-#include "robot_fixtures.hpp"
-#include "standing_controller.hpp"
 #include "toehold/estimator/estimator.hpp"
-#include "toehold/plant/ode_plant.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
+
+#include "robot_fixtures.hpp"
+#include "standing_controller.hpp"
+#include "toehold/plant/ode_plant.hpp"
 
 namespace toehold::estimator {
 namespace {
@@ -30,7 +31,8 @@ Errors RunStanding(const plant::SensorNoiseConfig& noise) {
   const Eigen::VectorXd q = testkit::StandingPose(m, 0.4, testkit::StaticPenetration(m));
   cfg.initial_q = q;
   cfg.noise = noise;
-  cfg.perturbations.push_back({"pelvis", 0.5, 0.1, (model::Vector6d() << 0, 0, 0, 0, 30, 0).finished()});  // sways, feet stay flat
+  cfg.perturbations.push_back(
+      {"pelvis", 0.5, 0.1, (model::Vector6d() << 0, 0, 0, 0, 30, 0).finished()});  // sways, feet stay flat
   plant::OdePlant sim(m, cfg);
   const testkit::StandingController standing(m, q);
   Estimator est(m);
@@ -84,13 +86,15 @@ double PressedPelvisHeightError(double sole_stiffness) {
     sim.WriteCommand({plant::CommandMode::kTorque, standing.Torque(g.q.tail(m.nj()), g.v.tail(m.nj())), 0});
     sim.Step();
   }
-  std::printf("  sole stiffness %g: height error before the press %+.4f mm, pressed %+.4f mm\n", sole_stiffness, before * 1e3, err * 1e3);
+  std::printf("  sole stiffness %g: height error before the press %+.4f mm, pressed %+.4f mm\n", sole_stiffness,
+              before * 1e3, err * 1e3);
   return err - before;
 }
 
 TEST(Estimator, SoleComplianceKeepsTheHeightWhenTheFeetSink) {
   const double sink = 1000.0 / 8 / plant::PlantConfig{}.contact.stiffness;  // 0.125 mm
-  const double rigid = PressedPelvisHeightError(0), compliant = PressedPelvisHeightError(plant::PlantConfig{}.contact.stiffness);
+  const double rigid = PressedPelvisHeightError(0),
+               compliant = PressedPelvisHeightError(plant::PlantConfig{}.contact.stiffness);
   std::printf("pelvis height error pressed: rigid soles %+.4f mm, compliant %+.4f mm (sink %.4f mm)\n", rigid * 1e3,
               compliant * 1e3, sink * 1e3);
   EXPECT_GT(rigid, 0.6 * sink) << "a rigid-sole estimate stays up by what the feet sank";
@@ -107,12 +111,12 @@ TEST(Estimator, NoiseFreeCoMWithinOneMillimetre) {
 TEST(Estimator, ReportsErrorsUnderSensorNoise) {
   plant::SensorNoiseConfig n;
   n.seed = 3;
-  n.joint_position.stddev = 2e-4;         // rad (a 16-bit absolute encoder, roughly)
-  n.joint_velocity.stddev = 0.02;         // rad/s
-  n.imu_orientation.stddev = 1e-3;        // rad
-  n.imu_angular_velocity.stddev = 5e-3;   // rad/s
+  n.joint_position.stddev = 2e-4;           // rad (a 16-bit absolute encoder, roughly)
+  n.joint_velocity.stddev = 0.02;           // rad/s
+  n.imu_orientation.stddev = 1e-3;          // rad
+  n.imu_angular_velocity.stddev = 5e-3;     // rad/s
   n.imu_linear_acceleration.stddev = 0.05;  // m/s^2
-  n.foot_force.stddev = 2.0;              // N
+  n.foot_force.stddev = 2.0;                // N
   const Errors e = RunStanding(n);
   std::printf("with noise: CoM error max %.2f mm rms %.2f mm, CoM velocity %.1f mm/s, ICP %.2f mm\n", e.com_max * 1e3,
               e.com_rms * 1e3, e.com_vel_max * 1e3, e.icp_max * 1e3);

@@ -1,9 +1,9 @@
 // model-bench: cost of the rigid-body algorithms at a random configuration
 // of the 26-DoF robot. Prints Google Benchmark JSON with --benchmark_format=json.
 //   build/bin/model-bench --benchmark_format=json
-#include "../test/test_util.hpp"
-
 #include <benchmark/benchmark.h>
+
+#include "../test/test_util.hpp"
 
 namespace {
 

@@ -9,13 +9,12 @@ namespace {
 inline double JointPosition(const Body& b, const ConstVectorRef& q) { return q(Model::PositionIndex(b.joint)); }
 inline double JointVelocity(const Body& b, const ConstVectorRef& v) { return v(Model::VelocityIndex(b.joint)); }
 
-
 // World-frame inertias of every body (after forward kinematics).
 void ComputeWorldInertias(const Model& model, Data& data) {
   const auto& bodies = model.bodies();
   for (int b = 0; b < model.nb(); ++b) {
-    data.I_W[b] = SpatialInertia::FromMassComTransformed(bodies[b].inertia.m, bodies[b].com_B, bodies[b].I_com_B,
-                                                         data.X_WB[b]);
+    data.I_W[b] =
+        SpatialInertia::FromMassComTransformed(bodies[b].inertia.m, bodies[b].com_B, bodies[b].I_com_B, data.X_WB[b]);
   }
 }
 
@@ -30,9 +29,7 @@ void ComputeComposites(const Model& model, Data& data) {
 }
 
 // Moves a momentum (k; l) about the world origin to the CoM r: k_c = k - r x l.
-inline void ShiftToCentroid(const Vector3d& r, Eigen::Ref<Vector6d> h) {
-  h.head<3>() -= r.cross(h.tail<3>());
-}
+inline void ShiftToCentroid(const Vector3d& r, Eigen::Ref<Vector6d> h) { h.head<3>() -= r.cross(h.tail<3>()); }
 
 }  // namespace
 
@@ -81,7 +78,8 @@ void CalcForwardKinematics(const Model& model, Data& data, const ConstVectorRef&
       } else {
         X_WB.R = X_WB.R * AxisAngle(body.axis, qj);
       }
-      const Vector3d axis_W = body.axis_index >= 0 ? Vector3d(X_WB.R.col(body.axis_index)) : Vector3d(X_WB.R * body.axis);
+      const Vector3d axis_W =
+          body.axis_index >= 0 ? Vector3d(X_WB.R.col(body.axis_index)) : Vector3d(X_WB.R * body.axis);
       data.S[b] << axis_W, X_WB.p.cross(axis_W);
     } else {
       const Vector3d axis_W = X_WB.R * body.axis;

@@ -1,7 +1,6 @@
 #include "toehold/model/collision.hpp"
 
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <string>
 
@@ -9,7 +8,7 @@ namespace toehold::model {
 
 namespace {
 
-constexpr double kChildJointMin = 0.1;     // m: a child joint this far away makes a link capsule
+constexpr double kChildJointMin = 0.1;  // m: a child joint this far away makes a link capsule
 constexpr double kThighRadius = 0.06, kShinRadius = 0.045, kLimbRadius = 0.04;  // m
 constexpr double kJointClearance = 0.03;   // m taken off a link capsule's cylinder (its ends clear the joints)
 constexpr double kCylinderMin = 0.01;      // m
@@ -33,12 +32,14 @@ std::vector<LinkShape> LinkCollisionShapes(const Model& model) {
     s.body = b;
     if (n == "pelvis" || n == "torso" || n == "head") {
       s.kind = LinkShape::Kind::kBox;
-      s.size = n == "pelvis" ? Vector3d(0.20, 0.30, 0.18) : n == "torso" ? Vector3d(0.25, 0.38, 0.45) : Vector3d(0.20, 0.16, 0.22);
+      s.size = n == "pelvis"  ? Vector3d(0.20, 0.30, 0.18)
+               : n == "torso" ? Vector3d(0.25, 0.38, 0.45)
+                              : Vector3d(0.20, 0.16, 0.22);
       s.X_body_shape.p = body.com_B;
     } else if (child >= 0) {
       const Vector3d end = model.bodies()[child].X_parent_joint.p;
       const double len = end.norm();
-      const double radius = n.find("thigh") != std::string::npos ? kThighRadius
+      const double radius = n.find("thigh") != std::string::npos  ? kThighRadius
                             : n.find("shin") != std::string::npos ? kShinRadius
                                                                   : kLimbRadius;
       s.kind = LinkShape::Kind::kCapsule;

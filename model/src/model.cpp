@@ -78,8 +78,8 @@ std::vector<ScannedJoint> ScanJoints(const std::string& text, const std::string&
     if (tag.size() >= 2 && tag[tag.size() - 2] != '/') {
       const size_t body_start = static_cast<size_t>(it->position()) + tag.size();
       const size_t body_end = xml.find("</joint>", body_start);
-      const std::string body = xml.substr(body_start, body_end == std::string::npos ? std::string::npos
-                                                                                     : body_end - body_start);
+      const std::string body =
+          xml.substr(body_start, body_end == std::string::npos ? std::string::npos : body_end - body_start);
       std::smatch m;
       if (std::regex_search(body, m, std::regex(R"(<parent\b[^>]*>)"))) j.parent = Attribute(m.str(), "link");
       if (std::regex_search(body, m, std::regex(R"(<child\b[^>]*>)"))) j.child = Attribute(m.str(), "link");
@@ -179,7 +179,9 @@ Model Model::FromUrdfString(const std::string& text, const std::string& source) 
     console_bridge::useOutputHandler(&handler);
     urdf = urdf::parseURDF(text);
     console_bridge::restorePreviousOutputHandler();
-    if (!urdf) throw ModelError(source + ": not a valid URDF: " + (handler.messages.empty() ? "parse failed" : handler.messages));
+    if (!urdf)
+      throw ModelError(source +
+                       ": not a valid URDF: " + (handler.messages.empty() ? "parse failed" : handler.messages));
   }
 
   Model model;

@@ -1,10 +1,9 @@
 // No algorithm allocates once Data exists: every heap allocation of the
 // process is counted (malloc interposed, see tests/fixtures).
-#include "test_util.hpp"
-
 #include <gtest/gtest.h>
 
 #include "allocation_counter.hpp"
+#include "test_util.hpp"
 
 namespace toehold::model {
 namespace {

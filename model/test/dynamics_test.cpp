@@ -1,9 +1,9 @@
 // Rigid-body algorithms against independent computations: CRBA vs RNEA,
 // momentum body by body, finite differences of kinematics and momentum,
 // forward/inverse dynamics consistency, momentum conservation in free flight.
-#include "test_util.hpp"
-
 #include <gtest/gtest.h>
+
+#include "test_util.hpp"
 
 namespace toehold::model {
 namespace {
@@ -142,8 +142,8 @@ TEST(Dynamics, CenterOfMassJacobianMatchesFiniteDifferences) {
 }
 
 // Twist of a frame from finite differences of its pose, in the three conventions.
-Vector6d FrameTwistFd(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v, int frame,
-                      ReferenceFrame ref, double h) {
+Vector6d FrameTwistFd(const Model& m, const Eigen::VectorXd& q, const Eigen::VectorXd& v, int frame, ReferenceFrame ref,
+                      double h) {
   const KinematicsAround k(m, q, v, h);
   const Data &dp = k.dp, &dm = k.dm, &d0 = k.d0;
   const Transform Xp = FramePose(m, dp, frame), Xm = FramePose(m, dm, frame), X0 = FramePose(m, d0, frame);
@@ -151,9 +151,15 @@ Vector6d FrameTwistFd(const Model& m, const Eigen::VectorXd& q, const Eigen::Vec
   const Vector3d pdot = (Xp.p - Xm.p) / (2 * h);
   Vector6d out;
   switch (ref) {
-    case ReferenceFrame::kWorldAligned: out << omega, pdot; break;
-    case ReferenceFrame::kWorld: out << omega, pdot - omega.cross(X0.p); break;
-    case ReferenceFrame::kBody: out << X0.R.transpose() * omega, X0.R.transpose() * pdot; break;
+    case ReferenceFrame::kWorldAligned:
+      out << omega, pdot;
+      break;
+    case ReferenceFrame::kWorld:
+      out << omega, pdot - omega.cross(X0.p);
+      break;
+    case ReferenceFrame::kBody:
+      out << X0.R.transpose() * omega, X0.R.transpose() * pdot;
+      break;
   }
   return out;
 }
@@ -164,8 +170,8 @@ TEST(Kinematics, FrameJacobiansMatchFiniteDifferencesOfForwardKinematics) {
   std::mt19937 rng(6);
   Eigen::MatrixXd J(6, m.nv());
   const HumanoidLayout& hl = m.humanoid();
-  const int frames[] = {hl.sole_frame[0], hl.sole_frame[1], hl.contact_frame[0][1], hl.imu_frame,
-                        m.FindFrame("l_forearm"), m.FindFrame("head")};
+  const int frames[] = {hl.sole_frame[0], hl.sole_frame[1],         hl.contact_frame[0][1],
+                        hl.imu_frame,     m.FindFrame("l_forearm"), m.FindFrame("head")};
   for (int s = 0; s < 10; ++s) {
     const RandomState st = MakeRandomState(m, rng);
     CalcForwardKinematics(m, d, st.q, st.v);

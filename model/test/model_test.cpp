@@ -1,7 +1,4 @@
 // Loading the robot from URDF: the paper's robot, and refusal of bad URDFs.
-#include "test_util.hpp"
-#include "toehold/model/collision.hpp"
-
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -9,11 +6,13 @@
 #include <sstream>
 #include <tuple>
 
+#include "test_util.hpp"
+#include "toehold/model/collision.hpp"
+
 namespace toehold::model {
 namespace {
 
 using test::Robot;
-
 
 TEST(RobotModel, HasThePapersMassAndJoints) {
   const Model& m = Robot();
@@ -123,8 +122,9 @@ TEST(UrdfLoading, RefusesAMovingLinkWithoutInertia) {
     Model::FromUrdfString(urdf, "missing_inertia.urdf");
     FAIL() << "accepted";
   } catch (const ModelError& e) {
-    EXPECT_NE(std::string(e.what()).find("missing_inertia.urdf: link 'arm' (moved by joint 'shoulder') has no <inertial>"),
-              std::string::npos)
+    EXPECT_NE(
+        std::string(e.what()).find("missing_inertia.urdf: link 'arm' (moved by joint 'shoulder') has no <inertial>"),
+        std::string::npos)
         << e.what();
   }
 }
@@ -183,8 +183,7 @@ TEST(UrdfLoading, MergesFixedLinksRotatesInertiaAndNormalisesAxes) {
   const Matrix3d R = AxisAngle(Vector3d::UnitZ(), M_PI / 2);
   const SpatialInertia link = SpatialInertia::FromMassCom(2.0, Vector3d(0.1, 0, 0), R * I * R.transpose());
   // Fixed child: 0.5 kg point-like box 0.2 m above, inertia diag(0.001).
-  const SpatialInertia tip =
-      SpatialInertia::FromMassCom(0.5, Vector3d(0, 0, 0.2), Matrix3d::Identity() * 0.001);
+  const SpatialInertia tip = SpatialInertia::FromMassCom(0.5, Vector3d(0, 0, 0.2), Matrix3d::Identity() * 0.001);
   SpatialInertia expected = link;
   expected += tip;
   EXPECT_NEAR(m.bodies()[1].inertia.m, 2.5, 1e-12);

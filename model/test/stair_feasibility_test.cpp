@@ -6,11 +6,11 @@
 // posture found here the leading shin is inside the next riser
 // (deploy/analysis/stair_clearance.py: with the hip within 0.15 m of the
 // leading toes no posture keeps the shin clear; issue 7).
-#include "test_util.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cstdio>
+
+#include "test_util.hpp"
 
 namespace toehold::model {
 namespace {

@@ -1,9 +1,9 @@
 // Random robot states for the dynamics tests.
 #pragma once
 
-#include "toehold/model/algorithms.hpp"
-
 #include <random>
+
+#include "toehold/model/algorithms.hpp"
 
 namespace toehold::model::test {
 

@@ -1,7 +1,6 @@
 #include "toehold/planner/footsteps.hpp"
 
 #include <Eigen/Dense>
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -23,8 +22,8 @@ std::vector<Footstep> StairFootsteps(const StairsGeometry& s, int steps, double 
   return out;
 }
 
-std::vector<Footstep> ClosingFootsteps(const StairsGeometry& s, const Footstep& last, double toe_ahead, double heel_behind,
-                                       double toe_margin) {
+std::vector<Footstep> ClosingFootsteps(const StairsGeometry& s, const Footstep& last, double toe_ahead,
+                                       double heel_behind, double toe_margin) {
   if (!(heel_behind >= 0) || !(toe_ahead > 0)) {
     throw std::invalid_argument("ClosingFootsteps: expected the heel behind and the toe ahead of the sole");
   }
@@ -54,25 +53,27 @@ std::vector<Footstep> FlatFootsteps(int steps, double length, double step_width,
   return out;
 }
 
-SwingTrajectory::SwingTrajectory(const Eigen::Vector3d& p0, const std::vector<Waypoint>& waypoints, const Eigen::Vector3d& p1,
-                                 double T)
+SwingTrajectory::SwingTrajectory(const Eigen::Vector3d& p0, const std::vector<Waypoint>& waypoints,
+                                 const Eigen::Vector3d& p1, double T)
     : T_(T) {
   if (!(T > 0)) throw std::invalid_argument("SwingTrajectory: duration must be positive");
-  if (waypoints.empty() || waypoints.size() > 4) throw std::invalid_argument("SwingTrajectory: expected 1 to 4 waypoints");
+  if (waypoints.empty() || waypoints.size() > 4)
+    throw std::invalid_argument("SwingTrajectory: expected 1 to 4 waypoints");
   for (const Waypoint& w : waypoints) {
-    if (!(w.fraction > 0 && w.fraction < 1)) throw std::invalid_argument("SwingTrajectory: waypoint fractions must lie in (0, 1)");
+    if (!(w.fraction > 0 && w.fraction < 1))
+      throw std::invalid_argument("SwingTrajectory: waypoint fractions must lie in (0, 1)");
   }
   // Conditions in tau in [0, 1]: value, first and second derivative at 0
   // and 1, value at each waypoint.
   const int n = 6 + static_cast<int>(waypoints.size());
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
-  A(0, 0) = 1;                      // p(0)
-  A(1, 1) = 1;                      // p'(0)
-  A(2, 2) = 2;                      // p''(0)
+  A(0, 0) = 1;  // p(0)
+  A(1, 1) = 1;  // p'(0)
+  A(2, 2) = 2;  // p''(0)
   for (int i = 0; i < n; ++i) {
-    A(3, i) = 1;                    // p(1)
-    A(4, i) = i;                    // p'(1)
-    A(5, i) = i * (i - 1);          // p''(1)
+    A(3, i) = 1;            // p(1)
+    A(4, i) = i;            // p'(1)
+    A(5, i) = i * (i - 1);  // p''(1)
     for (size_t k = 0; k < waypoints.size(); ++k) A(6 + static_cast<int>(k), i) = std::pow(waypoints[k].fraction, i);
   }
   const Eigen::PartialPivLU<Eigen::MatrixXd> lu(A);
@@ -113,7 +114,8 @@ Eigen::Vector3d SwingTrajectory::Acceleration(double t) const {
   Eigen::Vector3d p;
   for (int k = 0; k < 3; ++k) {
     double v = 0;
-    for (int i = static_cast<int>(c_[0].size()) - 1; i >= 2; --i) v = v * u + i * (i - 1) * c_[static_cast<size_t>(k)](i);
+    for (int i = static_cast<int>(c_[0].size()) - 1; i >= 2; --i)
+      v = v * u + i * (i - 1) * c_[static_cast<size_t>(k)](i);
     p(k) = v / (T_ * T_);
   }
   return p;

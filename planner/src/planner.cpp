@@ -1,18 +1,18 @@
 #include "toehold/planner/planner.hpp"
 
-#include "toehold/model/spatial.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
+#include "toehold/model/spatial.hpp"
+
 namespace toehold::planner {
 
 namespace {
 
-constexpr double kFar = 1e6;     // m: the open ends of the height trajectory
-constexpr double kStepUp = 0.05;  // m: a leading foot this much higher makes the trailing one rise onto its toes
+constexpr double kFar = 1e6;         // m: the open ends of the height trajectory
+constexpr double kStepUp = 0.05;     // m: a leading foot this much higher makes the trailing one rise onto its toes
 constexpr double kPassesToe = 0.05;  // m: a next toe this far ahead of the stance toe needs the CoM to pass over it
 constexpr double kNever = std::numeric_limits<double>::infinity();  // no toe-off pending
 constexpr const char* kSpinePitchJoint = "spine_pitch";  // the torso lean (torso_lean_fraction) turns this joint
@@ -79,9 +79,9 @@ Planner::Planner(const model::Model& model, PlannerConfig config) : model_(model
   }
   const WalkingConfig& w = cfg_.walking;
   nominal_swing_time_ = w.swing_time;
-  if (!(w.swing_time > 0) || !(w.transfer_time > 0) || !(w.com_height > 0.3) || w.steps < 0 || !(w.swing_speed_max >= 0) ||
-      !(w.stance_knee_min >= 0 && w.stance_knee_min < 1.5) || !(w.toe_pitch_max > 0 && w.toe_pitch_max < 1.5) ||
-      !(w.torso_lean_fraction >= 0 && w.torso_lean_fraction <= 1)) {
+  if (!(w.swing_time > 0) || !(w.transfer_time > 0) || !(w.com_height > 0.3) || w.steps < 0 ||
+      !(w.swing_speed_max >= 0) || !(w.stance_knee_min >= 0 && w.stance_knee_min < 1.5) ||
+      !(w.toe_pitch_max > 0 && w.toe_pitch_max < 1.5) || !(w.torso_lean_fraction >= 0 && w.torso_lean_fraction <= 1)) {
     throw std::invalid_argument(
         "Planner: expected swing_time > 0, transfer_time > 0, com_height > 0.3 m, steps >= 0, swing_speed_max >= 0, "
         "stance_knee_min in [0, 1.5) rad, toe_pitch_max in (0, 1.5) rad, torso_lean_fraction in [0, 1]");
@@ -135,7 +135,8 @@ double Planner::OmegaAt(const Vector3d& toe) const {
 
 std::string Planner::Start() {
   if (ref_.state != WalkingState::kHalt) return "start: already walking";
-  if (steps_.empty() && cfg_.walking.steps == 0) return "start: no footsteps planned (walking.steps is 0 and no plan was sent); staying in halt";
+  if (steps_.empty() && cfg_.walking.steps == 0)
+    return "start: no footsteps planned (walking.steps is 0 and no plan was sent); staying in halt";
   start_pending_ = true;
   return "start: walking";
 }
@@ -149,7 +150,8 @@ std::string Planner::Stop() {
 std::string Planner::SetFootsteps(std::vector<Footstep> plan, double swing_time) {
   if (ref_.state != WalkingState::kHalt) return "footstep plan refused: expected halt, got walking (stop first)";
   for (size_t i = 1; i < plan.size(); ++i) {
-    if (plan[i].foot == plan[i - 1].foot) return "footstep plan refused: expected alternating feet, got two in a row at " + std::to_string(i);
+    if (plan[i].foot == plan[i - 1].foot)
+      return "footstep plan refused: expected alternating feet, got two in a row at " + std::to_string(i);
   }
   for (Footstep& f : plan) {
     f.toe = f.sole + Eigen::AngleAxisd(f.yaw, Vector3d::UnitZ()) * Vector3d(toe_in_sole_[f.foot].x(), 0, 0);
@@ -164,7 +166,8 @@ std::string Planner::SetFootsteps(std::vector<Footstep> plan, double swing_time)
 void Planner::Latch(const PlannerInput& in) {
   for (int f = 0; f < 2; ++f) {
     // Heading only; a foot on its toes keeps its toe where it is.
-    stance_[f] = toes_only_[f] ? ToeAnchored(f, in.feet[f]) : Transform{YawPitch(model::Yaw(in.feet[f].R), 0), in.feet[f].p};
+    stance_[f] =
+        toes_only_[f] ? ToeAnchored(f, in.feet[f]) : Transform{YawPitch(model::Yaw(in.feet[f].R), 0), in.feet[f].p};
     // Held until the foot lands again.
     pitch_from_[f] = Pitch(in.feet[f].R);
     s_from_[f] = s_to_[f] = 0;
@@ -290,7 +293,8 @@ void Planner::PlanWalk(const PlannerInput& in) {
       steps_ = StairFootsteps(g, std::min(w.steps, g.count), width, toe_ahead, w.toe_margin);
       for (Footstep& f : steps_) f.toes_only = w.toes_only_on_stairs;
       if (ClosesAtTop(w)) {
-        for (const Footstep& f : ClosingFootsteps(g, steps_.back(), toe_ahead, -contact_in_sole_[0][2].x(), w.toe_margin)) {
+        for (const Footstep& f :
+             ClosingFootsteps(g, steps_.back(), toe_ahead, -contact_in_sole_[0][2].x(), w.toe_margin)) {
           steps_.push_back(f);
         }
       }
@@ -314,7 +318,8 @@ void Planner::PlanWalk(const PlannerInput& in) {
     const Vector3d from = j >= 2 ? steps_[j - 2].sole : in.feet[f].p;  // the foot's last foothold
     stride = std::max(stride, Flat(steps_[j].sole - from).norm());
   }
-  cfg_.walking.swing_time = w.swing_speed_max > 0 ? std::max(nominal_swing_time_, stride / w.swing_speed_max) : nominal_swing_time_;
+  cfg_.walking.swing_time =
+      w.swing_speed_max > 0 ? std::max(nominal_swing_time_, stride / w.swing_speed_max) : nominal_swing_time_;
   if (steps_.empty()) return;
   // Along the walk: on stairs the tread, on flat ground the step length.
   const Vector3d heading(std::cos(steps_[0].yaw), std::sin(steps_[0].yaw), 0);
@@ -390,7 +395,8 @@ void Planner::PlanTouchdownIcp() {
   for (size_t j = closes ? n_flight : n_flight - 1; j >= 1; --j) {
     const Footstep& stance = steps_[j - 1];
     const auto [c, W] = waypoint(stance, touchdown_icp_[j]);
-    touchdown_icp_[j - 1] = stance.toes_only ? Vector3d(c + std::exp(-OmegaAt(stance.toe) * w.transfer_time) * (W - c)) : Flat(stance.toe);
+    touchdown_icp_[j - 1] =
+        stance.toes_only ? Vector3d(c + std::exp(-OmegaAt(stance.toe) * w.transfer_time) * (W - c)) : Flat(stance.toe);
   }
 }
 
@@ -490,7 +496,8 @@ void Planner::EnterTransfer(const PlannerInput& in) {
     // The step was adjusted: the footstep is where the swing aimed, and on
     // flat ground the rest of the walk moves with it.
     const Vector3d d(adjust_.x(), adjust_.y(), 0);
-    for (size_t k = static_cast<size_t>(j - 1); k < (cfg_.walking.stairs ? static_cast<size_t>(j) : steps_.size()); ++k) {
+    for (size_t k = static_cast<size_t>(j - 1); k < (cfg_.walking.stairs ? static_cast<size_t>(j) : steps_.size());
+         ++k) {
       steps_[k].sole += d;
       steps_[k].toe += d;
       if (k >= static_cast<size_t>(j)) touchdown_icp_[k] += d;
@@ -570,7 +577,7 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
   // second step.) A flat footstep lands flat (the closing step onto a
   // stair's top landing).
   const Transform X1 = target.toes_only ? OnToes(swing, target.yaw, target.toe, w.swing_pitch)
-                                         : Transform{YawPitch(target.yaw, 0), target.sole};
+                                        : Transform{YawPitch(target.yaw, 0), target.sole};
   const Eigen::Matrix3d& R1 = X1.R;
   const Vector3d& p1 = X1.p;
   swing_R0_ = in.feet[swing].R;
@@ -599,7 +606,8 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
     double edge_x = 0, edge_z = -kFar;
     if (w.stairs) {
       const StairsGeometry& g = w.stairs_geometry;
-      const double before_x = target.toes_only ? target.toe.x() - w.toe_margin : target.sole.x() + contact_in_sole_[swing][2].x();
+      const double before_x =
+          target.toes_only ? target.toe.x() - w.toe_margin : target.sole.x() + contact_in_sole_[swing][2].x();
       for (int k = 1; k <= g.count; ++k) {
         const double x = g.start_x + (k - 1) * g.tread;
         if (x > toe0.x() + 1e-3 && x < before_x - 1e-3 && k * g.rise > edge_z) {
@@ -631,7 +639,8 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
     const Vector3d last = sole_at(last_fraction, toe_at(last_fraction, last_x, top));
     if (over_edge) {
       constexpr double kBefore = 0.03;  // m: the toe is above the edge this far before it
-      waypoints = {{1.0 / 3, sole_at(1.0 / 3, toe_at(1.0 / 3, std::max(toe0.x(), edge_x - kBefore), edge_z + w.swing_clearance))}};
+      waypoints = {{1.0 / 3, sole_at(1.0 / 3, toe_at(1.0 / 3, std::max(toe0.x(), edge_x - kBefore),
+                                                     edge_z + w.swing_clearance))}};
     }
     if (target.toes_only) {
       waypoints.push_back({last_fraction, last});
@@ -642,7 +651,8 @@ void Planner::EnterSingleSupport(const PlannerInput& in) {
       // landing early, toes first and 1-2 cm ahead).
       const double T_reach = last_fraction * w.swing_time;
       for (auto& p : waypoints) p.fraction /= last_fraction;
-      if (waypoints.empty()) waypoints = {{0.5, Vector3d(0.5 * (p0.x() + last.x()), 0.5 * (p0.y() + last.y()), last.z())}};
+      if (waypoints.empty())
+        waypoints = {{0.5, Vector3d(0.5 * (p0.x() + last.x()), 0.5 * (p0.y() + last.y()), last.z())}};
       swing_.emplace(p0, waypoints, last, T_reach);
       set_down_.emplace(last, 0.5 * (last + p1), p1, w.swing_time - T_reach);
     }
@@ -683,8 +693,8 @@ void Planner::AdjustStep(const PlannerInput& in, double tau) {
   // The stance foot's support about the nominal pseudo-CMP (a toe-line foot: its toes).
   double lo_a = 0, hi_a = 0, lo_c = 0, hi_c = 0;
   for (int c = 0; c < (toes_only_[stance] ? 2 : 4); ++c) {
-    const Eigen::Vector2d d =
-        ref_.feet[stance].X_d.Apply(contact_in_sole_[stance][static_cast<size_t>(c)]).head<2>() - ref_.pcmp_nominal.head<2>();
+    const Eigen::Vector2d d = ref_.feet[stance].X_d.Apply(contact_in_sole_[stance][static_cast<size_t>(c)]).head<2>() -
+                              ref_.pcmp_nominal.head<2>();
     lo_a = std::min(lo_a, d.dot(fwd));
     hi_a = std::max(hi_a, d.dot(fwd));
     lo_c = std::min(lo_c, d.dot(left));
@@ -693,7 +703,8 @@ void Planner::AdjustStep(const PlannerInput& in, double tau) {
   // A CoP u off the pseudo-CMP removes u (exp(omega0 T_left) - 1) of it by touchdown.
   const double cop = w.step_adjust_cop_fraction * (grow - 1);
   auto beyond = [](double x, double lo, double hi) { return x > hi ? x - hi : (x < lo ? x - lo : 0.0); };
-  double along = std::clamp(beyond(e.dot(fwd), cop * lo_a, cop * hi_a), -w.step_adjust_max_along, w.step_adjust_max_along);
+  double along =
+      std::clamp(beyond(e.dot(fwd), cop * lo_a, cop * hi_a), -w.step_adjust_max_along, w.step_adjust_max_along);
   double across = beyond(e.dot(left), cop * lo_c, cop * hi_c);
   const double outward = (target.sole - stance_[stance].p).head<2>().dot(left) >= 0 ? 1.0 : -1.0;
   across = outward * std::clamp(outward * across, -w.step_adjust_max_inward, w.step_adjust_max_outward);
@@ -810,9 +821,12 @@ const Reference& Planner::Update(const PlannerInput& in) {
     }
     if (sm_->Step(tick)) {
       ref_.state = sm_->state();
-      if (ref_.state == WalkingState::kHalt) EnterHalt(in);
-      else if (ref_.state == WalkingState::kTransfer) EnterTransfer(in);
-      else EnterSingleSupport(in);
+      if (ref_.state == WalkingState::kHalt)
+        EnterHalt(in);
+      else if (ref_.state == WalkingState::kTransfer)
+        EnterTransfer(in);
+      else
+        EnterSingleSupport(in);
     }
     ref_.steps_planned = static_cast<uint32_t>(steps_.size());
     ref_.steps_completed = static_cast<uint32_t>(sm_->steps_completed());

@@ -1,10 +1,9 @@
 #include "toehold/planner/trajectories.hpp"
 
 #include <Eigen/Dense>
-
 #include <algorithm>
-#include <limits>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace toehold::planner {
@@ -22,7 +21,8 @@ Quintic Quintic::Fit(double x0, double x1, double f0, double df0, double ddf0, d
   Eigen::Matrix3d A;
   A << L * L * L, L * L * L * L, L * L * L * L * L, 3 * L * L, 4 * L * L * L, 5 * L * L * L * L, 6 * L, 12 * L * L,
       20 * L * L * L;
-  const Eigen::Vector3d b(f1 - (q.a[0] + q.a[1] * L + q.a[2] * L * L), df1 - (q.a[1] + 2 * q.a[2] * L), ddf1 - 2 * q.a[2]);
+  const Eigen::Vector3d b(f1 - (q.a[0] + q.a[1] * L + q.a[2] * L * L), df1 - (q.a[1] + 2 * q.a[2] * L),
+                          ddf1 - 2 * q.a[2]);
   const Eigen::Vector3d c = A.partialPivLu().solve(b);
   q.a[3] = c(0);
   q.a[4] = c(1);
@@ -172,7 +172,8 @@ IcpPingPong IcpPingPong::Make(const Eigen::Vector2d& r_j, const Eigen::Vector2d&
   p.r_j1 = r_j1;
   p.omega0 = omega0;
   const double d0 = (r_j - pcmp).norm(), d1 = (r_j1 - pcmp).norm();
-  if (!(d0 > 0) || !(d1 > d0)) throw std::invalid_argument("IcpPingPong: the next waypoint must be farther from the pseudo-CMP");
+  if (!(d0 > 0) || !(d1 > d0))
+    throw std::invalid_argument("IcpPingPong: the next waypoint must be farther from the pseudo-CMP");
   p.t_f = std::log(d1 / d0) / omega0;
   return p;
 }

@@ -56,7 +56,8 @@ TEST(Footsteps, FlatGroundStepsAlternate) {
 }
 
 // At rest at both ends, and velocity and acceleration the derivatives of position.
-void ExpectRestingEndsAndConsistentDerivatives(const SwingTrajectory& s, const Eigen::Vector3d& p0, const Eigen::Vector3d& p1) {
+void ExpectRestingEndsAndConsistentDerivatives(const SwingTrajectory& s, const Eigen::Vector3d& p0,
+                                               const Eigen::Vector3d& p1) {
   EXPECT_LT((s.Position(0) - p0).norm(), 1e-12);
   EXPECT_LT((s.Position(s.duration()) - p1).norm(), 1e-11);
   const double e = 1e-7;

@@ -44,7 +44,8 @@ Vector3d ToePoint(const model::Model& model, int foot, const Transform& X_ws) {
   const auto& hl = model.humanoid();
   const Transform X_bs = model.frames()[hl.sole_frame[foot]].X_body_frame;
   Vector3d mid = Vector3d::Zero();
-  for (int c = 0; c < 2; ++c) mid += 0.5 * X_ws.Apply(X_bs.Inverse().Apply(model.frames()[hl.contact_frame[foot][c]].X_body_frame.p));
+  for (int c = 0; c < 2; ++c)
+    mid += 0.5 * X_ws.Apply(X_bs.Inverse().Apply(model.frames()[hl.contact_frame[foot][c]].X_body_frame.p));
   return mid;
 }
 
@@ -82,8 +83,8 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
         if (target.toes_only) {
           ++run.toe_touchdowns;
           // The swing's last reference (the tick before) and the landed reference.
-          run.swing_end_toe_error = std::max(run.swing_end_toe_error,
-                                             (ToePoint(model, target.foot, prev.feet[target.foot].X_d) - target.toe).norm());
+          run.swing_end_toe_error = std::max(
+              run.swing_end_toe_error, (ToePoint(model, target.foot, prev.feet[target.foot].X_d) - target.toe).norm());
           const Transform& X = r.feet[target.foot].X_d;
           const Vector3d toe = ToePoint(model, target.foot, X);
           const Vector3d lowest = toe + cfg.contact_radius * X.R.col(2) - Vector3d(0, 0, cfg.contact_radius);
@@ -105,7 +106,8 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
         lift_z = in.feet[swing].p.z();
       }
       const Footstep& target = planner.footsteps().at(r.steps_completed);
-      if (!target.toes_only && target.sole.z() > lift_z + 0.05 && in.time - swing_start >= 2.0 / 3 * planner.swing_time()) {
+      if (!target.toes_only && target.sole.z() > lift_z + 0.05 &&
+          in.time - swing_start >= 2.0 / 3 * planner.swing_time()) {
         const FootReference& fr = r.feet[swing];
         run.set_down_max_xy = std::max(run.set_down_max_xy, (fr.X_d.p - target.sole).head<2>().norm());
         run.set_down_max_tilt = std::max(run.set_down_max_tilt, std::hypot(fr.X_d.R(0, 2), fr.X_d.R(1, 2)));
@@ -154,9 +156,10 @@ TEST(Planner, WalksFourStepsThroughTheFig4StatesAndHalts) {
   cfg.walking.steps = 4;
   const WalkLog run = Walk(model, cfg);
   using S = WalkingState;
-  const std::vector<S> expected = {S::kHalt, S::kTransfer, S::kSingleSupport, S::kTransfer, S::kSingleSupport,
-                                   S::kTransfer, S::kSingleSupport, S::kTransfer, S::kSingleSupport, S::kTransfer,
-                                   S::kHalt};  // after the last touchdown: transfer, then halt (nothing left)
+  const std::vector<S> expected = {S::kHalt,          S::kTransfer, S::kSingleSupport, S::kTransfer,
+                                   S::kSingleSupport, S::kTransfer, S::kSingleSupport, S::kTransfer,
+                                   S::kSingleSupport, S::kTransfer, S::kHalt};  // after the last touchdown: transfer,
+                                                                                // then halt (nothing left)
   EXPECT_EQ(run.states, expected);
   EXPECT_EQ(run.completed.back(), 4u);
   EXPECT_EQ(run.touchdowns, 4);
@@ -395,7 +398,6 @@ TEST(Planner, LongStridesSwingLongerAtTheSwingFootsSpeedLimit) {
   EXPECT_NEAR(SwingTimeOfWalk(model, cfg), 0.60 / 1.12, 1e-9);
 }
 
-
 // A pushed walk on scripted state: the "robot"'s ICP xi follows the linear
 // inverted pendulum about its CMP (xi_dot = omega0 (xi - CMP)), the CMP the
 // reference's plus a proportional ICP feedback that saturates (a CoP can
@@ -492,7 +494,8 @@ TEST(Planner, APushSidewaysMovesTheSwingFootAndTheRestOfTheWalkByTheIcpErrorAtTo
         // The pushed step and every later one, outward by the predicted error (1 ms ticks).
         EXPECT_NEAR(d.y(), expected, 2e-3) << "step " << j;
         EXPECT_NEAR(d.x(), 0, 1e-3) << "step " << j;
-        EXPECT_NEAR((pushed.steps[j].toe - pushed.steps[j].sole - (still.steps[j].toe - still.steps[j].sole)).norm(), 0, 1e-12);
+        EXPECT_NEAR((pushed.steps[j].toe - pushed.steps[j].sole - (still.steps[j].toe - still.steps[j].sole)).norm(), 0,
+                    1e-12);
       }
     }
     // The ICP reference took the error along: the robot walks on it from then on.
@@ -510,7 +513,8 @@ TEST(Planner, APushSidewaysMovesTheSwingFootAndTheRestOfTheWalkByTheIcpErrorAtTo
   {
     // A kick the stance foot's CoP can take (5 mm) moves nothing.
     const PushLog pushed = PushedWalk(model, cfg, Vector3d(0, 0.005, 0), 0.1);
-    for (size_t j = 0; j < 6; ++j) EXPECT_LT((pushed.steps[j].sole - nominal.steps[j].sole).norm(), 1e-12) << "step " << j;
+    for (size_t j = 0; j < 6; ++j)
+      EXPECT_LT((pushed.steps[j].sole - nominal.steps[j].sole).norm(), 1e-12) << "step " << j;
   }
   {
     // Toward the stance foot the step may come in by step_adjust_max_inward
@@ -520,7 +524,8 @@ TEST(Planner, APushSidewaysMovesTheSwingFootAndTheRestOfTheWalkByTheIcpErrorAtTo
     PlannerConfig off = cfg;
     off.walking.step_adjustment = false;
     const PushLog fixed = PushedWalk(model, off, kick, 0.1);
-    for (size_t j = 0; j < 6; ++j) EXPECT_LT((fixed.steps[j].sole - nominal.steps[j].sole).norm(), 1e-12) << "step " << j;
+    for (size_t j = 0; j < 6; ++j)
+      EXPECT_LT((fixed.steps[j].sole - nominal.steps[j].sole).norm(), 1e-12) << "step " << j;
   }
 }
 
@@ -543,7 +548,8 @@ TEST(Planner, APushAlongTheWalkLengthensTheStepWithinItsLimit) {
   EXPECT_GT(expected, 0.08);
   EXPECT_NEAR(pushed.steps[1].sole.x() - nominal.steps[1].sole.x(), expected, 3e-3);
   EXPECT_NEAR(pushed.steps[1].sole.y() - nominal.steps[1].sole.y(), 0, 1e-3);
-  for (size_t j = 2; j < 6; ++j) EXPECT_GE(pushed.steps[j].sole.x() - nominal.steps[j].sole.x(), expected - 3e-3) << "step " << j;
+  for (size_t j = 2; j < 6; ++j)
+    EXPECT_GE(pushed.steps[j].sole.x() - nominal.steps[j].sole.x(), expected - 3e-3) << "step " << j;
   // A harder one: clipped at step_adjust_max_along.
   const PushLog hard = PushedWalk(model, cfg, Vector3d(0.12, 0, 0), 0.1);
   EXPECT_NEAR(hard.steps[1].sole.x() - nominal.steps[1].sole.x(), cfg.walking.step_adjust_max_along, 1e-3);

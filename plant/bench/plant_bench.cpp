@@ -1,11 +1,11 @@
 // plant-bench: cost of one 0.1 ms ODE substep with the robot standing on the
 // paper's stairs, and the plant alone's sim-seconds per wall-second.
 //   build/bin/plant-bench --benchmark_format=json
-#include "toehold/plant/ode_plant.hpp"
+#include <benchmark/benchmark.h>
+
 #include "robot_fixtures.hpp"
 #include "standing_controller.hpp"
-
-#include <benchmark/benchmark.h>
+#include "toehold/plant/ode_plant.hpp"
 
 namespace {
 
@@ -35,8 +35,8 @@ void BM_PlantTick(benchmark::State& state) {
   const double ticks = static_cast<double>(state.iterations());
   // One iteration is one 1 ms tick of 10 substeps.
   state.SetLabel("iteration = one 1 ms tick of 10 substeps");
-  state.counters["s_per_substep"] =
-      benchmark::Counter(ticks * cfg.solver.substeps_per_tick, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["s_per_substep"] = benchmark::Counter(ticks * cfg.solver.substeps_per_tick,
+                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["sim_s_per_wall_s"] = benchmark::Counter(ticks * 1e-3, benchmark::Counter::kIsRate);
   state.counters["max_anchor_separation_um"] = p.stats().max_anchor_separation * 1e6;
 }

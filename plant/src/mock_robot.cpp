@@ -1,9 +1,9 @@
 #include "toehold/plant/mock_robot.hpp"
 
-#include "toehold/model/algorithms.hpp"
-
 #include <cmath>
 #include <stdexcept>
+
+#include "toehold/model/algorithms.hpp"
 
 namespace toehold::plant {
 
@@ -41,9 +41,15 @@ void MockRobot::WriteCommand(const JointCommandIn& cmd) {
 
 int64_t MockRobot::Step() {
   switch (command_.mode) {
-    case CommandMode::kTorque: tau_ = command_.tau; break;
-    case CommandMode::kDamping: tau_ = -command_.damping * qd_; break;
-    case CommandMode::kOff: tau_.setZero(); break;
+    case CommandMode::kTorque:
+      tau_ = command_.tau;
+      break;
+    case CommandMode::kDamping:
+      tau_ = -command_.damping * qd_;
+      break;
+    case CommandMode::kOff:
+      tau_.setZero();
+      break;
   }
   for (int j = 0; j < tau_.size(); ++j) {
     if (std::abs(tau_(j)) > effort_(j)) {

@@ -1,5 +1,4 @@
 #include "toehold/plant/ode_plant.hpp"
-#include "toehold/model/collision.hpp"
 
 #include <ode/ode.h>
 
@@ -7,6 +6,8 @@
 #include <cmath>
 #include <mutex>
 #include <stdexcept>
+
+#include "toehold/model/collision.hpp"
 
 namespace toehold::plant {
 
@@ -254,7 +255,8 @@ OdePlant::OdePlant(const model::Model& model, PlantConfig config)
       const Vector3d up_B = sole.X_body_frame.R.col(2);
       for (int k = 0; k < 4; ++k) {
         const model::Frame& cf = model_.frames()[hl.contact_frame[f][k]];
-        const Vector3d center_B = cf.X_body_frame.p + config_.contact_offset[static_cast<size_t>(f)] + r * up_B - model_.bodies()[b].com_B;
+        const Vector3d center_B =
+            cf.X_body_frame.p + config_.contact_offset[static_cast<size_t>(f)] + r * up_B - model_.bodies()[b].com_B;
         dGeomID g = dCreateSphere(w.space, r);
         dGeomSetBody(g, w.bodies[b]);
         dGeomSetOffsetPosition(g, center_B.x(), center_B.y(), center_B.z());
@@ -353,14 +355,21 @@ void OdePlant::WriteCommand(const JointCommandIn& cmd) {
 void OdePlant::Substep() {
   Impl& w = *impl_;
   const double h = config_.solver.substep;
-  const double t = static_cast<double>(stamp_ns_) * 1e-9 + static_cast<double>(stats_.substeps % config_.solver.substeps_per_tick) * h;
+  const double t = static_cast<double>(stamp_ns_) * 1e-9 +
+                   static_cast<double>(stats_.substeps % config_.solver.substeps_per_tick) * h;
   // Actuation, clamped to the URDF effort limits.
   for (int j = 0; j < model_.nj(); ++j) {
     double tau = 0;
     switch (w.command.mode) {
-      case CommandMode::kTorque: tau = w.command.tau(j); break;
-      case CommandMode::kDamping: tau = -w.command.damping * -dJointGetHingeAngleRate(w.hinges[j]); break;
-      case CommandMode::kOff: tau = 0; break;
+      case CommandMode::kTorque:
+        tau = w.command.tau(j);
+        break;
+      case CommandMode::kDamping:
+        tau = -w.command.damping * -dJointGetHingeAngleRate(w.hinges[j]);
+        break;
+      case CommandMode::kOff:
+        tau = 0;
+        break;
     }
     const double limit = model_.joints()[j].effort;
     if (std::abs(tau) > limit) tau = std::copysign(limit, tau);
@@ -376,8 +385,7 @@ void OdePlant::Substep() {
     }
   }
   w.num_feedback = 0;
-  dSpaceCollide2(reinterpret_cast<dGeomID>(w.space), reinterpret_cast<dGeomID>(w.world_space), &w,
-                 &Impl::NearCallback);
+  dSpaceCollide2(reinterpret_cast<dGeomID>(w.space), reinterpret_cast<dGeomID>(w.world_space), &w, &Impl::NearCallback);
   dWorldQuickStep(w.world, h);
   for (int i = 0; i < w.num_feedback; ++i) {
     const Vector3d f = V3(w.feedback[i].f1);

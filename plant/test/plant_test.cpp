@@ -1,15 +1,15 @@
 // The ODE plant against model/: joint trajectories in the air (catches the
 // hinge sign trap), joint stops at the URDF limits, standing under RNEA
 // gravity compensation, a passive fall, momentum in free flight, determinism.
-#include "toehold/plant/mock_robot.hpp"
-#include "toehold/plant/ode_plant.hpp"
-#include "robot_fixtures.hpp"
-#include "standing_controller.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <random>
+
+#include "robot_fixtures.hpp"
+#include "standing_controller.hpp"
+#include "toehold/plant/mock_robot.hpp"
+#include "toehold/plant/ode_plant.hpp"
 
 namespace toehold::plant {
 namespace {
@@ -128,8 +128,8 @@ TEST(PlantVsModel, EveryJointStopSitsAtItsUrdfLimit) {
       for (int tick = 0; tick < 300; ++tick) {
         const GroundTruthState& g = plant.ground_truth();
         tau = -5.0 * g.v.tail(m.nj());
-        tau(j) = inertia(j) * (w * w * (limit + 0.3 * sign - g.q(Model::PositionIndex(j))) -
-                               2 * w * g.v(Model::VelocityIndex(j)));
+        tau(j) = inertia(j) *
+                 (w * w * (limit + 0.3 * sign - g.q(Model::PositionIndex(j))) - 2 * w * g.v(Model::VelocityIndex(j)));
         plant.WriteCommand({CommandMode::kTorque, tau, 0});
         plant.Step();
       }
@@ -177,10 +177,11 @@ TEST(PlantVsModel, GravityCompensationFromRneaHoldsTheRobotStill) {
   const double joint_drift = (g.q.tail(m.nj()) - start.q.tail(m.nj())).cwiseAbs().maxCoeff();
   Vector3d total = Vector3d::Zero();
   for (const auto& c : g.contacts) total += c.force;
-  std::printf("standing 1 s: pelvis drift %.3f mm, joint drift %.4f rad, |PD torque| %.2f N m vs |gravity torque| "
-              "%.1f N m, contact force %.2f N (m g = %.2f N), anchor separation %.2g m\n",
-              pelvis_drift * 1e3, joint_drift, pd_effort_max, tau_g.norm(), total.z(), m.total_mass() * 9.81,
-              plant.stats().max_anchor_separation);
+  std::printf(
+      "standing 1 s: pelvis drift %.3f mm, joint drift %.4f rad, |PD torque| %.2f N m vs |gravity torque| "
+      "%.1f N m, contact force %.2f N (m g = %.2f N), anchor separation %.2g m\n",
+      pelvis_drift * 1e3, joint_drift, pd_effort_max, tau_g.norm(), total.z(), m.total_mass() * 9.81,
+      plant.stats().max_anchor_separation);
   EXPECT_LT(pelvis_drift, 2e-3);
   EXPECT_LT(joint_drift, 0.01);
   // The PD only absorbs how the plant splits the load among the 8 points

@@ -3,19 +3,19 @@
 // replay of a recording; bag_live.cpp: the live view of a running stack).
 #pragma once
 
-#include "toehold.h"
-#include "toehold/model/model.hpp"
-#include "toehold/services/scenario.hpp"
-
 #include <dds/ddsi/ddsi_cdrstream.h>
-#include <nlohmann/json.hpp>
 
 #include <cstdint>
 #include <cstring>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "toehold.h"
+#include "toehold/model/model.hpp"
+#include "toehold/services/scenario.hpp"
 
 namespace toehold::services::bag {
 
@@ -54,12 +54,12 @@ class SampleDecoder {
 
 struct ViewOptions {
   std::string recording;
-  std::string output;     // default: view.html next to the recording
-  std::string scenario;   // name or path: the stairs; empty: the recording's own (its toehold.scenario record)
+  std::string output;    // default: view.html next to the recording
+  std::string scenario;  // name or path: the stairs; empty: the recording's own (its toehold.scenario record)
   std::vector<std::string> scenario_overrides;  // key.path=value, as toehold-sim --set, on top of the scenario used
-  std::string urdf;       // the robot
-  std::string tools_dir;  // deploy/tools (node, esbuild, three.js)
-  double rate = 60;       // display frames per second of recording
+  std::string urdf;                             // the robot
+  std::string tools_dir;                        // deploy/tools (node, esbuild, three.js)
+  double rate = 60;                             // display frames per second of recording
 };
 
 // What the page draws: the world (ground, the scenario's stairs), the robot's
@@ -106,9 +106,9 @@ int View(const ViewOptions& options);
 
 struct LiveOptions {
   ViewOptions view;
-  int port = 8765;            // on 127.0.0.1: the page (HTTP) and the Foxglove WebSocket protocol
+  int port = 8765;  // on 127.0.0.1: the page (HTTP) and the Foxglove WebSocket protocol
   std::optional<long> domain;
-  bool realtime = false;      // the stack's QoS profile for the per-tick topics
+  bool realtime = false;  // the stack's QoS profile for the per-tick topics
 };
 
 // Serves the page and streams the running stack's topics (Foxglove

@@ -9,19 +9,13 @@
 // The DDS readers of the per-tick topics are best-effort, keep-last 1: a live
 // view forwards the newest sample of each topic at every poll (every 10 ms)
 // and never holds a lockstep stack back.
-#include "bag.hpp"
-
-#include "toehold/dds/dds.hpp"
-#include "toehold/services/idl_schema.hpp"
-#include "toehold/services/topics.hpp"
+#include <dds/ddsi/ddsi_serdata.h>
+#include <spdlog/spdlog.h>
 
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
-#include <dds/ddsi/ddsi_serdata.h>
-#include <spdlog/spdlog.h>
-
 #include <chrono>
 #include <cstdio>
 #include <deque>
@@ -30,6 +24,11 @@
 #include <map>
 #include <memory>
 #include <sstream>
+
+#include "bag.hpp"
+#include "toehold/dds/dds.hpp"
+#include "toehold/services/idl_schema.hpp"
+#include "toehold/services/topics.hpp"
 
 namespace toehold::services::bag {
 namespace {
@@ -48,7 +47,8 @@ constexpr size_t kMaxQueued = 2000;  // messages a slow client may have pending;
 
 uint64_t NowNs() {
   return static_cast<uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count());
 }
 
 class Server;
@@ -84,7 +84,8 @@ class Server {
  public:
   Server(asio::io_context& io, int port, std::string page, json channels)
       : acceptor_(io, tcp::endpoint(asio::ip::make_address("127.0.0.1"), static_cast<uint16_t>(port))),
-        page_(std::move(page)), channels_(std::move(channels)) {
+        page_(std::move(page)),
+        channels_(std::move(channels)) {
     Accept();
   }
   int port() const { return acceptor_.local_endpoint().port(); }
@@ -147,10 +148,10 @@ void Session::Respond() {
     return;
   }
   const std::string_view target(request_.target().data(), request_.target().size());
-  const bool page = request_.method() == http::verb::get &&
-                    (target == "/" || target.starts_with("/?") || target == "/index.html");
+  const bool page =
+      request_.method() == http::verb::get && (target == "/" || target.starts_with("/?") || target == "/index.html");
   response_ = std::make_shared<http::response<http::string_body>>(page ? http::status::ok : http::status::not_found,
-                                                                   request_.version());
+                                                                  request_.version());
   response_->set(http::field::content_type, page ? "text/html; charset=utf-8" : "text/plain");
   response_->body() = page ? server_.page() : "not found: the page is at /\n";
   response_->keep_alive(false);
@@ -221,9 +222,8 @@ void Session::WriteNext() {
 std::string LivePage(const ReplayScene& scene, const ViewOptions& opt) {
   json topics = json::object();
   for (const TopicInfo& info : kAllTopics) topics[std::string(info.name)] = true;
-  const json page = {{"live", true},         {"recording", "live"},      {"rate", opt.rate},
-                     {"topics", topics},     {"world", scene.world()},   {"robot", scene.robot()},
-                     {"frames", json::array()}};
+  const json page = {{"live", true},           {"recording", "live"},    {"rate", opt.rate},       {"topics", topics},
+                     {"world", scene.world()}, {"robot", scene.robot()}, {"frames", json::array()}};
   std::string path = (fs::temp_directory_path() / "toehold-live-XXXXXX").string();
   const int fd = mkstemp(path.data());
   if (fd < 0) throw std::runtime_error("view --live: cannot create a temporary file");
@@ -287,13 +287,16 @@ int Live(const LiveOptions& opt) {
   try {
     listening = std::make_unique<Server>(io, opt.port, LivePage(scene, opt.view), channels);
   } catch (const boost::system::system_error& e) {
-    throw std::runtime_error("view --live: cannot listen on 127.0.0.1:" + std::to_string(opt.port) + ": " + e.code().message());
+    throw std::runtime_error("view --live: cannot listen on 127.0.0.1:" + std::to_string(opt.port) + ": " +
+                             e.code().message());
   }
   Server& server = *listening;
   std::printf("http://127.0.0.1:%d/\n", server.port());
   std::fflush(stdout);
-  spdlog::info("view --live: the page at http://127.0.0.1:{}/, the Foxglove WebSocket protocol on ws://127.0.0.1:{}/ "
-               "(DDS domain {})", server.port(), server.port(), participant.domain_id());
+  spdlog::info(
+      "view --live: the page at http://127.0.0.1:{}/, the Foxglove WebSocket protocol on ws://127.0.0.1:{}/ "
+      "(DDS domain {})",
+      server.port(), server.port(), participant.domain_id());
 
   // The newest sample of each topic the page draws.
   std::optional<toehold_msg_GroundTruth> truth;
@@ -326,11 +329,16 @@ int Live(const LiveOptions& opt) {
           server.Publish(s.channel, static_cast<uint64_t>(infos[k].source_timestamp), cdr);
           if (s.decoder->Decode(cdr, why)) {
             const void* p = s.decoder->sample();
-            if (s.info->name == TopicOf<toehold_msg_GroundTruth>::kInfo.name) truth = *static_cast<const toehold_msg_GroundTruth*>(p);
-            if (s.info->name == TopicOf<toehold_msg_RobotState>::kInfo.name) state = *static_cast<const toehold_msg_RobotState*>(p);
-            if (s.info->name == TopicOf<toehold_msg_EstimatorState>::kInfo.name) estimator = *static_cast<const toehold_msg_EstimatorState*>(p);
-            if (s.info->name == TopicOf<toehold_msg_PlannerReference>::kInfo.name) reference = *static_cast<const toehold_msg_PlannerReference*>(p);
-            if (s.info->name == TopicOf<toehold_msg_ControllerDiagnostics>::kInfo.name) diagnostics = *static_cast<const toehold_msg_ControllerDiagnostics*>(p);
+            if (s.info->name == TopicOf<toehold_msg_GroundTruth>::kInfo.name)
+              truth = *static_cast<const toehold_msg_GroundTruth*>(p);
+            if (s.info->name == TopicOf<toehold_msg_RobotState>::kInfo.name)
+              state = *static_cast<const toehold_msg_RobotState*>(p);
+            if (s.info->name == TopicOf<toehold_msg_EstimatorState>::kInfo.name)
+              estimator = *static_cast<const toehold_msg_EstimatorState*>(p);
+            if (s.info->name == TopicOf<toehold_msg_PlannerReference>::kInfo.name)
+              reference = *static_cast<const toehold_msg_PlannerReference*>(p);
+            if (s.info->name == TopicOf<toehold_msg_ControllerDiagnostics>::kInfo.name)
+              diagnostics = *static_cast<const toehold_msg_ControllerDiagnostics*>(p);
           }
         }
         ddsi_serdata_unref(batch[k]);
@@ -349,7 +357,7 @@ int Live(const LiveOptions& opt) {
     auto same_tick = [&](const auto& o) { return o && o->header.tick == tick ? &*o : nullptr; };
     in.truth = same_tick(truth);
     in.estimator = same_tick(estimator);
-    in.reference = reference ? &*reference : nullptr;      // the planner's and the controller's lag a tick at most
+    in.reference = reference ? &*reference : nullptr;  // the planner's and the controller's lag a tick at most
     in.diagnostics = diagnostics ? &*diagnostics : nullptr;
     if (!t0) t0 = state->header.stamp_ns;
     const std::string frame = scene.Frame(static_cast<double>(state->header.stamp_ns - *t0) * 1e-9, tick, in).dump();

@@ -9,14 +9,6 @@
 //   view --live [--port P] [--scenario S]  the running stack in the browser, Foxglove WebSocket (bag_live.cpp)
 // A corrupt or truncated file gives an error naming the offset; a file cut
 // off by a crash is read up to its last complete chunk.
-#include "bag.hpp"
-
-#include "../recorder/recorder.hpp"
-#include "../recorder/scenario_record.hpp"
-#include "toehold/mcap/mcap.hpp"
-#include "toehold/services/idl_schema.hpp"
-#include "toehold/services/service.hpp"
-
 #include <spdlog/spdlog.h>
 
 #include <cinttypes>
@@ -29,6 +21,13 @@
 #include <memory>
 #include <thread>
 
+#include "../recorder/recorder.hpp"
+#include "../recorder/scenario_record.hpp"
+#include "bag.hpp"
+#include "toehold/mcap/mcap.hpp"
+#include "toehold/services/idl_schema.hpp"
+#include "toehold/services/service.hpp"
+
 using namespace toehold;
 using namespace toehold::services;
 
@@ -36,9 +35,12 @@ namespace {
 
 std::string HumanSize(uint64_t bytes) {
   char buf[64];
-  if (bytes >= (1u << 20)) std::snprintf(buf, sizeof buf, "%.1f MiB", static_cast<double>(bytes) / (1 << 20));
-  else if (bytes >= 1024) std::snprintf(buf, sizeof buf, "%.1f KiB", static_cast<double>(bytes) / 1024);
-  else std::snprintf(buf, sizeof buf, "%" PRIu64 " B", bytes);
+  if (bytes >= (1u << 20))
+    std::snprintf(buf, sizeof buf, "%.1f MiB", static_cast<double>(bytes) / (1 << 20));
+  else if (bytes >= 1024)
+    std::snprintf(buf, sizeof buf, "%.1f KiB", static_cast<double>(bytes) / 1024);
+  else
+    std::snprintf(buf, sizeof buf, "%" PRIu64 " B", bytes);
   return buf;
 }
 
@@ -56,7 +58,8 @@ std::string WallTime(uint64_t ns) {
 int Info(const std::string& path) {
   const mcap::Reader r(path);
   const mcap::Statistics& st = r.statistics();
-  const double duration = st.message_count ? static_cast<double>(st.message_end_time - st.message_start_time) * 1e-9 : 0;
+  const double duration =
+      st.message_count ? static_cast<double>(st.message_end_time - st.message_start_time) * 1e-9 : 0;
   std::printf("File:              %s\n", path.c_str());
   std::printf("Size:              %s\n", HumanSize(r.file_size()).c_str());
   std::printf("Storage:           mcap, library '%s', %u chunks, %s\n", r.library().c_str(), st.chunk_count,
@@ -91,8 +94,8 @@ int Info(const std::string& path) {
       const auto it = rec->values.find(key);
       return it == rec->values.end() ? std::string("?") : it->second;
     };
-    std::printf("Recorder:          %s recorded, %s dropped; ended: %s\n", get("recorded").c_str(), get("dropped").c_str(),
-                get("ended").c_str());
+    std::printf("Recorder:          %s recorded, %s dropped; ended: %s\n", get("recorded").c_str(),
+                get("dropped").c_str(), get("ended").c_str());
     std::string dropped;
     for (const auto& [key, value] : rec->values) {
       const size_t dot = key.rfind(".dropped");
@@ -155,7 +158,8 @@ int Play(const std::string& path, const std::vector<std::string>& topics, double
       first = false;
     }
     if (!fast) {
-      const auto due = wall0 + std::chrono::nanoseconds(static_cast<int64_t>(static_cast<double>(m.log_time - t0) / rate));
+      const auto due =
+          wall0 + std::chrono::nanoseconds(static_cast<int64_t>(static_cast<double>(m.log_time - t0) / rate));
       std::this_thread::sleep_until(due);  // paced playback of a recording: the recording is the clock
     }
     Out& o = it->second;
@@ -169,7 +173,8 @@ int Play(const std::string& path, const std::vector<std::string>& topics, double
     return true;
   });
   for (auto& [id, o] : outs) {
-    if (!o.writer->WaitForAcks(std::chrono::seconds(5))) spdlog::warn("{}: not every sample acknowledged within 5 s", o.topic->name());
+    if (!o.writer->WaitForAcks(std::chrono::seconds(5)))
+      spdlog::warn("{}: not every sample acknowledged within 5 s", o.topic->name());
     spdlog::info("played {:>8} samples on {}{}", o.sent, o.topic->name(),
                  o.refused ? " (" + std::to_string(o.refused) + " refused)" : "");
   }
@@ -236,7 +241,8 @@ int Export(const std::string& path, const std::string& topic, const std::string&
     ++n;
     return true;
   });
-  if (!out_path.empty()) std::fprintf(stderr, "%" PRIu64 " rows of %s written to %s\n", n, topic.c_str(), out_path.c_str());
+  if (!out_path.empty())
+    std::fprintf(stderr, "%" PRIu64 " rows of %s written to %s\n", n, topic.c_str(), out_path.c_str());
   return 0;
 }
 
@@ -279,10 +285,12 @@ int main(int argc, char** argv) {
   if (const char* d = std::getenv("TOEHOLD_TOOLS_DIR")) view_opt.tools_dir = d;
   bag::LiveOptions live_opt;
   bool live = false;
-  auto* view = app.add_subcommand("view", "a self-contained HTML replay of the robot (three.js; opens from the file system), "
-                                          "or with --live the running stack in the browser");
+  auto* view = app.add_subcommand("view",
+                                  "a self-contained HTML replay of the robot (three.js; opens from the file system), "
+                                  "or with --live the running stack in the browser");
   view->add_option("file", view_opt.recording, "recording (not with --live)");
-  view->add_flag("--live", live, "serve the page on localhost and stream the running stack (Foxglove WebSocket protocol)");
+  view->add_flag("--live", live,
+                 "serve the page on localhost and stream the running stack (Foxglove WebSocket protocol)");
   view->add_option("--port", live_opt.port, "--live: TCP port on 127.0.0.1 (0: any free one; the URL is printed)")
       ->check(CLI::Range(0, 65535));
   view->add_option("--domain", live_opt.domain, "--live: DDS domain id")->check(CLI::Range(0, 232));
@@ -311,7 +319,8 @@ int main(int argc, char** argv) {
     if (*view) {
       file = view_opt.recording;
       if (live) {
-        if (!file.empty() || !view_opt.output.empty()) throw std::invalid_argument("view --live takes no recording and no -o");
+        if (!file.empty() || !view_opt.output.empty())
+          throw std::invalid_argument("view --live takes no recording and no -o");
         live_opt.view = view_opt;
         return bag::Live(live_opt);
       }

@@ -10,19 +10,8 @@
 // references, the pseudo-CMP), the contact forces, the walking state and the
 // step count, as JSON; deploy/tools/viewer/build.mjs (Node.js) puts that
 // JSON, the page's code and three.js into view.html.
-#include "bag.hpp"
-
-#include "../recorder/scenario_record.hpp"
-#include "toehold/mcap/mcap.hpp"
-#include "toehold/model/algorithms.hpp"
-#include "toehold/model/collision.hpp"
-#include "toehold/services/scenario.hpp"
-#include "toehold/services/topics.hpp"
-
-#include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
-
 #include <spawn.h>
+#include <spdlog/spdlog.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -35,9 +24,18 @@
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <unordered_map>
+
+#include "../recorder/scenario_record.hpp"
+#include "bag.hpp"
+#include "toehold/mcap/mcap.hpp"
+#include "toehold/model/algorithms.hpp"
+#include "toehold/model/collision.hpp"
+#include "toehold/services/scenario.hpp"
+#include "toehold/services/topics.hpp"
 
 extern char** environ;
 
@@ -128,8 +126,8 @@ std::vector<Shape> RobotShapes(const model::Model& m) {
 // The recorded topics the page uses.
 enum Role { kTruth, kState, kEstimator, kReference, kDiagnostics, kOperator, kRoles };
 constexpr std::array<const TopicInfo*, kRoles> kRoleTopics{
-    &TopicOf<toehold_msg_GroundTruth>::kInfo,     &TopicOf<toehold_msg_RobotState>::kInfo,
-    &TopicOf<toehold_msg_EstimatorState>::kInfo,  &TopicOf<toehold_msg_PlannerReference>::kInfo,
+    &TopicOf<toehold_msg_GroundTruth>::kInfo,           &TopicOf<toehold_msg_RobotState>::kInfo,
+    &TopicOf<toehold_msg_EstimatorState>::kInfo,        &TopicOf<toehold_msg_PlannerReference>::kInfo,
     &TopicOf<toehold_msg_ControllerDiagnostics>::kInfo, &TopicOf<toehold_msg_OperatorCommand>::kInfo};
 
 // The samples of one displayed tick.
@@ -144,7 +142,9 @@ struct Frame {
 };
 
 // Every message starts with its Header: the decoded C struct does too.
-const toehold_msg_Header& HeaderOf(const SampleDecoder& d) { return *static_cast<const toehold_msg_Header*>(d.sample()); }
+const toehold_msg_Header& HeaderOf(const SampleDecoder& d) {
+  return *static_cast<const toehold_msg_Header*>(d.sample());
+}
 
 std::string Hex(uint64_t v) {
   char buf[32];
@@ -170,13 +170,15 @@ void Run(const std::vector<std::string>& args, const std::string& what) {
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     throw std::runtime_error(what + ": '" + args[0] + " " + args[1] + "' failed (" +
                              (WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
-                                                : "signal " + std::to_string(WTERMSIG(status))) + ")");
+                                                : "signal " + std::to_string(WTERMSIG(status))) +
+                             ")");
   }
 }
 
 }  // namespace
 
-ReplayScene::ReplayScene(const model::Model& model, const std::string& scenario, const std::vector<std::string>& overrides)
+ReplayScene::ReplayScene(const model::Model& model, const std::string& scenario,
+                         const std::vector<std::string>& overrides)
     : ReplayScene(model,
                   scenario.empty() ? std::nullopt
                                    : std::optional<Scenario>(LoadScenario(ScenarioPath(scenario), model, overrides)),
@@ -200,12 +202,20 @@ ReplayScene::ReplayScene(const model::Model& model, const std::optional<Scenario
   const std::vector<Shape> shapes = RobotShapes(model);
   for (const Shape& s : shapes)
     if (drawn_.empty() || drawn_.back() != s.body) drawn_.push_back(s.body);
-  robot_ = {{"bodies", json::array()}, {"shapes", json::array()}, {"soles", json::array()},
+  robot_ = {{"bodies", json::array()},
+            {"shapes", json::array()},
+            {"soles", json::array()},
             {"contact_radius", model::HumanoidLayout::kContactRadius}};
   for (int b : drawn_) robot_["bodies"].push_back(model.bodies()[b].name);
-  auto drawn_index = [&](int body) { return static_cast<int>(std::find(drawn_.begin(), drawn_.end(), body) - drawn_.begin()); };
+  auto drawn_index = [&](int body) {
+    return static_cast<int>(std::find(drawn_.begin(), drawn_.end(), body) - drawn_.begin());
+  };
   for (const Shape& s : shapes) {
-    robot_["shapes"].push_back({{"body", drawn_index(s.body)}, {"kind", s.kind}, {"size", Xyz(s.size)}, {"pose", Pose(s.X_body_shape)}, {"part", s.part}});
+    robot_["shapes"].push_back({{"body", drawn_index(s.body)},
+                                {"kind", s.kind},
+                                {"size", Xyz(s.size)},
+                                {"pose", Pose(s.X_body_shape)},
+                                {"part", s.part}});
   }
   if (model.has_humanoid_layout()) {
     for (int foot = 0; foot < 2; ++foot) {
@@ -218,7 +228,9 @@ ReplayScene::ReplayScene(const model::Model& model, const std::optional<Scenario
 json ReplayScene::Frame(double t, uint64_t tick, const Samples& in) {
   const toehold_msg_Pose& pelvis = *in.pelvis;
   q_.head<3>() << pelvis.position.x, pelvis.position.y, pelvis.position.z;
-  q_.segment<4>(3) = Eigen::Vector4d(pelvis.orientation.x, pelvis.orientation.y, pelvis.orientation.z, pelvis.orientation.w).normalized();
+  q_.segment<4>(3) =
+      Eigen::Vector4d(pelvis.orientation.x, pelvis.orientation.y, pelvis.orientation.z, pelvis.orientation.w)
+          .normalized();
   for (int j = 0; j < model_.nj(); ++j) q_[model::Model::PositionIndex(j)] = in.q[j];
   model::CalcForwardKinematics(model_, data_, q_);
 
@@ -234,7 +246,8 @@ json ReplayScene::Frame(double t, uint64_t tick, const Samples& in) {
     json contacts = json::array();  // position, force (N, on the robot), per contact point in contact
     for (const auto& c : in.truth->contacts) {
       if (!c.in_contact) continue;
-      for (double v : {c.position.x, c.position.y, c.position.z, c.force.x, c.force.y, c.force.z}) contacts.push_back(Round5(v));
+      for (double v : {c.position.x, c.position.y, c.position.z, c.force.x, c.force.y, c.force.z})
+        contacts.push_back(Round5(v));
     }
     fr["contacts"] = std::move(contacts);
   }
@@ -265,7 +278,8 @@ void CheckPageBuild(const std::string& tools_dir, const std::string& output) {
     }
   }
   const fs::path output_dir = fs::absolute(output).parent_path();
-  if (!fs::is_directory(output_dir)) throw std::runtime_error("view: cannot write " + output + ": no directory " + output_dir.string());
+  if (!fs::is_directory(output_dir))
+    throw std::runtime_error("view: cannot write " + output + ": no directory " + output_dir.string());
 }
 
 void BuildPage(const json& page, const std::string& tools_dir, const std::string& output) {
@@ -288,7 +302,8 @@ void BuildPage(const json& page, const std::string& tools_dir, const std::string
 
 int View(const ViewOptions& opt) {
   if (!(opt.rate > 0)) throw std::invalid_argument("view: --rate must be > 0");
-  const std::string output = opt.output.empty() ? (fs::path(opt.recording).parent_path() / "view.html").string() : opt.output;
+  const std::string output =
+      opt.output.empty() ? (fs::path(opt.recording).parent_path() / "view.html").string() : opt.output;
   CheckPageBuild(opt.tools_dir, output);  // before the work
   const mcap::Reader r(opt.recording);
   const model::Model model = model::Model::FromUrdfFile(opt.urdf);
@@ -373,17 +388,29 @@ int View(const ViewOptions& opt) {
     if (it == frame_of_tick.end()) return true;
     Frame& f = frames[it->second];
     switch (k) {
-      case kTruth: f.truth = *static_cast<const toehold_msg_GroundTruth*>(d.sample()); break;
-      case kState: f.state = *static_cast<const toehold_msg_RobotState*>(d.sample()); break;
-      case kEstimator: f.estimator = *static_cast<const toehold_msg_EstimatorState*>(d.sample()); break;
-      case kReference: f.reference = *static_cast<const toehold_msg_PlannerReference*>(d.sample()); break;
-      case kDiagnostics: f.diagnostics = *static_cast<const toehold_msg_ControllerDiagnostics*>(d.sample()); break;
-      default: break;
+      case kTruth:
+        f.truth = *static_cast<const toehold_msg_GroundTruth*>(d.sample());
+        break;
+      case kState:
+        f.state = *static_cast<const toehold_msg_RobotState*>(d.sample());
+        break;
+      case kEstimator:
+        f.estimator = *static_cast<const toehold_msg_EstimatorState*>(d.sample());
+        break;
+      case kReference:
+        f.reference = *static_cast<const toehold_msg_PlannerReference*>(d.sample());
+        break;
+      case kDiagnostics:
+        f.diagnostics = *static_cast<const toehold_msg_ControllerDiagnostics*>(d.sample());
+        break;
+      default:
+        break;
     }
     return true;
   });
   for (int k = 0; k < kRoles; ++k) {
-    if (refused[k]) spdlog::warn("view: {}: {} messages could not be decoded and are not shown", kRoleTopics[k]->name, refused[k]);
+    if (refused[k])
+      spdlog::warn("view: {}: {} messages could not be decoded and are not shown", kRoleTopics[k]->name, refused[k]);
   }
 
   // The world: --scenario, else the recording's own scenario (its
@@ -416,23 +443,29 @@ int View(const ViewOptions& opt) {
       std::ifstream in(opt.urdf, std::ios::binary);
       const std::string urdf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
       if (Sha256Hex(urdf) != recorded->urdf_sha256) {
-        spdlog::warn("view: the URDF '{}' is not the one the recording was made with ('{}', SHA-256 {}): give its --urdf",
-                     opt.urdf, recorded->urdf, recorded->urdf_sha256);
+        spdlog::warn(
+            "view: the URDF '{}' is not the one the recording was made with ('{}', SHA-256 {}): give its --urdf",
+            opt.urdf, recorded->urdf, recorded->urdf_sha256);
       }
     }
   } else if (!operator_scenario.empty()) {
     scenario = LoadScenario(ScenarioPath(operator_scenario), model, opt.scenario_overrides);
     label = operator_scenario;
     source = "operator command";
-    spdlog::warn("view: the recording stores no scenario ({} record): drawing '{}', the scenario its operator command "
-                 "names, as filed now ({}){}", kScenarioMetadataName, operator_scenario, scenario->path, with_overrides);
+    spdlog::warn(
+        "view: the recording stores no scenario ({} record): drawing '{}', the scenario its operator command "
+        "names, as filed now ({}){}",
+        kScenarioMetadataName, operator_scenario, scenario->path, with_overrides);
   } else {
     if (!opt.scenario_overrides.empty()) {
-      throw std::invalid_argument("view: --set changes a scenario, but the recording stores none and names none: give --scenario");
+      throw std::invalid_argument(
+          "view: --set changes a scenario, but the recording stores none and names none: give --scenario");
     }
     source = "none";
-    spdlog::warn("view: the recording stores no scenario ({} record), names none, and no --scenario was given: "
-                 "drawing flat ground", kScenarioMetadataName);
+    spdlog::warn(
+        "view: the recording stores no scenario ({} record), names none, and no --scenario was given: "
+        "drawing flat ground",
+        kScenarioMetadataName);
   }
   ReplayScene scene(model, scenario, label, source);
   json out_frames = json::array();
@@ -440,7 +473,8 @@ int View(const ViewOptions& opt) {
   uint64_t skipped = 0;
   for (const Frame& f : frames) {
     ReplayScene::Samples in;
-    in.pelvis = base == kTruth ? (f.truth ? &f.truth->pelvis : nullptr) : (f.estimator ? &f.estimator->pelvis : nullptr);
+    in.pelvis =
+        base == kTruth ? (f.truth ? &f.truth->pelvis : nullptr) : (f.estimator ? &f.estimator->pelvis : nullptr);
     in.q = joints == kState ? (f.state ? f.state->q : nullptr) : (f.estimator ? f.estimator->q : nullptr);
     if (!in.pelvis || !in.q) {
       ++skipped;
@@ -448,9 +482,9 @@ int View(const ViewOptions& opt) {
     }
     if (f.state && !hash_checked) {
       if (f.state->joint_name_hash != model.joint_name_hash()) {
-        throw std::invalid_argument("view: the recording's robot_state has joint_name_hash " + Hex(f.state->joint_name_hash) +
-                                    ", the URDF '" + opt.urdf + "' " + Hex(model.joint_name_hash()) +
-                                    ": give the --urdf the recording was made with");
+        throw std::invalid_argument("view: the recording's robot_state has joint_name_hash " +
+                                    Hex(f.state->joint_name_hash) + ", the URDF '" + opt.urdf + "' " +
+                                    Hex(model.joint_name_hash()) + ": give the --urdf the recording was made with");
       }
       hash_checked = true;
     }
@@ -461,10 +495,13 @@ int View(const ViewOptions& opt) {
     out_frames.push_back(scene.Frame(static_cast<double>(f.stamp_ns - t0) * 1e-9, f.tick, in));
   }
   if (out_frames.empty()) {
-    throw std::invalid_argument("view: no tick of the recording has both a base pose (" + std::string(kRoleTopics[base]->name) +
-                                ") and joint angles (" + std::string(kRoleTopics[joints]->name) + ")");
+    throw std::invalid_argument("view: no tick of the recording has both a base pose (" +
+                                std::string(kRoleTopics[base]->name) + ") and joint angles (" +
+                                std::string(kRoleTopics[joints]->name) + ")");
   }
-  if (skipped) spdlog::warn("view: {} of {} displayed ticks lack a base pose or joint angles and are left out", skipped, frames.size());
+  if (skipped)
+    spdlog::warn("view: {} of {} displayed ticks lack a base pose or joint angles and are left out", skipped,
+                 frames.size());
 
   json topics = json::object();
   for (int k = 0; k < kRoles; ++k) topics[std::string(kRoleTopics[k]->name)] = channel[k] >= 0;
@@ -480,9 +517,10 @@ int View(const ViewOptions& opt) {
 
   BuildPage(page, opt.tools_dir, output);
   std::printf("%s\n", output.c_str());
-  spdlog::info("view: {} frames at {:g} Hz of {} ({}) -> {}", frame_count, opt.rate, opt.recording,
-               scenario ? "scenario " + label + " from " + (source == "recording" ? "the recording" : source) : "flat ground",
-               output);
+  spdlog::info(
+      "view: {} frames at {:g} Hz of {} ({}) -> {}", frame_count, opt.rate, opt.recording,
+      scenario ? "scenario " + label + " from " + (source == "recording" ? "the recording" : source) : "flat ground",
+      output);
   return 0;
 }
 

@@ -1,10 +1,10 @@
 // toehold-bridge-mock: a stand-in for a real-robot bridge. Speaks the robot
 // seam's topics (robot_state <- joint_command) with a joint-space model and
 // injects faults into what it publishes, to prove consumers refuse them.
+#include <spdlog/spdlog.h>
+
 #include "toehold/plant/mock_robot.hpp"
 #include "toehold/services/robot_service.hpp"
-
-#include <spdlog/spdlog.h>
 
 using namespace toehold;
 using namespace toehold::services;

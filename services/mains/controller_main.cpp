@@ -26,8 +26,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 200.0));
   app.add_option("--max-reference-age", max_reference_age, "realtime: ticks a planner_reference stays usable");
   bool pipeline = false;
-  app.add_flag("--pipeline", pipeline,
-               "the plant runs pipelined (toehold-plant --pipeline): control the state one tick ahead, when the torques act");
+  app.add_flag(
+      "--pipeline", pipeline,
+      "the plant runs pipelined (toehold-plant --pipeline): control the state one tick ahead, when the torques act");
   CLI11_PARSE(app, argc, argv);
   if (pipeline) gains.actuation_delay = kPipelineActuationDelay;
   SetUpLogging("controller", common.log_level);

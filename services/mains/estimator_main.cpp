@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
   int frozen_limit = 50;
   app.add_option("--urdf", urdf, "robot description");
   app.add_option("--frozen-ticks", frozen_limit, "identical sensor values for this many ticks = frozen sensor");
-  app.add_option("--sole-stiffness", cfg.sole_stiffness, "N/m per contact point: the soles sink f_n / k when loaded (0: rigid)")
+  app.add_option("--sole-stiffness", cfg.sole_stiffness,
+                 "N/m per contact point: the soles sink f_n / k when loaded (0: rigid)")
       ->check(CLI::Range(0.0, 1e12));
   CLI11_PARSE(app, argc, argv);
   SetUpLogging("estimator", common.log_level);

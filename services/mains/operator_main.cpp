@@ -4,14 +4,14 @@
 // planner holds it until that tick. `--scenario` sends the scenario's
 // start command (walking.start_time). The commands are transient-local:
 // with --stay the operator keeps serving them to late joiners until a signal.
-#include "toehold/services/scenario.hpp"
-#include "toehold/services/service.hpp"
-#include "toehold/services/stack_steps.hpp"
-
 #include <spdlog/spdlog.h>
 
 #include <chrono>
 #include <vector>
+
+#include "toehold/services/scenario.hpp"
+#include "toehold/services/service.hpp"
+#include "toehold/services/stack_steps.hpp"
 
 using namespace toehold;
 using namespace toehold::services;
@@ -27,9 +27,11 @@ int main(int argc, char** argv) {
   bool stay = false;
   app.add_option("--urdf", urdf, "robot description (to read the scenario)");
   app.add_option("--scenario", scenario_name, "send the scenario's start command (walking.start_time)");
-  app.add_option("--start-at", start_at, "start walking at this simulated time, s (0: now)")->check(CLI::Range(0.0, 1e6));
+  app.add_option("--start-at", start_at, "start walking at this simulated time, s (0: now)")
+      ->check(CLI::Range(0.0, 1e6));
   app.add_option("--stop-at", stop_at, "stop walking at this simulated time, s (0: now)")->check(CLI::Range(0.0, 1e6));
-  app.add_option("--plan", plan_path, "send this footstep plan (YAML: swing_time, footsteps: [{side, position, yaw}]) first");
+  app.add_option("--plan", plan_path,
+                 "send this footstep plan (YAML: swing_time, footsteps: [{side, position, yaw}]) first");
   app.add_option("--wait-readers", wait_readers,
                  "operator_command readers to wait for before sending (the planner, and a recorder if one runs)")
       ->check(CLI::Range(1, 64));
@@ -53,21 +55,22 @@ int main(int argc, char** argv) {
     }
     const std::vector<toehold_msg_OperatorCommand> commands =
         MakeOperatorCommands(plan_path.empty() ? nullptr : &plan, start_at, stop_at);
-    if (commands.empty()) spdlog::info("no command to send (give --start-at, --stop-at or a scenario with walking.start_time)");
+    if (commands.empty())
+      spdlog::info("no command to send (give --start-at, --stop-at or a scenario with walking.start_time)");
     if (!commands.empty()) {
       // Every expected reader matched before the first write: a reader that
       // matches between two writes may miss the earlier one despite the
       // transient-local history (seen with a plan followed by a start).
       if (!writer.WaitForSubscribers(wait_readers, std::chrono::milliseconds(static_cast<int64_t>(wait_s * 1e3)))) {
-        spdlog::error("operator_command: expected {} readers within {:.1f} s, got {}: is the planner running?", wait_readers,
-                      wait_s, writer.MatchedSubscriptions());
+        spdlog::error("operator_command: expected {} readers within {:.1f} s, got {}: is the planner running?",
+                      wait_readers, wait_s, writer.MatchedSubscriptions());
         return 4;
       }
       for (const auto& c : commands) {
         writer.Write(c);
         const char* what = c.action == toehold_msg_OPERATOR_START  ? "start"
                            : c.action == toehold_msg_OPERATOR_STOP ? "stop"
-                                                                    : "footstep plan";
+                                                                   : "footstep plan";
         spdlog::info("sent {} effective at t = {:.3f} s", what, 1e-9 * static_cast<double>(c.header.stamp_ns));
       }
       if (!writer.WaitForAcks(std::chrono::seconds(5))) {

@@ -4,11 +4,11 @@
 // from its world) or from an operator footstep plan; operator commands
 // carry the simulated time they take effect at (header.stamp_ns, 0 = now),
 // so a lockstep run applies them at the same tick every time.
+#include <spdlog/spdlog.h>
+
 #include "toehold/services/scenario.hpp"
 #include "toehold/services/service.hpp"
 #include "toehold/services/stack_steps.hpp"
-
-#include <spdlog/spdlog.h>
 
 using namespace toehold;
 using namespace toehold::services;

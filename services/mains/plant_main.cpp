@@ -1,11 +1,11 @@
 // toehold-plant: the ODE simulation of the robot behind the robot seam.
 // Publishes robot_state and ground_truth every tick, applies joint_command,
 // takes sim/perturbation; lockstep (default) or realtime (--realtime).
+#include <spdlog/spdlog.h>
+
 #include "toehold/plant/ode_plant.hpp"
 #include "toehold/services/robot_service.hpp"
 #include "toehold/services/scenario.hpp"
-
-#include <spdlog/spdlog.h>
 
 using namespace toehold;
 using namespace toehold::services;
@@ -26,7 +26,8 @@ int main(int argc, char** argv) {
   AddCommandGateOptions(app, opt);
   app.add_option("--wait-state-readers", opt.wait_state_readers,
                  "before tick 0, wait for this many robot_state readers (e.g. estimator and recorder)");
-  app.add_option("--wait-truth-readers", opt.wait_truth_readers, "before tick 0, wait for this many ground_truth readers (the recorder)");
+  app.add_option("--wait-truth-readers", opt.wait_truth_readers,
+                 "before tick 0, wait for this many ground_truth readers (the recorder)");
   CLI11_PARSE(app, argc, argv);
   SetUpLogging("plant", common.log_level);
   return GuardedMain("plant", [&] {
@@ -34,11 +35,12 @@ int main(int argc, char** argv) {
     const Scenario scenario = LoadScenario(ScenarioPath(scenario_name), model);
     opt.duration_s = duration >= 0 ? duration : scenario.duration;
     plant::OdePlant sim(model, scenario.plant);
-    spdlog::info("scenario '{}': {} ground, {:.2f} s, contact k = {:.3g} N/m c = {:.3g} N s/m -> ERP {:.4f} CFM {:.3g}, "
-                 "QuickStep {} iterations, substep {} ms",
-                 scenario.name, scenario.plant.stairs ? "stairs" : "flat", opt.duration_s,
-                 scenario.plant.contact.stiffness, scenario.plant.contact.damping, sim.soft_erp(), sim.soft_cfm(),
-                 scenario.plant.solver.quickstep_iterations, scenario.plant.solver.substep * 1e3);
+    spdlog::info(
+        "scenario '{}': {} ground, {:.2f} s, contact k = {:.3g} N/m c = {:.3g} N s/m -> ERP {:.4f} CFM {:.3g}, "
+        "QuickStep {} iterations, substep {} ms",
+        scenario.name, scenario.plant.stairs ? "stairs" : "flat", opt.duration_s, scenario.plant.contact.stiffness,
+        scenario.plant.contact.damping, sim.soft_erp(), sim.soft_cfm(), scenario.plant.solver.quickstep_iterations,
+        scenario.plant.solver.substep * 1e3);
     ServiceNode node("plant", common);
     RobotService service(node, sim, model.joint_name_hash(), opt, &sim);
     service.Run();

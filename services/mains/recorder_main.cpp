@@ -9,14 +9,14 @@
 // and counts what it could not record (recorder.hpp). Exit status 0, or 5
 // when a write error (a full disk) ended the recording early: the file then
 // holds what came before it; 2, 3, 4 as every service (GuardedMain).
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+
 #include "../recorder/recorder.hpp"
 #include "../recorder/scenario_record.hpp"
 #include "toehold/model/model.hpp"
 #include "toehold/services/scenario.hpp"
-
-#include <spdlog/spdlog.h>
-
-#include <csignal>
 
 using namespace toehold;
 using namespace toehold::services;
@@ -36,7 +36,8 @@ int main(int argc, char** argv) {
                  "the stack's scenario (name or path): recorded in the file as its toehold.scenario metadata");
   app.add_option("--urdf", urdf, "robot description (to read the scenario; its SHA-256 is recorded with it)");
   double chunk_seconds = 1.0;
-  app.add_option("--chunk-seconds", chunk_seconds, "seconds after its first message that a chunk closes, on a timer too (bounds what a crash loses)")
+  app.add_option("--chunk-seconds", chunk_seconds,
+                 "seconds after its first message that a chunk closes, on a timer too (bounds what a crash loses)")
       ->check(CLI::Range(0.01, 3600.0));
   app.add_option("--fsync-seconds", opt.fsync_interval_s, "fsync the file this often (0: only when it is closed)")
       ->check(CLI::Range(0.0, 3600.0));
@@ -60,7 +61,8 @@ int main(int argc, char** argv) {
       const model::Model model = model::Model::FromUrdfFile(urdf);
       const Scenario scenario = LoadScenario(ScenarioPath(scenario_name), model);
       opt.scenario_metadata = ScenarioMetadata(scenario, scenario_name, {}, urdf);
-      spdlog::info("scenario '{}' ({}): stored in the file as its {} metadata", scenario.name, scenario.path, kScenarioMetadataName);
+      spdlog::info("scenario '{}' ({}): stored in the file as its {} metadata", scenario.name, scenario.path,
+                   kScenarioMetadataName);
     }
     ServiceNode node("recorder", common);
     Recorder recorder(node, opt);

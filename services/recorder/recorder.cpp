@@ -1,8 +1,5 @@
 #include "recorder.hpp"
 
-#include "scenario_record.hpp"
-#include "toehold/services/recording.hpp"
-
 #include <dds/ddsi/ddsi_serdata.h>
 #include <spdlog/spdlog.h>
 
@@ -11,6 +8,9 @@
 #include <cstring>
 #include <sstream>
 #include <thread>
+
+#include "scenario_record.hpp"
+#include "toehold/services/recording.hpp"
 
 namespace toehold::services {
 
@@ -37,7 +37,8 @@ constexpr uint64_t kMaxSeqGap = uint64_t{1} << 24;
 
 uint64_t NowNs() {
   return static_cast<uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count());
 }
 
 // "toehold/robot_state" -> "robot_state": the status detail has 128 characters.
@@ -74,9 +75,10 @@ Recorder::Recorder(ServiceNode& node, const RecorderOptions& options)
   }
   for (size_t i = 0; i < streams_.size(); ++i) node_.Attach(*streams_[i].reader, static_cast<dds_attach_t>(i + 1));
   next_sync_ = std::chrono::steady_clock::now() + fsync_interval_;
-  spdlog::info("recording {} topics to {} (readers keep {} unread samples; chunks close after {:.3g} s, fsync every {})",
-               streams_.size(), options.output, history_depth_, static_cast<double>(options.mcap.chunk_duration_ns) * 1e-9,
-               fsync_interval_.count() > 0 ? fmt::format("{:.3g} s", options.fsync_interval_s) : std::string("close"));
+  spdlog::info(
+      "recording {} topics to {} (readers keep {} unread samples; chunks close after {:.3g} s, fsync every {})",
+      streams_.size(), options.output, history_depth_, static_cast<double>(options.mcap.chunk_duration_ns) * 1e-9,
+      fsync_interval_.count() > 0 ? fmt::format("{:.3g} s", options.fsync_interval_s) : std::string("close"));
 }
 
 Recorder::~Recorder() {
@@ -119,8 +121,8 @@ size_t Recorder::Drain(dds_attach_t token) {
         ++s.count;
         ++recorded_;
         try {
-          writer_.Write(s.channel, static_cast<uint32_t>(s.count), now, static_cast<uint64_t>(infos[k].source_timestamp),
-                        buffer_.data(), size);
+          writer_.Write(s.channel, static_cast<uint32_t>(s.count), now,
+                        static_cast<uint64_t>(infos[k].source_timestamp), buffer_.data(), size);
         } catch (const mcap::WriteError& e) {
           OnWriteError(e, false);  // the sample was in the chunk that failed: taken out of the counts again
         }
@@ -151,9 +153,8 @@ std::chrono::nanoseconds Recorder::UntilNextTimer() const {
     wait = std::min(wait, std::chrono::nanoseconds(*due > now ? static_cast<int64_t>(*due - now) : 0));
   }
   if (fsync_interval_.count() > 0 && writer_.bytes_written() > synced_bytes_) {
-    wait = std::min(wait, std::max(std::chrono::nanoseconds(0),
-                                   std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                       next_sync_ - std::chrono::steady_clock::now())));
+    wait = std::min(wait, std::max(std::chrono::nanoseconds(0), std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                                    next_sync_ - std::chrono::steady_clock::now())));
   }
   return wait;
 }
@@ -229,9 +230,10 @@ void Recorder::OnWriteError(const mcap::WriteError& e, bool record_written) {
   if (!record_written) record.push_back({kRecorderMetadataName, Record("write error: " + write_error_)});
   const bool summary = writer_.FinishAfterError(record);
   const std::string how = summary ? "closed with its summary" : "ends at its last complete chunk";
-  spdlog::error("recorder: {}: the recording stops here and the file {} ({} samples in it); "
-                "going on without writing until stopped",
-                write_error_, how, recorded_);
+  spdlog::error(
+      "recorder: {}: the recording stops here and the file {} ({} samples in it); "
+      "going on without writing until stopped",
+      write_error_, how, recorded_);
   node_.SetOverruns(not_recorded());
   node_.SetState(toehold_msg_SERVICE_FAULT, "write error (" + std::string(std::strerror(e.code())) + "): file " + how);
   node_.PublishStatus();
@@ -274,7 +276,8 @@ void Recorder::Close() {
     }
   }
   spdlog::info("recorded {} samples to {} ({} not recorded, {} lost in transport){}", recorded_, output_,
-               not_recorded(), lost_samples, write_error_.empty() ? "" : "; the recording ended early: " + write_error_);
+               not_recorded(), lost_samples,
+               write_error_.empty() ? "" : "; the recording ended early: " + write_error_);
 }
 
 }  // namespace toehold::services

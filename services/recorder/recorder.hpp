@@ -29,14 +29,14 @@
 // every recorded topic.
 #pragma once
 
-#include "toehold/mcap/mcap.hpp"
-#include "toehold/services/service.hpp"
-
 #include <chrono>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include "toehold/mcap/mcap.hpp"
+#include "toehold/services/service.hpp"
 
 namespace toehold::services {
 
@@ -53,7 +53,7 @@ struct RecorderOptions {
   // 1 s (1000) a recorder starved of CPU beside a live viewer and Chromium in a
   // clean-clone CI run dropped robot_state samples of a normal climb.
   int32_t history_depth = 10000;
-  double fsync_interval_s = 1.0;  // 0: fsync only when the file is closed
+  double fsync_interval_s = 1.0;             // 0: fsync only when the file is closed
   std::chrono::microseconds write_delay{0};  // testing only: a pause before each message is written (a slow disk)
 };
 
@@ -82,9 +82,9 @@ class Recorder {
     std::unique_ptr<dds::Topic> topic;
     std::unique_ptr<dds::RawReader> reader;
     uint16_t channel = 0;
-    uint64_t count = 0;      // in the file
-    uint64_t dropped = 0;    // missing by seq
-    uint64_t unwritten = 0;  // taken but not in the file (a write error)
+    uint64_t count = 0;                                  // in the file
+    uint64_t dropped = 0;                                // missing by seq
+    uint64_t unwritten = 0;                              // taken but not in the file (a write error)
     std::map<dds_instance_handle_t, uint64_t> last_seq;  // per writer
   };
   void NoteSeq(Stream& s, dds_instance_handle_t writer, std::string_view cdr);

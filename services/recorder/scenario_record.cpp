@@ -4,9 +4,9 @@
 
 #include <array>
 #include <cstdio>
-#include <stdexcept>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 namespace toehold::services {
 
@@ -32,7 +32,8 @@ std::string Get(const std::map<std::string, std::string>& m, const std::string& 
 std::string Sha256Hex(std::string_view bytes) {
   std::array<unsigned char, 32> digest{};
   unsigned int length = 0;
-  if (EVP_Digest(bytes.data(), bytes.size(), digest.data(), &length, EVP_sha256(), nullptr) != 1 || length != digest.size()) {
+  if (EVP_Digest(bytes.data(), bytes.size(), digest.data(), &length, EVP_sha256(), nullptr) != 1 ||
+      length != digest.size()) {
     throw std::runtime_error("SHA-256: OpenSSL's EVP_Digest failed");
   }
   static constexpr char kHex[] = "0123456789abcdef";
@@ -98,9 +99,11 @@ std::optional<RecordedScenario> FindRecordedScenario(const mcap::Reader& reader)
   return r;
 }
 
-Scenario ParseRecordedScenario(const RecordedScenario& recorded, const model::Model& model, const std::string& recording) {
+Scenario ParseRecordedScenario(const RecordedScenario& recorded, const model::Model& model,
+                               const std::string& recording) {
   std::string source = recording + " (its " + kScenarioMetadataName + " record, scenario '" + recorded.name + "')";
-  const std::string text = recorded.overrides.empty() ? recorded.yaml : OverrideScenario(recorded.yaml, recorded.overrides, source);
+  const std::string text =
+      recorded.overrides.empty() ? recorded.yaml : OverrideScenario(recorded.yaml, recorded.overrides, source);
   if (!recorded.overrides.empty()) {
     source += " with";
     for (const std::string& a : recorded.overrides) source += " " + a;

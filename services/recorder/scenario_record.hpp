@@ -12,15 +12,15 @@
 //   urdf_sha256  the SHA-256 of that file's bytes (lowercase hex)
 #pragma once
 
-#include "toehold/mcap/mcap.hpp"
-#include "toehold/model/model.hpp"
-#include "toehold/services/scenario.hpp"
-
 #include <map>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "toehold/mcap/mcap.hpp"
+#include "toehold/model/model.hpp"
+#include "toehold/services/scenario.hpp"
 
 namespace toehold::services {
 

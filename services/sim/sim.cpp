@@ -1,12 +1,5 @@
 #include "sim.hpp"
 
-#include "../recorder/scenario_record.hpp"
-#include "toehold/plant/ode_plant.hpp"
-#include "toehold/services/recording.hpp"
-#include "toehold/services/robot_messages.hpp"
-#include "toehold/services/scenario.hpp"
-#include "toehold/services/stack_steps.hpp"
-
 #include <spdlog/spdlog.h>
 
 #include <array>
@@ -16,6 +9,13 @@
 #include <memory>
 #include <stdexcept>
 #include <utility>
+
+#include "../recorder/scenario_record.hpp"
+#include "toehold/plant/ode_plant.hpp"
+#include "toehold/services/recording.hpp"
+#include "toehold/services/robot_messages.hpp"
+#include "toehold/services/scenario.hpp"
+#include "toehold/services/stack_steps.hpp"
 
 namespace toehold::services {
 
@@ -82,7 +82,8 @@ void SetControllerGain(controller::Gains& gains, const std::string& assignment) 
       used = 0;
     }
     if (used == 0 || used != assignment.size() - eq - 1 || !std::isfinite(value)) {
-      throw ScenarioError("controller gain '" + name + "': expected a finite number, got '" + assignment.substr(eq + 1) + "'");
+      throw ScenarioError("controller gain '" + name + "': expected a finite number, got '" +
+                          assignment.substr(eq + 1) + "'");
     }
     gains.*g.field = value;
     return;
@@ -116,7 +117,8 @@ class SimRecording {
     Stream& s = Find(TopicOf<T>::kInfo.name);
     const std::vector<uint8_t>& cdr = s.encoder->Encode(&sample);
     const uint64_t now = static_cast<uint64_t>(
-        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+            .count());
     writer_.Write(s.channel, static_cast<uint32_t>(++s.count), now, now, cdr.data(), cdr.size());
     ++recorded_;
   }
@@ -175,7 +177,8 @@ SimSummary RunSim(const SimOptions& opt) {
   FootstepPlan plan;
   if (!opt.plan.empty()) plan = LoadFootstepPlan(opt.plan);
   const double start_at = opt.start_at >= 0 ? opt.start_at : scenario.start_time;
-  for (const toehold_msg_OperatorCommand& c : MakeOperatorCommands(opt.plan.empty() ? nullptr : &plan, start_at, opt.stop_at)) {
+  for (const toehold_msg_OperatorCommand& c :
+       MakeOperatorCommands(opt.plan.empty() ? nullptr : &plan, start_at, opt.stop_at)) {
     record(c);
     planner.Offer(c);
   }
@@ -251,7 +254,7 @@ SimSummary RunSim(const SimOptions& opt) {
     } else if (tick == 0) {
       robot.WriteCommand(damping);  // pipelined: no command exists for 0 -> 1
     } else {
-      apply(previous, tick - 1);    // pipelined: tick k-1's command drives k -> k+1
+      apply(previous, tick - 1);  // pipelined: tick k-1's command drives k -> k+1
     }
     previous = command;
     robot.Step();

@@ -1,14 +1,14 @@
 // The IDL reader: flattened schemas stand alone, and recorded CDR decodes
 // to the values that were serialized.
 #include "toehold/services/idl_schema.hpp"
-#include "toehold/services/topics.hpp"
-
-#include "../../tests/fixtures/sample_fill.hpp"
 
 #include <dds/ddsi/ddsi_cdrstream.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+
+#include "../../tests/fixtures/sample_fill.hpp"
+#include "toehold/services/topics.hpp"
 
 namespace toehold::services {
 namespace {
@@ -52,7 +52,9 @@ TEST(IdlSchema, DecodesCycloneSerializedSamples) {
   const auto cols = idl.Columns("toehold::msg::JointCommand");
   const auto vals = idl.Decode("toehold::msg::JointCommand", cdr);
   ASSERT_EQ(cols.size(), vals.size());
-  auto value = [&](const std::string& c) { return vals[static_cast<size_t>(std::find(cols.begin(), cols.end(), c) - cols.begin())]; };
+  auto value = [&](const std::string& c) {
+    return vals[static_cast<size_t>(std::find(cols.begin(), cols.end(), c) - cols.begin())];
+  };
   EXPECT_EQ(value("header.tick"), std::to_string(cmd.header.tick));
   EXPECT_EQ(value("joint_name_hash"), std::to_string(cmd.joint_name_hash));
   EXPECT_DOUBLE_EQ(std::stod(value("tau[17]")), cmd.tau[17]);

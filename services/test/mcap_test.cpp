@@ -5,17 +5,17 @@
 #include "toehold/mcap/mcap.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <zstd.h>
 
+#include <csignal>
 #include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <tuple>
-#include <csignal>
-#include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace toehold::mcap {
 namespace {
@@ -33,7 +33,8 @@ void Spit(const std::string& path, const std::string& data) { std::ofstream(path
 
 uint64_t U(const std::string& d, size_t at, int n) {
   uint64_t v = 0;
-  for (int i = 0; i < n; ++i) v |= static_cast<uint64_t>(static_cast<uint8_t>(d[at + static_cast<size_t>(i)])) << (8 * i);
+  for (int i = 0; i < n; ++i)
+    v |= static_cast<uint64_t>(static_cast<uint8_t>(d[at + static_cast<size_t>(i)])) << (8 * i);
   return v;
 }
 
@@ -243,8 +244,12 @@ TEST(McapReader, CorruptFilesGiveErrorsNamingTheOffset) {
 
 // A file with two Metadata records: one before any message, one between
 // chunks (the writer ends the open chunk for it), around 100 messages.
-const std::map<std::string, std::string> kScenarioValues = {
-    {"name", "stairs"}, {"yaml", "name: stairs\nworld: {ground: stairs}\n"}, {"overrides", ""}, {"utf8", "tr\xc3\xa9" "ad \xe2\x86\x91"}};
+const std::map<std::string, std::string> kScenarioValues = {{"name", "stairs"},
+                                                            {"yaml", "name: stairs\nworld: {ground: stairs}\n"},
+                                                            {"overrides", ""},
+                                                            {"utf8",
+                                                             "tr\xc3\xa9"
+                                                             "ad \xe2\x86\x91"}};
 std::string WriteWithMetadata(const std::string& path, const std::string& compression) {
   Writer w;
   Writer::Options opt;
@@ -287,11 +292,17 @@ TEST(McapLayout, MetadataRecordsAndTheirIndexesFollowTheSpecification) {
   EXPECT_EQ(ops, (std::vector<uint8_t>{0x01, 0x0C, 0x06, 0x07, 0x0C, 0x06, 0x07, 0x0F}));
   // The second record byte for byte: <0x0C><uint64 length><string name><map<string, string>>,
   // strings and the map's byte length as uint32 little-endian.
-  const std::string expected("\x0C" "\x13\0\0\0\0\0\0\0"   // opcode, content length 19
-                             "\x01\0\0\0" "m"              // name
-                             "\x0A\0\0\0"                  // map: 10 bytes of entries
-                             "\x01\0\0\0" "k" "\x01\0\0\0" "v",
-                             9 + 19);
+  const std::string expected(
+      "\x0C"
+      "\x13\0\0\0\0\0\0\0"  // opcode, content length 19
+      "\x01\0\0\0"
+      "m"           // name
+      "\x0A\0\0\0"  // map: 10 bytes of entries
+      "\x01\0\0\0"
+      "k"
+      "\x01\0\0\0"
+      "v",
+      9 + 19);
   EXPECT_EQ(d.substr(metadata[1], expected.size()), expected);
   // The first: its name, then every key and value, in key order, tiling the map.
   {
@@ -424,7 +435,8 @@ TEST(McapWriter, SaysWhenTheOpenChunkIsDueToCloseOnATimer) {
   Writer::Options opt;
   opt.chunk_duration_ns = 500;
   w.Open(path, opt);
-  const uint16_t ch = w.AddChannel(w.AddSchema("test::Msg", "omgidl", "module test { struct Msg { double x; }; };"), "a", "cdr");
+  const uint16_t ch =
+      w.AddChannel(w.AddSchema("test::Msg", "omgidl", "module test { struct Msg { double x; }; };"), "a", "cdr");
   EXPECT_EQ(w.ChunkDueAt(), std::nullopt) << "no chunk open";
   w.Write(ch, 0, 1000, 1000, "x", 1);
   w.Write(ch, 1, 1200, 1200, "y", 1);
@@ -446,7 +458,8 @@ int WriteUntilFull(const std::string& path) {
   opt.compression = "";
   opt.chunk_size = 2048;
   w.Open(path, opt);
-  const uint16_t ch = w.AddChannel(w.AddSchema("test::Msg", "omgidl", "module test { struct Msg { double x; }; };"), "a", "cdr");
+  const uint16_t ch =
+      w.AddChannel(w.AddSchema("test::Msg", "omgidl", "module test { struct Msg { double x; }; };"), "a", "cdr");
   try {
     for (uint32_t i = 0; i < 400; ++i) {
       const std::string payload = "payload-" + std::to_string(i) + std::string(40, static_cast<char>('a' + i % 26));
@@ -559,7 +572,9 @@ TEST(McapReader, MalformedMetadataGivesAnErrorSayingWhatWasExpected) {
   while (static_cast<uint8_t>(bad[chunk]) != 0x06) chunk += 9 + U(bad, chunk + 1, 8);
   put64(bad, index + 9, chunk);
   std::string e = ReadError(path, no_summary_crc(bad), &offset);
-  EXPECT_NE(e.find("metadata index 'm': expected a Metadata record (opcode 0x0C) here, got opcode 0x06"), std::string::npos) << e;
+  EXPECT_NE(e.find("metadata index 'm': expected a Metadata record (opcode 0x0C) here, got opcode 0x06"),
+            std::string::npos)
+      << e;
   EXPECT_EQ(offset, chunk);
   // ... past the data section.
   bad = d;
@@ -570,7 +585,8 @@ TEST(McapReader, MalformedMetadataGivesAnErrorSayingWhatWasExpected) {
   bad = d;
   put64(bad, index + 17, 9 + 18);
   e = ReadError(path, no_summary_crc(bad));
-  EXPECT_NE(e.find("expected a record of 27 bytes (the index's length), the record says 19 + 9"), std::string::npos) << e;
+  EXPECT_NE(e.find("expected a record of 27 bytes (the index's length), the record says 19 + 9"), std::string::npos)
+      << e;
   // The record's name is not the index's.
   bad = d;
   bad[record + 13] = 'n';

@@ -5,11 +5,11 @@
 #include "../recorder/scenario_record.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <functional>
 #include <sstream>
-#include <unistd.h>
 
 namespace toehold::services {
 namespace {
@@ -96,7 +96,8 @@ TEST(ScenarioRecord, MalformedRecordsAreRefusedSayingWhatWasExpected) {
   std::string path = Write({{kScenarioMetadataName, {{"name", "x"}, {"path", "x.yaml"}}}});
   std::string e = ErrorOf([&] { FindRecordedScenario(mcap::Reader(path)); });
   EXPECT_NE(e.find("the 'toehold.scenario' metadata record has no 'yaml' (the scenario's text); its keys: name, path"),
-            std::string::npos) << e;
+            std::string::npos)
+      << e;
   // Two of them.
   path = Write({{kScenarioMetadataName, {{"yaml", "a"}}}, {kScenarioMetadataName, {{"yaml", "b"}}}});
   e = ErrorOf([&] { FindRecordedScenario(mcap::Reader(path)); });
@@ -107,8 +108,9 @@ TEST(ScenarioRecord, MalformedRecordsAreRefusedSayingWhatWasExpected) {
   EXPECT_NE(e.find(path + " (its toehold.scenario record, scenario 't')"), std::string::npos) << e;
   EXPECT_NE(e.find("world.ground"), std::string::npos) << e;
   // An override the loader refuses.
-  path = Write({{kScenarioMetadataName, {{"name", "t"}, {"yaml", "name: t\nduration: 1\nworld: {ground: flat}\n"},
-                                         {"overrides", "duration\n"}}}});
+  path = Write(
+      {{kScenarioMetadataName,
+        {{"name", "t"}, {"yaml", "name: t\nduration: 1\nworld: {ground: flat}\n"}, {"overrides", "duration\n"}}}});
   e = ErrorOf([&] { ParseRecordedScenario(*FindRecordedScenario(mcap::Reader(path)), Robot(), path); });
   EXPECT_NE(e.find("override 'duration': expected key.path=value"), std::string::npos) << e;
   std::remove(path.c_str());

@@ -27,7 +27,8 @@ const char* kMinimal = "name: t\nduration: 1\nworld: {ground: flat}\n";
 
 TEST(Scenario, EveryShippedScenarioLoads) {
   int n = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(ScenarioPath("x")).parent_path())) {
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::filesystem::path(ScenarioPath("x")).parent_path())) {
     if (entry.path().extension() != ".yaml") continue;
     SCOPED_TRACE(entry.path().string());
     const Scenario s = LoadScenario(entry.path().string(), Robot());
@@ -59,7 +60,8 @@ TEST(Scenario, StandsOnTheGroundWithAutoHeight) {
 
 TEST(Scenario, RefusesUnknownKey) {
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "contact: {stifness: 1e6}\n"),
-            "test.yaml: contact.stifness: expected no such key (known here: stiffness, damping, friction, non_foot), got unknown "
+            "test.yaml: contact.stifness: expected no such key (known here: stiffness, damping, friction, non_foot), "
+            "got unknown "
             "key 'stifness'");
   EXPECT_NE(ErrorOf(std::string(kMinimal) + "extra: 1\n").find("unknown key 'extra'"), std::string::npos);
 }
@@ -78,11 +80,13 @@ TEST(Scenario, RefusesMissingFields) {
 }
 
 TEST(Scenario, RefusesBadValues) {
-  EXPECT_NE(ErrorOf(std::string(kMinimal) + "robot: {joints: {l_knee: 3.0}}\n").find("robot.joints.l_knee: expected a finite number in [0, 2.65], got 3.0"),
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "robot: {joints: {l_knee: 3.0}}\n")
+                .find("robot.joints.l_knee: expected a finite number in [0, 2.65], got 3.0"),
             std::string::npos);
   EXPECT_NE(ErrorOf(std::string(kMinimal) + "robot: {joints: {l_kneee: 0.3}}\n").find("unknown joint 'l_kneee'"),
             std::string::npos);
-  EXPECT_NE(ErrorOf("name: t\nduration: 1\nworld: {ground: moon}\n").find("world.ground: expected 'flat' or 'stairs', got 'moon'"),
+  EXPECT_NE(ErrorOf("name: t\nduration: 1\nworld: {ground: moon}\n")
+                .find("world.ground: expected 'flat' or 'stairs', got 'moon'"),
             std::string::npos);
   EXPECT_NE(ErrorOf(std::string(kMinimal) + "perturbations: [{body: nose, start: 1, duration: 0.1}]\n")
                 .find("perturbations[0].body: expected a moving link of the URDF, got 'nose'"),
@@ -94,37 +98,41 @@ TEST(Scenario, RefusesBadValues) {
 }
 
 TEST(Scenario, APushByMagnitudeAndHeadingIsAHorizontalForce) {
-  const Scenario s = ParseScenario(std::string(kMinimal) +
-                                       "perturbations: [{body: pelvis, start: 1, duration: 0.1, force_magnitude: 150, force_heading: 90},\n"
-                                       "                {body: pelvis, start: 2, duration: 0.1, force: [1, 2, 3]}]\n",
-                                   "test.yaml", Robot());
+  const Scenario s = ParseScenario(
+      std::string(kMinimal) +
+          "perturbations: [{body: pelvis, start: 1, duration: 0.1, force_magnitude: 150, force_heading: 90},\n"
+          "                {body: pelvis, start: 2, duration: 0.1, force: [1, 2, 3]}]\n",
+      "test.yaml", Robot());
   ASSERT_EQ(s.plant.perturbations.size(), 2u);
   EXPECT_NEAR(s.plant.perturbations[0].wrench.tail<3>().x(), 0, 1e-12);
   EXPECT_NEAR(s.plant.perturbations[0].wrench.tail<3>().y(), 150, 1e-12);
   EXPECT_EQ(s.plant.perturbations[0].wrench.tail<3>().z(), 0);
   EXPECT_EQ(s.plant.perturbations[1].wrench.tail<3>(), Eigen::Vector3d(1, 2, 3));
-  EXPECT_NE(ErrorOf(std::string(kMinimal) +
-                    "perturbations: [{body: pelvis, start: 1, duration: 0.1, force: [1, 0, 0], force_magnitude: 150, force_heading: 0}]\n")
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "perturbations: [{body: pelvis, start: 1, duration: 0.1, force: [1, 0, 0], "
+                                            "force_magnitude: 150, force_heading: 0}]\n")
                 .find("perturbations[0].force: expected either force or force_magnitude and force_heading, got both"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(std::string(kMinimal) + "perturbations: [{body: pelvis, start: 1, duration: 0.1, force_magnitude: 150}]\n")
+  EXPECT_NE(ErrorOf(std::string(kMinimal) +
+                    "perturbations: [{body: pelvis, start: 1, duration: 0.1, force_magnitude: 150}]\n")
                 .find("force_heading"),
             std::string::npos);
 }
 
 TEST(Scenario, ModelMismatchScalesMassesAndMovesFootContacts) {
-  const Scenario s = ParseScenario(std::string(kMinimal) +
-                                       "model_mismatch: [{link: torso, mass_scale: 1.1}, {link: l_foot, contact_offset: [-0.005, 0, 0]},\n"
-                                       "                 {link: r_foot, mass_scale: 0.9, contact_offset: [0, 0.005, 0]}]\n",
-                                   "test.yaml", Robot());
+  const Scenario s = ParseScenario(
+      std::string(kMinimal) +
+          "model_mismatch: [{link: torso, mass_scale: 1.1}, {link: l_foot, contact_offset: [-0.005, 0, 0]},\n"
+          "                 {link: r_foot, mass_scale: 0.9, contact_offset: [0, 0.005, 0]}]\n",
+      "test.yaml", Robot());
   ASSERT_EQ(s.plant.mass_scale.size(), 2u);  // a contact offset alone scales no mass
   EXPECT_EQ(s.plant.mass_scale[0].link, "torso");
   EXPECT_EQ(s.plant.mass_scale[1].link, "r_foot");
   EXPECT_EQ(s.plant.contact_offset[0], Eigen::Vector3d(-0.005, 0, 0));
   EXPECT_EQ(s.plant.contact_offset[1], Eigen::Vector3d(0, 0.005, 0));
-  EXPECT_NE(ErrorOf(std::string(kMinimal) + "model_mismatch: [{link: torso, contact_offset: [0, 0, 0.01]}]\n")
-                .find("model_mismatch[0].contact_offset: expected a foot link (contact points are on the feet), got 'torso'"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(std::string(kMinimal) + "model_mismatch: [{link: torso, contact_offset: [0, 0, 0.01]}]\n")
+          .find("model_mismatch[0].contact_offset: expected a foot link (contact points are on the feet), got 'torso'"),
+      std::string::npos);
   EXPECT_NE(ErrorOf(std::string(kMinimal) + "model_mismatch: [{link: l_foot, contact_offset: [0.1, 0, 0]}]\n")
                 .find("expected an offset of at most 0.05 m"),
             std::string::npos);
@@ -148,8 +156,10 @@ namespace toehold::services {
 namespace {
 
 TEST(Scenario, WalkingSectionIsReadAndChecked) {
-  const std::string stairs = "name: t\nduration: 5\nworld: {ground: stairs, stairs: {tread: 0.15, rise: 0.35, count: 4}}\n";
-  const Scenario s = ParseScenario(stairs + "walking: {steps: 4, start_time: 1.5, swing_time: 0.5}\n", "t.yaml", Robot());
+  const std::string stairs =
+      "name: t\nduration: 5\nworld: {ground: stairs, stairs: {tread: 0.15, rise: 0.35, count: 4}}\n";
+  const Scenario s =
+      ParseScenario(stairs + "walking: {steps: 4, start_time: 1.5, swing_time: 0.5}\n", "t.yaml", Robot());
   EXPECT_TRUE(s.walking.stairs);
   EXPECT_EQ(s.walking.steps, 4);
   EXPECT_DOUBLE_EQ(s.walking.swing_time, 0.5);
@@ -157,19 +167,26 @@ TEST(Scenario, WalkingSectionIsReadAndChecked) {
   EXPECT_DOUBLE_EQ(s.walking.stairs_geometry.rise, 0.35);
   EXPECT_LT(ParseScenario(kMinimal, "t.yaml", Robot()).start_time, 0) << "no walking section: no start command";
   // Each refusal names the key and what was expected.
-  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 5, start_time: 1}\n").find("walking.steps: expected at most world.stairs.count (4), got 5"),
+  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 5, start_time: 1}\n")
+                .find("walking.steps: expected at most world.stairs.count (4), got 5"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2, start_time: 6}\n").find("walking.start_time: expected less than duration"),
+  EXPECT_NE(
+      ErrorOf(stairs + "walking: {steps: 2, start_time: 6}\n").find("walking.start_time: expected less than duration"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2}\n")
+                .find("walking.start_time: expected a number (required field is missing)"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2}\n").find("walking.start_time: expected a number (required field is missing)"),
+  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2, start_time: 1, step_length: 0.2}\n")
+                .find("walking.step_length: expected no step_length on stairs"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2, start_time: 1, step_length: 0.2}\n").find("walking.step_length: expected no step_length on stairs"),
+  EXPECT_NE(
+      ErrorOf(stairs + "walking: {steps: 2, start_time: 1, swing: 0.4}\n").find("walking.swing: expected no such key"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "walking: {steps: 2, start_time: 0.5, swing_time: -1}\n")
+                .find("walking.swing_time: expected a finite number in [0.1, 5]"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2, start_time: 1, swing: 0.4}\n").find("walking.swing: expected no such key"),
-            std::string::npos);
-  EXPECT_NE(ErrorOf(std::string(kMinimal) + "walking: {steps: 2, start_time: 0.5, swing_time: -1}\n").find("walking.swing_time: expected a finite number in [0.1, 5]"),
-            std::string::npos);
-  EXPECT_NE(ErrorOf(std::string(kMinimal) + "contact: {non_foot: ghost}\n").find("contact.non_foot: expected 'collide' or 'detect', got 'ghost'"),
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "contact: {non_foot: ghost}\n")
+                .find("contact.non_foot: expected 'collide' or 'detect', got 'ghost'"),
             std::string::npos);
 }
 
@@ -190,7 +207,8 @@ std::string PlanError(const std::string& yaml) {
 
 TEST(FootstepPlan, ReadsAlternatingStepsAndRefusesMalformedOnes) {
   const FootstepPlan p = ParseFootstepPlan(
-      "swing_time: 0.5\nfootsteps:\n  - {side: left, position: [0.2, 0.1, 0]}\n  - {side: right, position: [0.4, -0.1, 0], yaw: 0.2}\n",
+      "swing_time: 0.5\nfootsteps:\n  - {side: left, position: [0.2, 0.1, 0]}\n  - {side: right, position: [0.4, -0.1, "
+      "0], yaw: 0.2}\n",
       "plan.yaml");
   ASSERT_EQ(p.steps.size(), 2u);
   EXPECT_EQ(p.steps[0].foot, 0);
@@ -199,16 +217,21 @@ TEST(FootstepPlan, ReadsAlternatingStepsAndRefusesMalformedOnes) {
   EXPECT_DOUBLE_EQ(p.steps[1].sole.x(), 0.4);
   EXPECT_DOUBLE_EQ(p.swing_time, 0.5);
   EXPECT_NE(PlanError("footsteps: []\n").find("footsteps: expected a list of 1 to 32 footsteps"), std::string::npos);
-  EXPECT_NE(PlanError("footsteps:\n  - {side: left, position: [0, 0.1, 0]}\n  - {side: left, position: [0.2, 0.1, 0]}\n")
-                .find("footsteps[1].side: expected the other foot than the step before, got 'left'"),
+  EXPECT_NE(
+      PlanError("footsteps:\n  - {side: left, position: [0, 0.1, 0]}\n  - {side: left, position: [0.2, 0.1, 0]}\n")
+          .find("footsteps[1].side: expected the other foot than the step before, got 'left'"),
+      std::string::npos);
+  EXPECT_NE(PlanError("footsteps:\n  - {side: middle, position: [0, 0, 0]}\n")
+                .find("footsteps[0].side: expected 'left' or 'right', got 'middle'"),
             std::string::npos);
-  EXPECT_NE(PlanError("footsteps:\n  - {side: middle, position: [0, 0, 0]}\n").find("footsteps[0].side: expected 'left' or 'right', got 'middle'"),
+  EXPECT_NE(PlanError("footsteps:\n  - {side: left, position: [0, .nan, 0]}\n")
+                .find("footsteps[0].position[1]: expected a finite number"),
             std::string::npos);
-  EXPECT_NE(PlanError("footsteps:\n  - {side: left, position: [0, .nan, 0]}\n").find("footsteps[0].position[1]: expected a finite number"),
+  EXPECT_NE(PlanError("footsteps:\n  - {side: left, position: [0, 0.1, 0], pitch: 1}\n")
+                .find("footsteps[0].pitch: expected no such key"),
             std::string::npos);
-  EXPECT_NE(PlanError("footsteps:\n  - {side: left, position: [0, 0.1, 0], pitch: 1}\n").find("footsteps[0].pitch: expected no such key"),
-            std::string::npos);
-  EXPECT_NE(PlanError("swing_time: 9\nfootsteps:\n  - {side: left, position: [0, 0.1, 0]}\n").find("swing_time: expected a finite number in [0, 5]"),
+  EXPECT_NE(PlanError("swing_time: 9\nfootsteps:\n  - {side: left, position: [0, 0.1, 0]}\n")
+                .find("swing_time: expected a finite number in [0, 5]"),
             std::string::npos);
 }
 

@@ -3,19 +3,19 @@
 // discipline, refusals with what was expected and got, and outputs. Also
 // what toehold-sim builds on: CdrEncoder (against the test kit's own reading
 // of Cyclone's wire format), scenario overrides and controller gains by name.
-#include "toehold/services/recording.hpp"
-#include "toehold/services/stack_messages.hpp"
 #include "toehold/services/stack_steps.hpp"
-#include "../sim/sim.hpp"
-
-#include "cdr.hpp"
-#include "sample_fill.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cfloat>
 #include <cmath>
 #include <functional>
+
+#include "../sim/sim.hpp"
+#include "cdr.hpp"
+#include "sample_fill.hpp"
+#include "toehold/services/recording.hpp"
+#include "toehold/services/stack_messages.hpp"
 
 namespace toehold::services {
 namespace {
@@ -101,8 +101,8 @@ std::string OverrideError(const std::string& yaml, const std::vector<std::string
 
 TEST(ScenarioOverride, ReplacesAndAddsValuesAtKeyPathsAndListIndices) {
   const std::string yaml = "name: t\nduration: 1\nworld: {ground: flat}\nlist: [{a: 1}, {a: 2}]\n";
-  const std::string out = OverrideScenario(yaml, {"duration=2.5", "world.ground=stairs", "list.1.a=7", "walking.steps=3"},
-                                           "t.yaml");
+  const std::string out =
+      OverrideScenario(yaml, {"duration=2.5", "world.ground=stairs", "list.1.a=7", "walking.steps=3"}, "t.yaml");
   const Scenario s = LoadScenario(ScenarioPath("walk_flat"), Robot(), {"duration=2.5", "walking.steps=3"});
   EXPECT_DOUBLE_EQ(s.duration, 2.5);
   EXPECT_EQ(s.walking.steps, 3);
@@ -334,8 +334,9 @@ TEST(ReadFootstepPlan, RefusesAPlanOutOfReachOrNotAlternating) {
   toehold_msg_OperatorCommand far = good;
   far.footsteps[2].pose.position.x = 1e6;
   read.clear();
-  EXPECT_EQ(ReadFootstepPlan(far, read), "footsteps[2].pose: expected within 1.2 m across and 0.6 m up or down of the "
-                                         "step before, got (1e+06, 0.2, 0) m away");
+  EXPECT_EQ(ReadFootstepPlan(far, read),
+            "footsteps[2].pose: expected within 1.2 m across and 0.6 m up or down of the "
+            "step before, got (1e+06, 0.2, 0) m away");
   toehold_msg_OperatorCommand away = good;  // the whole plan 3 m ahead of the robot
   for (uint32_t i = 0; i < away.footstep_count; ++i) away.footsteps[i].pose.position.x += 3;
   read.clear();

@@ -1,7 +1,7 @@
 // TickGate, RealtimeCommandGate and TickBuffer: the tick discipline the service mains and the robot seam share.
-#include "toehold/services/service.hpp"
-
 #include <gtest/gtest.h>
+
+#include "toehold/services/service.hpp"
 
 namespace toehold::services {
 namespace {
@@ -74,7 +74,8 @@ TEST(TickGate, LockstepTakesOnlyTheNextTickAndNeverAJump) {
   EXPECT_EQ(gate.Check(7), TickGate::Verdict::kRepeat);
   EXPECT_EQ(gate.Check(6), TickGate::Verdict::kStale);
   EXPECT_EQ(gate.Check(9), TickGate::Verdict::kJump);
-  EXPECT_EQ(gate.JumpReason(9), "tick: expected 8 (lockstep: the next tick), got 9 (ahead: another source or a forged sample)");
+  EXPECT_EQ(gate.JumpReason(9),
+            "tick: expected 8 (lockstep: the next tick), got 9 (ahead: another source or a forged sample)");
   for (uint64_t t = 643; t < 663; ++t) {
     ASSERT_EQ(gate.Check(t), TickGate::Verdict::kJump);
     EXPECT_FALSE(gate.ConfirmJump(t)) << t;
@@ -89,8 +90,9 @@ TEST(StreamSource, TakesTheFirstWriterAndAnotherOnlyOnceTheSourceIsGone) {
   EXPECT_TRUE(source.Admit(11, still_matched));
   EXPECT_TRUE(source.Admit(11, still_matched));
   EXPECT_FALSE(source.Admit(22, still_matched));
-  EXPECT_EQ(source.Reason(22), "writer: expected the stream's source 11, got 22 (a second writer on the topic: a replay, "
-                               "another stack or a forged sample)");
+  EXPECT_EQ(source.Reason(22),
+            "writer: expected the stream's source 11, got 22 (a second writer on the topic: a replay, "
+            "another stack or a forged sample)");
   matched = false;  // the source went away (a restarted plant): the next writer heard takes its place
   EXPECT_TRUE(source.Admit(22, still_matched));
   matched = true;
@@ -152,9 +154,9 @@ TEST(LatencyHistogram, PercentilesToTheMicrosecondAndTheExactMaximum) {
   LatencyHistogram h;
   EXPECT_EQ(h.PercentileUs(0.5), 0.0);
   for (int us = 1; us <= 100; ++us) h.Add(us - 0.5);  // 0.5, 1.5, ..., 99.5
-  h.Add(123456.0);  // beyond the last bin: counted there, the max stays exact
+  h.Add(123456.0);                                    // beyond the last bin: counted there, the max stays exact
   EXPECT_EQ(h.count(), 101u);
-  EXPECT_DOUBLE_EQ(h.PercentileUs(0.5), 51.0);   // the 51st of 101 is 50.5 us, in bin [50, 51)
+  EXPECT_DOUBLE_EQ(h.PercentileUs(0.5), 51.0);    // the 51st of 101 is 50.5 us, in bin [50, 51)
   EXPECT_DOUBLE_EQ(h.PercentileUs(0.99), 100.0);  // the 100th: 99.5 us
   EXPECT_DOUBLE_EQ(h.PercentileUs(1.0), 123456.0);
   EXPECT_DOUBLE_EQ(h.max_us(), 123456.0);

@@ -3,18 +3,17 @@
 // swaying under the standing test controller. Each tick is timed on its own;
 // prints JSON with p50 / p99 / max in microseconds:
 //   build/bin/controller-bench [--ticks 20000]
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
 #include "robot_fixtures.hpp"
 #include "standing_controller.hpp"
 #include "toehold/controller/controller.hpp"
 #include "toehold/estimator/estimator.hpp"
 #include "toehold/plant/ode_plant.hpp"
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
-
-#include <algorithm>
-#include <chrono>
-#include <cstdio>
 
 using namespace toehold;
 

@@ -11,21 +11,21 @@
 // them ("recorder_dropped", from its toehold.recorder record);
 // "dropped_samples" counts what did not reach the file. Run it at 5x the
 // full stack's lockstep rate.
-#include "../fixtures/sample_fill.hpp"
-#include "child_process.hpp"
-#include "toehold/mcap/mcap.hpp"
-#include "toehold/services/topics.hpp"
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <thread>
+
+#include "../fixtures/sample_fill.hpp"
+#include "child_process.hpp"
+#include "toehold/mcap/mcap.hpp"
+#include "toehold/services/topics.hpp"
 
 using namespace toehold;
 

@@ -38,8 +38,6 @@
 //                [--topics a,b] [--weights w1,..,w6] [--timeout S] [--stall-timeout S]
 // Exit status: 0 when every topic got its samples and the stack kept ticking,
 // 1 when not (the summary says which), 2 usage, 3 a DDS error.
-#include "toehold.h"
-
 #include <dds/dds.h>
 
 #include <algorithm>
@@ -56,9 +54,11 @@
 #include <memory>
 #include <random>
 #include <stdexcept>
-#include <type_traits>
 #include <string>
+#include <type_traits>
 #include <vector>
+
+#include "toehold.h"
 
 #ifndef TOEHOLD_CYCLONEDDS_CONFIG
 #define TOEHOLD_CYCLONEDDS_CONFIG ""
@@ -71,7 +71,8 @@ constexpr size_t kRing = 256;                       // real samples kept per top
 constexpr int kBurst = 12;                          // consecutive far-ahead ticks (a gate's jump confirmation is 10)
 
 enum Mode { kNanInf, kGarbage, kBoundary, kStaleReplay, kForged, kForgedValid, kModeCount };
-constexpr const char* kModeNames[kModeCount] = {"nan_inf", "garbage", "boundary", "stale_replay", "forged", "forged_valid"};
+constexpr const char* kModeNames[kModeCount] = {"nan_inf",      "garbage", "boundary",
+                                                "stale_replay", "forged",  "forged_valid"};
 
 void Check(dds_return_t rc, const char* what) {
   if (rc < 0) throw std::runtime_error(std::string(what) + ": " + dds_strretcode(rc));
@@ -80,82 +81,183 @@ void Check(dds_return_t rc, const char* what) {
 // ------------------------------------------------------------------ visitors
 // Every field of every wire type but the header (set by the tick policy).
 
-template <class V> void Visit(toehold_msg_Vector3& x, V& v) { v.Real(x.x); v.Real(x.y); v.Real(x.z); }
-template <class V> void Visit(toehold_msg_Quaternion& q, V& v) { v.Quat(q); }
-template <class V> void Visit(toehold_msg_Pose& p, V& v) { Visit(p.position, v); Visit(p.orientation, v); }
-template <class V> void Visit(toehold_msg_Twist& t, V& v) { Visit(t.angular, v); Visit(t.linear, v); }
-template <class V> void Visit(toehold_msg_Wrench& w, V& v) { Visit(w.torque, v); Visit(w.force, v); }
-template <class V, size_t N> void Reals(double (&a)[N], V& v) { for (double& x : a) v.Real(x); }
+template <class V>
+void Visit(toehold_msg_Vector3& x, V& v) {
+  v.Real(x.x);
+  v.Real(x.y);
+  v.Real(x.z);
+}
+template <class V>
+void Visit(toehold_msg_Quaternion& q, V& v) {
+  v.Quat(q);
+}
+template <class V>
+void Visit(toehold_msg_Pose& p, V& v) {
+  Visit(p.position, v);
+  Visit(p.orientation, v);
+}
+template <class V>
+void Visit(toehold_msg_Twist& t, V& v) {
+  Visit(t.angular, v);
+  Visit(t.linear, v);
+}
+template <class V>
+void Visit(toehold_msg_Wrench& w, V& v) {
+  Visit(w.torque, v);
+  Visit(w.force, v);
+}
+template <class V, size_t N>
+void Reals(double (&a)[N], V& v) {
+  for (double& x : a) v.Real(x);
+}
 
-template <class V> void Visit(toehold_msg_RobotState& s, V& v) {
+template <class V>
+void Visit(toehold_msg_RobotState& s, V& v) {
   v.Hash(s.joint_name_hash);
-  Reals(s.q, v); Reals(s.qd, v); Reals(s.tau, v);
-  Visit(s.imu.orientation, v); Visit(s.imu.angular_velocity, v); Visit(s.imu.linear_acceleration, v);
-  for (auto& f : s.feet) { Reals(f.contact_normal_force, v); Visit(f.sole_wrench, v); }
+  Reals(s.q, v);
+  Reals(s.qd, v);
+  Reals(s.tau, v);
+  Visit(s.imu.orientation, v);
+  Visit(s.imu.angular_velocity, v);
+  Visit(s.imu.linear_acceleration, v);
+  for (auto& f : s.feet) {
+    Reals(f.contact_normal_force, v);
+    Visit(f.sole_wrench, v);
+  }
 }
-template <class V> void Visit(toehold_msg_GroundTruth& s, V& v) {
-  Visit(s.pelvis, v); Visit(s.pelvis_twist, v); Visit(s.com, v); Visit(s.com_velocity, v);
-  for (auto& c : s.contacts) { Visit(c.position, v); Visit(c.force, v); v.Bool(c.in_contact); }
+template <class V>
+void Visit(toehold_msg_GroundTruth& s, V& v) {
+  Visit(s.pelvis, v);
+  Visit(s.pelvis_twist, v);
+  Visit(s.com, v);
+  Visit(s.com_velocity, v);
+  for (auto& c : s.contacts) {
+    Visit(c.position, v);
+    Visit(c.force, v);
+    v.Bool(c.in_contact);
+  }
   for (auto& f : s.feet) Visit(f, v);
-  v.U32(s.non_foot_contact_count); v.U64(s.non_foot_contact_links); v.Real(s.non_foot_penetration);
+  v.U32(s.non_foot_contact_count);
+  v.U64(s.non_foot_contact_links);
+  v.Real(s.non_foot_penetration);
 }
-template <class V> void Visit(toehold_msg_EstimatorState& s, V& v) {
+template <class V>
+void Visit(toehold_msg_EstimatorState& s, V& v) {
   v.Bool(s.valid);
-  Visit(s.pelvis, v); Visit(s.pelvis_twist, v); Reals(s.q, v); Reals(s.qd, v);
-  Visit(s.com, v); Visit(s.com_velocity, v); Visit(s.centroidal_momentum, v); Visit(s.icp, v); v.Real(s.omega0);
+  Visit(s.pelvis, v);
+  Visit(s.pelvis_twist, v);
+  Reals(s.q, v);
+  Reals(s.qd, v);
+  Visit(s.com, v);
+  Visit(s.com_velocity, v);
+  Visit(s.centroidal_momentum, v);
+  Visit(s.icp, v);
+  v.Real(s.omega0);
   for (auto& f : s.feet) Visit(f, v);
   for (bool& b : s.foot_in_contact) v.Bool(b);
   Reals(s.foot_normal_force, v);
 }
-template <class V> void Visit(toehold_msg_PlannerReference& s, V& v) {
-  v.Enum(s.state, 3); v.Enum(s.support, 3);
-  for (auto& f : s.feet) { v.Enum(f.constraint, 3); Visit(f.pose, v); Visit(f.twist, v); Visit(f.acceleration_ff, v); }
-  v.Real(s.com_height); v.Real(s.com_height_slope); v.Real(s.com_height_curvature);
-  Visit(s.icp, v); Visit(s.icp_velocity, v); Visit(s.pcmp_nominal, v);
-  Reals(s.upper_body_q, v); Reals(s.upper_body_qd, v);
-  v.U32(s.steps_planned); v.U32(s.steps_completed);
+template <class V>
+void Visit(toehold_msg_PlannerReference& s, V& v) {
+  v.Enum(s.state, 3);
+  v.Enum(s.support, 3);
+  for (auto& f : s.feet) {
+    v.Enum(f.constraint, 3);
+    Visit(f.pose, v);
+    Visit(f.twist, v);
+    Visit(f.acceleration_ff, v);
+  }
+  v.Real(s.com_height);
+  v.Real(s.com_height_slope);
+  v.Real(s.com_height_curvature);
+  Visit(s.icp, v);
+  Visit(s.icp_velocity, v);
+  Visit(s.pcmp_nominal, v);
+  Reals(s.upper_body_q, v);
+  Reals(s.upper_body_qd, v);
+  v.U32(s.steps_planned);
+  v.U32(s.steps_completed);
 }
-template <class V> void Visit(toehold_msg_JointCommand& s, V& v) {
-  v.Hash(s.joint_name_hash); v.Enum(s.mode, 3); Reals(s.tau, v); v.Real(s.damping);
+template <class V>
+void Visit(toehold_msg_JointCommand& s, V& v) {
+  v.Hash(s.joint_name_hash);
+  v.Enum(s.mode, 3);
+  Reals(s.tau, v);
+  v.Real(s.damping);
 }
-template <class V> void Visit(toehold_msg_ControllerDiagnostics& s, V& v) {
-  v.Enum(s.mode, 3); Visit(s.desired_wrench, v);
+template <class V>
+void Visit(toehold_msg_ControllerDiagnostics& s, V& v) {
+  v.Enum(s.mode, 3);
+  Visit(s.desired_wrench, v);
   for (auto& w : s.foot_wrench) Visit(w, v);
   for (auto& c : s.foot_cop) Visit(c, v);
-  Visit(s.pseudo_cop, v); Visit(s.pseudo_cmp, v); Visit(s.cmp_offset, v);
-  v.Real(s.w); v.Real(s.omega0); Visit(s.residual, v); v.Real(s.compute_time_us); v.U64(s.rejected_inputs);
+  Visit(s.pseudo_cop, v);
+  Visit(s.pseudo_cmp, v);
+  Visit(s.cmp_offset, v);
+  v.Real(s.w);
+  v.Real(s.omega0);
+  Visit(s.residual, v);
+  v.Real(s.compute_time_us);
+  v.U64(s.rejected_inputs);
 }
-template <class V> void Visit(toehold_msg_OperatorCommand& s, V& v) {
-  v.Enum(s.action, 4); v.Count(s.footstep_count, 32);
-  for (auto& f : s.footsteps) { v.Enum(f.side, 3); Visit(f.pose, v); }
-  v.Real(s.swing_time); v.Str(s.scenario);
+template <class V>
+void Visit(toehold_msg_OperatorCommand& s, V& v) {
+  v.Enum(s.action, 4);
+  v.Count(s.footstep_count, 32);
+  for (auto& f : s.footsteps) {
+    v.Enum(f.side, 3);
+    Visit(f.pose, v);
+  }
+  v.Real(s.swing_time);
+  v.Str(s.scenario);
 }
-template <class V> void Visit(toehold_msg_ServiceStatus& s, V& v) {
-  v.Key(s.service); v.Enum(s.state, 5); v.I32(s.pid);
-  v.U64(s.last_tick); v.U64(s.overruns); v.U64(s.rejected_inputs); v.Str(s.detail);
+template <class V>
+void Visit(toehold_msg_ServiceStatus& s, V& v) {
+  v.Key(s.service);
+  v.Enum(s.state, 5);
+  v.I32(s.pid);
+  v.U64(s.last_tick);
+  v.U64(s.overruns);
+  v.U64(s.rejected_inputs);
+  v.Str(s.detail);
 }
-template <class V> void Visit(toehold_msg_Perturbation& s, V& v) {
-  v.Str(s.body); Visit(s.wrench, v); v.I64(s.start_ns); v.I64(s.duration_ns);
+template <class V>
+void Visit(toehold_msg_Perturbation& s, V& v) {
+  v.Str(s.body);
+  Visit(s.wrench, v);
+  v.I64(s.start_ns);
+  v.I64(s.duration_ns);
 }
 
 // Visitor defaults: a quaternion is four reals, a key a string.
 template <class D>
 struct VisitorBase {
   D& self() { return static_cast<D&>(*this); }
-  void Quat(toehold_msg_Quaternion& q) { self().Real(q.w); self().Real(q.x); self().Real(q.y); self().Real(q.z); }
-  template <size_t N> void Key(char (&s)[N]) { self().Str(s); }
+  void Quat(toehold_msg_Quaternion& q) {
+    self().Real(q.w);
+    self().Real(q.x);
+    self().Real(q.y);
+    self().Real(q.z);
+  }
+  template <size_t N>
+  void Key(char (&s)[N]) {
+    self().Str(s);
+  }
   void Hash(uint64_t& h) { self().U64(h); }
   void Count(uint32_t& n, uint32_t) { self().U32(n); }
   void U64(uint64_t&) {}
   void I64(int64_t&) {}
   void U32(uint32_t&) {}
   void I32(int32_t&) {}
-  template <class E> void Enum(E&, int) {}
+  template <class E>
+  void Enum(E&, int) {}
   void Bool(bool&) {}
-  template <size_t N> void Str(char (&)[N]) {}
+  template <size_t N>
+  void Str(char (&)[N]) {}
 };
 
-template <class E> void SetRaw(E& e, int32_t v) {
+template <class E>
+void SetRaw(E& e, int32_t v) {
   static_assert(sizeof(E) == 4);
   std::memcpy(&e, &v, 4);
 }
@@ -179,9 +281,10 @@ struct NanInf : VisitorBase<NanInf> {
   NanInf(std::mt19937_64& r, size_t f, double prob) : rng(r), forced(f), p(prob) {}
   void Real(double& x) {
     if (i++ == forced || std::uniform_real_distribution<double>(0, 1)(rng) < p) {
-      static constexpr double kBad[] = {std::numeric_limits<double>::quiet_NaN(), -std::numeric_limits<double>::quiet_NaN(),
-                                        std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
-                                        std::numeric_limits<double>::signaling_NaN()};
+      static constexpr double kBad[] = {
+          std::numeric_limits<double>::quiet_NaN(), -std::numeric_limits<double>::quiet_NaN(),
+          std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+          std::numeric_limits<double>::signaling_NaN()};
       x = kBad[rng() % std::size(kBad)];
     }
   }
@@ -204,9 +307,17 @@ struct Garbage : VisitorBase<Garbage> {
   Garbage(std::mt19937_64& r, uint64_t h) : rng(r), real_hash(h), bad(r) {}
   void Real(double& x) {
     switch (rng() % 3) {
-      case 0: { const uint64_t bits = rng(); std::memcpy(&x, &bits, 8); break; }
-      case 1: x = std::uniform_real_distribution<double>(-1e6, 1e6)(rng); break;
-      default: x = std::uniform_real_distribution<double>(-2, 2)(rng); break;
+      case 0: {
+        const uint64_t bits = rng();
+        std::memcpy(&x, &bits, 8);
+        break;
+      }
+      case 1:
+        x = std::uniform_real_distribution<double>(-1e6, 1e6)(rng);
+        break;
+      default:
+        x = std::uniform_real_distribution<double>(-2, 2)(rng);
+        break;
     }
   }
   void Hash(uint64_t& h) { h = rng() % 2 ? real_hash : rng(); }
@@ -214,13 +325,16 @@ struct Garbage : VisitorBase<Garbage> {
   void I64(int64_t& x) { x = static_cast<int64_t>(rng()); }
   void U32(uint32_t& x) { x = static_cast<uint32_t>(rng()); }
   void I32(int32_t& x) { x = static_cast<int32_t>(rng()); }
-  template <class E> void Enum(E& e, int n) {
-    SetRaw(e, rng() % 4 || !bad.Take() ? static_cast<int32_t>(rng() % static_cast<uint64_t>(n)) : static_cast<int32_t>(rng()));
+  template <class E>
+  void Enum(E& e, int n) {
+    SetRaw(e, rng() % 4 || !bad.Take() ? static_cast<int32_t>(rng() % static_cast<uint64_t>(n))
+                                       : static_cast<int32_t>(rng()));
   }
   void Bool(bool& b) {
     SetRawBool(b, rng() % 4 || !bad.Take() ? static_cast<uint8_t>(rng() % 2) : static_cast<uint8_t>(2 + rng() % 254));
   }
-  template <size_t N> void Str(char (&s)[N]) {
+  template <size_t N>
+  void Str(char (&s)[N]) {
     const size_t len = rng() % N;
     for (size_t k = 0; k < len; ++k) s[k] = static_cast<char>(1 + rng() % 255);
     std::fill(s + len, s + N, '\0');
@@ -234,17 +348,34 @@ struct Boundary : VisitorBase<Boundary> {
   OutOfRangeBudget bad;
   Boundary(std::mt19937_64& r, uint64_t h) : rng(r), real_hash(h), bad(r) {}
   bool Hit() { return rng() % 2; }
-  template <class T, size_t N> T Pick(const T (&set)[N]) { return set[rng() % N]; }
+  template <class T, size_t N>
+  T Pick(const T (&set)[N]) {
+    return set[rng() % N];
+  }
   void Real(double& x) {
-    static constexpr double kSet[] = {0.0, -0.0, 1.0, -1.0, DBL_MAX, -DBL_MAX, DBL_MIN, -DBL_MIN,
-                                      std::numeric_limits<double>::denorm_min(), 1e300, -1e300, 1e15, -1e15,
-                                      9007199254740992.0, 1e-300, 3.14159e6};
+    static constexpr double kSet[] = {0.0,
+                                      -0.0,
+                                      1.0,
+                                      -1.0,
+                                      DBL_MAX,
+                                      -DBL_MAX,
+                                      DBL_MIN,
+                                      -DBL_MIN,
+                                      std::numeric_limits<double>::denorm_min(),
+                                      1e300,
+                                      -1e300,
+                                      1e15,
+                                      -1e15,
+                                      9007199254740992.0,
+                                      1e-300,
+                                      3.14159e6};
     if (Hit()) x = Pick(kSet);
   }
   void Quat(toehold_msg_Quaternion& q) {
-    static constexpr toehold_msg_Quaternion kSet[] = {{0, 0, 0, 0}, {2, 0, 0, 0}, {0.5, 0, 0, 0}, {1e6, 0, 0, 0},
-                                                      {1, 1, 1, 1}, {-1, 0, 0, 0}, {DBL_MAX, DBL_MAX, 0, 0},
-                                                      {1e-300, 0, 0, 0}, {0, 0, 0, 1e-160}};
+    static constexpr toehold_msg_Quaternion kSet[] = {
+        {0, 0, 0, 0},     {2, 0, 0, 0},  {0.5, 0, 0, 0},           {1e6, 0, 0, 0},
+        {1, 1, 1, 1},     {-1, 0, 0, 0}, {DBL_MAX, DBL_MAX, 0, 0}, {1e-300, 0, 0, 0},
+        {0, 0, 0, 1e-160}};
     if (Hit()) q = Pick(kSet);
   }
   void Hash(uint64_t& h) {
@@ -271,7 +402,8 @@ struct Boundary : VisitorBase<Boundary> {
     const uint32_t kSet[] = {0, 1, bound - 1, bound, bound + 1, 1u << 31, ~0u};
     if (Hit()) n = Pick(kSet);
   }
-  template <class E> void Enum(E& e, int n) {
+  template <class E>
+  void Enum(E& e, int n) {
     const int32_t kIn[] = {0, n - 1}, kOut[] = {n, -1, INT32_MAX, INT32_MIN};
     if (Hit()) SetRaw(e, rng() % 2 && bad.Take() ? Pick(kOut) : Pick(kIn));
   }
@@ -279,26 +411,36 @@ struct Boundary : VisitorBase<Boundary> {
     static constexpr uint8_t kOut[] = {2, 0x7f, 0xff};
     if (Hit()) SetRawBool(b, rng() % 2 && bad.Take() ? Pick(kOut) : static_cast<uint8_t>(rng() % 2));
   }
-  template <size_t N> void Str(char (&s)[N]) {
+  template <size_t N>
+  void Str(char (&s)[N]) {
     if (!Hit()) return;
     std::fill(s, s + N, '\0');
     switch (rng() % 4) {
-      case 0: break;                                          // empty
-      case 1: std::fill(s, s + N - 1, 'x'); break;            // exactly the bound
-      case 2: std::strncpy(s, "\xff\xfe\xfd", N - 1); break;  // not UTF-8
-      default: std::strncpy(s, "a,b\"c\nd;", N - 1); break;   // CSV's and logs' delimiters
+      case 0:
+        break;  // empty
+      case 1:
+        std::fill(s, s + N - 1, 'x');
+        break;  // exactly the bound
+      case 2:
+        std::strncpy(s, "\xff\xfe\xfd", N - 1);
+        break;  // not UTF-8
+      default:
+        std::strncpy(s, "a,b\"c\nd;", N - 1);
+        break;  // CSV's and logs' delimiters
     }
   }
 };
 
 // ------------------------------------------------------------------ topics
 
-template <class T> struct Wire;
-#define TOEHOLD_FUZZ_WIRE(Type, Name, Command)                                      \
-  template <> struct Wire<toehold_msg_##Type> {                                     \
-    static constexpr const char* kName = Name;                                      \
+template <class T>
+struct Wire;
+#define TOEHOLD_FUZZ_WIRE(Type, Name, Command)                                         \
+  template <>                                                                          \
+  struct Wire<toehold_msg_##Type> {                                                    \
+    static constexpr const char* kName = Name;                                         \
     static const dds_topic_descriptor_t* Desc() { return &toehold_msg_##Type##_desc; } \
-    static constexpr bool kCommand = Command; /* reliable, transient-local readers */ \
+    static constexpr bool kCommand = Command; /* reliable, transient-local readers */  \
   };
 TOEHOLD_FUZZ_WIRE(RobotState, "toehold/robot_state", false)
 TOEHOLD_FUZZ_WIRE(GroundTruth, "toehold/ground_truth", false)
@@ -311,16 +453,24 @@ TOEHOLD_FUZZ_WIRE(ServiceStatus, "toehold/service_status", true)
 TOEHOLD_FUZZ_WIRE(Perturbation, "toehold/sim/perturbation", true)
 #undef TOEHOLD_FUZZ_WIRE
 
-template <class T> uint64_t* HashField(T&) { return nullptr; }
+template <class T>
+uint64_t* HashField(T&) {
+  return nullptr;
+}
 uint64_t* HashField(toehold_msg_RobotState& s) { return &s.joint_name_hash; }
 uint64_t* HashField(toehold_msg_JointCommand& s) { return &s.joint_name_hash; }
 
 // Whether a well-formed copy of the previous real sample as the next tick is sent (forged_valid).
-template <class T> constexpr bool kNextTickCopy = false;
-template <> constexpr bool kNextTickCopy<toehold_msg_RobotState> = true;
-template <> constexpr bool kNextTickCopy<toehold_msg_EstimatorState> = true;
-template <> constexpr bool kNextTickCopy<toehold_msg_PlannerReference> = true;
-template <> constexpr bool kNextTickCopy<toehold_msg_JointCommand> = true;
+template <class T>
+constexpr bool kNextTickCopy = false;
+template <>
+constexpr bool kNextTickCopy<toehold_msg_RobotState> = true;
+template <>
+constexpr bool kNextTickCopy<toehold_msg_EstimatorState> = true;
+template <>
+constexpr bool kNextTickCopy<toehold_msg_PlannerReference> = true;
+template <>
+constexpr bool kNextTickCopy<toehold_msg_JointCommand> = true;
 
 // A template before any real sample is seen: zeros with unit quaternions.
 struct UnitQuaternions : VisitorBase<UnitQuaternions> {
@@ -451,7 +601,9 @@ class Fuzz final : public TopicFuzz {
   uint64_t NearTick(const Context& ctx) {
     const uint64_t next = Next(ctx);
     const int offset = static_cast<int>(rng_() % 6) - 3;  // next-3 .. next+2
-    return offset < 0 && next < static_cast<uint64_t>(-offset) ? 0 : next + static_cast<uint64_t>(static_cast<int64_t>(offset));
+    return offset < 0 && next < static_cast<uint64_t>(-offset)
+               ? 0
+               : next + static_cast<uint64_t>(static_cast<int64_t>(offset));
   }
   uint64_t OldTick(const Context& ctx) {
     const uint64_t next = Next(ctx);
@@ -460,8 +612,19 @@ class Fuzz final : public TopicFuzz {
   }
   uint64_t BoundaryTick(const Context& ctx) {
     const uint64_t next = Next(ctx);
-    const uint64_t kSet[] = {0, 1, (1ull << 63) - 1, 1ull << 63, ~0ull - 1, ~0ull, next - 1, next, next + 1,
-                             next + 999, next + 1000, next + 1001, next > 1000 ? next - 1000 : 0};
+    const uint64_t kSet[] = {0,
+                             1,
+                             (1ull << 63) - 1,
+                             1ull << 63,
+                             ~0ull - 1,
+                             ~0ull,
+                             next - 1,
+                             next,
+                             next + 1,
+                             next + 999,
+                             next + 1000,
+                             next + 1001,
+                             next > 1000 ? next - 1000 : 0};
     return kSet[rng_() % std::size(kSet)];
   }
 
@@ -527,7 +690,8 @@ class Fuzz final : public TopicFuzz {
         s = latest_;  // the previous real sample, as the next tick
         s.header.tick = Next(ctx);
         break;
-      case kModeCount: break;
+      case kModeCount:
+        break;
     }
     Finish(s, mode, ctx);
   }
@@ -578,10 +742,18 @@ void Fuzz<toehold_msg_OperatorCommand>::Finish(toehold_msg_OperatorCommand& s, M
       f.pose.orientation = {1, 0, 0, 0};
     }
     switch (rng_() % 5) {
-      case 0: s.footsteps[rng_() % s.footstep_count].pose.position.x = 1e6 * (rng_() % 2 ? 1 : -1); break;  // out of reach
-      case 1: s.footsteps[1].side = s.footsteps[0].side; break;                                                // the same foot twice
-      case 2: s.footsteps[rng_() % s.footstep_count].side = toehold_msg_SUPPORT_BOTH; break;
-      case 3: s.swing_time = rng_() % 2 ? -0.5 : 6.0; break;
+      case 0:
+        s.footsteps[rng_() % s.footstep_count].pose.position.x = 1e6 * (rng_() % 2 ? 1 : -1);
+        break;  // out of reach
+      case 1:
+        s.footsteps[1].side = s.footsteps[0].side;
+        break;  // the same foot twice
+      case 2:
+        s.footsteps[rng_() % s.footstep_count].side = toehold_msg_SUPPORT_BOTH;
+        break;
+      case 3:
+        s.swing_time = rng_() % 2 ? -0.5 : 6.0;
+        break;
       default:
         std::memset(&s, 0, sizeof s);
         s.action = toehold_msg_OPERATOR_START;
@@ -616,9 +788,15 @@ void Fuzz<toehold_msg_Perturbation>::Finish(toehold_msg_Perturbation& s, Mode mo
       s.wrench.force.x = std::numeric_limits<double>::quiet_NaN();
     } else {
       switch (rng_() % 3) {
-        case 0: s.wrench.force.x = 1e9; break;
-        case 1: s.wrench.torque.z = -1e12; break;
-        default: s.duration_ns = -1 - static_cast<int64_t>(rng_() % 1000000); break;
+        case 0:
+          s.wrench.force.x = 1e9;
+          break;
+        case 1:
+          s.wrench.torque.z = -1e12;
+          break;
+        default:
+          s.duration_ns = -1 - static_cast<int64_t>(rng_() % 1000000);
+          break;
       }
     }
   }
@@ -638,12 +816,13 @@ struct Options {
 };
 
 [[noreturn]] void Usage(const char* why) {
-  std::fprintf(stderr,
-               "toehold-fuzz: %s\n"
-               "usage: toehold-fuzz [--domain N] [--seed S] [--samples N per topic] [--start-tick K] [--end-tick K]\n"
-               "                    [--topics a,b,...] [--weights nan_inf,garbage,boundary,stale_replay,forged,forged_valid]\n"
-               "                    [--timeout S] [--stall-timeout S]\n",
-               why);
+  std::fprintf(
+      stderr,
+      "toehold-fuzz: %s\n"
+      "usage: toehold-fuzz [--domain N] [--seed S] [--samples N per topic] [--start-tick K] [--end-tick K]\n"
+      "                    [--topics a,b,...] [--weights nan_inf,garbage,boundary,stale_replay,forged,forged_valid]\n"
+      "                    [--timeout S] [--stall-timeout S]\n",
+      why);
   std::exit(2);
 }
 
@@ -669,14 +848,22 @@ Options Parse(int argc, char** argv) {
     if (i + 1 >= argc) Usage(("missing value after " + a).c_str());
     const std::string v = argv[++i];
     try {
-      if (a == "--domain") o.domain = std::stol(v);
-      else if (a == "--seed") o.seed = std::stoull(v);
-      else if (a == "--samples") o.samples = std::stoull(v);
-      else if (a == "--start-tick") o.start_tick = std::stoull(v);
-      else if (a == "--end-tick") o.end_tick = std::stoull(v);
-      else if (a == "--timeout") o.timeout_s = std::stod(v);
-      else if (a == "--stall-timeout") o.stall_timeout_s = std::stod(v);
-      else if (a == "--topics") o.topics = Split(v);
+      if (a == "--domain")
+        o.domain = std::stol(v);
+      else if (a == "--seed")
+        o.seed = std::stoull(v);
+      else if (a == "--samples")
+        o.samples = std::stoull(v);
+      else if (a == "--start-tick")
+        o.start_tick = std::stoull(v);
+      else if (a == "--end-tick")
+        o.end_tick = std::stoull(v);
+      else if (a == "--timeout")
+        o.timeout_s = std::stod(v);
+      else if (a == "--stall-timeout")
+        o.stall_timeout_s = std::stod(v);
+      else if (a == "--topics")
+        o.topics = Split(v);
       else if (a == "--weights") {
         const auto w = Split(v);
         if (w.size() != kModeCount) Usage("--weights: expected 6 comma-separated integers");
@@ -817,10 +1004,12 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < topics.size(); ++i) {
       const TopicFuzz& t = *topics[i];
       complete &= t.sent >= opt.samples;
-      std::printf("    \"%s\": {\"sent\": %" PRIu64 ", \"refused_by_own_writer\": %" PRIu64 ", \"writer_error\": \"%s\", "
+      std::printf("    \"%s\": {\"sent\": %" PRIu64 ", \"refused_by_own_writer\": %" PRIu64
+                  ", \"writer_error\": \"%s\", "
                   "\"matched_readers\": %u, \"stack_samples_seen\": %" PRIu64 ", \"stack_samples_nonfinite\": %" PRIu64
                   ", \"modes\": {",
-                  t.name(), t.sent, t.write_errors, t.last_write_error.c_str(), t.matched_max, t.observed, t.observed_nonfinite);
+                  t.name(), t.sent, t.write_errors, t.last_write_error.c_str(), t.matched_max, t.observed,
+                  t.observed_nonfinite);
       for (int m = 0; m < kModeCount; ++m) std::printf("%s\"%s\": %" PRIu64, m ? ", " : "", kModeNames[m], t.modes[m]);
       std::printf("}}%s\n", i + 1 < topics.size() ? "," : "");
     }

@@ -1,14 +1,13 @@
 // Publisher side of the IDL round-trip test: writes `--count` samples of
 // every wire type, each filled from its seed, and waits until the readers
 // acknowledged them.
-#include "../fixtures/sample_fill.hpp"
-#include "wire_types.hpp"
-
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <memory>
 #include <vector>
+
+#include "../fixtures/sample_fill.hpp"
+#include "wire_types.hpp"
 
 using namespace toehold;
 

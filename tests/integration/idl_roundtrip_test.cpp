@@ -1,16 +1,16 @@
 // Every wire type written by one process (idl_roundtrip_peer) and read by
 // this one over DDS on loopback: each sample must equal, byte for byte, the
 // sample this process fills from the same seed.
-#include "../fixtures/child_process.hpp"
-#include "../fixtures/sample_fill.hpp"
-#include "wire_types.hpp"
-
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include <cstring>
 #include <map>
 #include <memory>
+
+#include "../fixtures/child_process.hpp"
+#include "../fixtures/sample_fill.hpp"
+#include "wire_types.hpp"
 
 using namespace toehold;
 

@@ -2,13 +2,8 @@
 // the controller: standing under gravity compensation, byte-identical
 // lockstep reruns, refusal of malformed commands, the realtime watchdog,
 // and the mock bridge's fault injection.
-#include "child_process.hpp"
-#include "toehold/model/model.hpp"
-#include "toehold/services/topics.hpp"
-
 #include <dds/ddsi/ddsi_serdata.h>
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 
 #include <cmath>
@@ -16,8 +11,13 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
+
+#include "child_process.hpp"
+#include "toehold/model/model.hpp"
+#include "toehold/services/topics.hpp"
 
 using namespace toehold;
 using testkit::BinaryPath;
@@ -76,8 +76,8 @@ nlohmann::json RunLockstep(double duration, std::vector<std::string> controller_
   std::vector<std::string> cargs = {BinaryPath("toehold-test-controller"), "--summary", summary};
   cargs.insert(cargs.end(), controller_args.begin(), controller_args.end());
   ChildProcess controller(cargs, {}, TempPath(tag + "-controller.log"));
-  ChildProcess plant({BinaryPath("toehold-plant"), "--scenario", "quiet_stand", "--duration", std::to_string(duration)}, {},
-                     TempPath(tag + "-plant.log"));
+  ChildProcess plant({BinaryPath("toehold-plant"), "--scenario", "quiet_stand", "--duration", std::to_string(duration)},
+                     {}, TempPath(tag + "-plant.log"));
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   std::optional<int> st;
   while (!(st = plant.Wait(std::chrono::milliseconds(50))) && std::chrono::steady_clock::now() < deadline) {
@@ -123,9 +123,9 @@ TEST(PlantService, LockstepRerunsGiveByteIdenticalRobotStateStreams) {
 TEST(PlantService, RefusesEveryMalformedCommandAndKeepsRunning) {
   StatusWatcher watcher;
   std::string log;
-  const std::vector<std::string> faults = {"nan@50",   "inf@60",    "wrong-hash@70", "stale@80", "future@90",
-                                           "bad-mode@100", "negative-damping@110", "duplicate@120", "drop@130",
-                                           "delay@140"};
+  const std::vector<std::string> faults = {"nan@50",    "inf@60",       "wrong-hash@70",        "stale@80",
+                                           "future@90", "bad-mode@100", "negative-damping@110", "duplicate@120",
+                                           "drop@130",  "delay@140"};
   std::vector<std::string> args = {"--gravity-comp", "--delay-ms", "30"};
   for (const auto& f : faults) args.insert(args.end(), {"--fault", f});
   const nlohmann::json s = RunLockstep(0.4, args, "faults", &watcher, &log);
@@ -165,7 +165,8 @@ TEST(PlantService, RealtimeWatchdogGoesSafeWhenCommandsStop) {
   EXPECT_TRUE(was_running) << plant.ReadLog();
   ASSERT_TRUE(went_safe) << plant.ReadLog();
   bool named = false;
-  for (const auto& d : watcher.SafeDetails("plant")) named |= d.find("no valid joint_command for 20") != std::string::npos;
+  for (const auto& d : watcher.SafeDetails("plant"))
+    named |= d.find("no valid joint_command for 20") != std::string::npos;
   EXPECT_TRUE(named);
   plant.Signal(SIGINT);
   controller.Signal(SIGINT);
@@ -182,8 +183,8 @@ TEST(PlantService, RealtimeRefusesOldCommandsAndRearmsAfterAStreak) {
   // The late command is the controller's last word (it stops after tick
   // 1510): on the wall clock a newer command would replace it in the plant's
   // keep-last-1 reader before it is read.
-  ChildProcess controller({BinaryPath("toehold-test-controller"), "--realtime", "--gravity-comp", "--fault", "delay@1500",
-                           "--delay-ms", "50", "--stop-after", "1510"},
+  ChildProcess controller({BinaryPath("toehold-test-controller"), "--realtime", "--gravity-comp", "--fault",
+                           "delay@1500", "--delay-ms", "50", "--stop-after", "1510"},
                           {}, TempPath("rt-age-controller.log"));
   ChildProcess plant({BinaryPath("toehold-plant"), "--realtime", "--scenario", "quiet_stand", "--duration", "3",
                       "--max-command-age", "20", "--rearm-commands", "10"},
@@ -209,8 +210,8 @@ TEST(PlantService, RealtimeRefusesOldCommandsAndRearmsAfterAStreak) {
 // stack, so with the controller silent for 100 ms the bridge goes to joint
 // damping instead of holding the last torque; it keeps waiting for the tick.
 TEST(BridgeMock, LockstepWatchdogGoesSafeWhenCommandsStop) {
-  ChildProcess controller({BinaryPath("toehold-test-controller"), "--constant-torque", "0.5", "--stop-after", "300"}, {},
-                          TempPath("ls-watchdog-controller.log"));
+  ChildProcess controller({BinaryPath("toehold-test-controller"), "--constant-torque", "0.5", "--stop-after", "300"},
+                          {}, TempPath("ls-watchdog-controller.log"));
   ChildProcess bridge({BinaryPath("toehold-bridge-mock"), "--duration", "3"}, {}, TempPath("ls-watchdog-bridge.log"));
   std::string log;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
@@ -219,7 +220,8 @@ TEST(BridgeMock, LockstepWatchdogGoesSafeWhenCommandsStop) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     log = bridge.ReadLog();
   }
-  EXPECT_NE(log.find("entering safe mode (joint damping 8 N m s/rad): lockstep: no valid joint_command for tick 301 within 100 ms"),
+  EXPECT_NE(log.find("entering safe mode (joint damping 8 N m s/rad): lockstep: no valid joint_command for tick 301 "
+                     "within 100 ms"),
             std::string::npos)
       << log;
   bridge.Signal(SIGINT);

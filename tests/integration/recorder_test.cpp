@@ -5,15 +5,7 @@
 // toehold-bag (info after a SIGKILL, play back, slice, export, corrupt files).
 // With --scenario the file starts with the scenario's toehold.scenario
 // metadata record, which every reader, and a file cut off by a SIGKILL, keep.
-#include "../fixtures/cdr.hpp"
-#include "../fixtures/sample_fill.hpp"
-#include "child_process.hpp"
-#include "toehold/mcap/mcap.hpp"
-#include "toehold/services/idl_schema.hpp"
-#include "wire_types.hpp"
-
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -21,8 +13,16 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
+
+#include "../fixtures/cdr.hpp"
+#include "../fixtures/sample_fill.hpp"
+#include "child_process.hpp"
+#include "toehold/mcap/mcap.hpp"
+#include "toehold/services/idl_schema.hpp"
+#include "wire_types.hpp"
 
 using namespace toehold;
 using testkit::BinaryPath;
@@ -32,9 +32,7 @@ namespace {
 
 constexpr int kCount = 40;
 
-std::string TempPath(const std::string& stem) {
-  return "/tmp/toehold-rec-" + std::to_string(getpid()) + "-" + stem;
-}
+std::string TempPath(const std::string& stem) { return "/tmp/toehold-rec-" + std::to_string(getpid()) + "-" + stem; }
 
 bool ExitedCleanly(const std::optional<int>& st) { return st && WIFEXITED(*st) && WEXITSTATUS(*st) == 0; }
 
@@ -97,7 +95,8 @@ TEST(Recorder, EverySampleIsRecordedByteIdenticalInOrder) {
   EXPECT_EQ(rec.values.at("recorded"), std::to_string(r.statistics().message_count));
   EXPECT_EQ(rec.values.at("dropped"), "0");
   for (const auto& [id, ch] : r.channels()) {
-    EXPECT_EQ(rec.values.at(ch.topic + ".recorded"), std::to_string(r.statistics().channel_message_counts.at(id))) << ch.topic;
+    EXPECT_EQ(rec.values.at(ch.topic + ".recorded"), std::to_string(r.statistics().channel_message_counts.at(id)))
+        << ch.topic;
     EXPECT_EQ(rec.values.at(ch.topic + ".dropped"), "0") << ch.topic;
   }
   const auto expected = ExpectedPayloads(kCount);
@@ -127,7 +126,8 @@ TEST(Recorder, EverySampleIsRecordedByteIdenticalInOrder) {
 
 void FlattenJson(const nlohmann::json& j, const std::string& prefix, std::map<std::string, std::string>& out) {
   if (j.is_object()) {
-    for (auto it = j.begin(); it != j.end(); ++it) FlattenJson(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), out);
+    for (auto it = j.begin(); it != j.end(); ++it)
+      FlattenJson(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), out);
   } else if (j.is_array()) {
     for (size_t i = 0; i < j.size(); ++i) FlattenJson(j[i], prefix + "[" + std::to_string(i) + "]", out);
   } else if (j.is_boolean()) {
@@ -162,7 +162,8 @@ TEST(Recorder, TheMcapEcosystemsReadersDecodeEveryMessage) {
     ASSERT_LT(n, kCount);
     const std::string type(info->type_name);
     const auto cols = idl.Columns(type);
-    const auto vals = idl.Decode(type, std::string("\x00\x01\x00\x00", 4) + expected.at(topic)[static_cast<size_t>(n)], false);
+    const auto vals =
+        idl.Decode(type, std::string("\x00\x01\x00\x00", 4) + expected.at(topic)[static_cast<size_t>(n)], false);
     for (size_t c = 0; c < cols.size(); ++c) {
       ASSERT_TRUE(got.count(cols[c])) << topic << ": npm reader lacks field " << cols[c];
       std::string want = vals[c];
@@ -245,10 +246,10 @@ TEST(Recorder, ClosesChunksOnATimerAndSyncsTheFile) {
   const std::string strace_log = TempPath("timer.strace");
   std::unique_ptr<ChildProcess> strace;
   if (access("/usr/bin/strace", X_OK) == 0) {
-    strace = std::make_unique<ChildProcess>(
-        std::vector<std::string>{"/usr/bin/strace", "-f", "-e", "trace=fdatasync,fsync", "-o", strace_log, "-p",
-                                 std::to_string(rec->pid())},
-        std::map<std::string, std::string>{}, strace_log + ".out");
+    strace =
+        std::make_unique<ChildProcess>(std::vector<std::string>{"/usr/bin/strace", "-f", "-e", "trace=fdatasync,fsync",
+                                                                "-o", strace_log, "-p", std::to_string(rec->pid())},
+                                       std::map<std::string, std::string>{}, strace_log + ".out");
     std::this_thread::sleep_for(std::chrono::milliseconds(500));  // attached
     if (!strace->Running()) {
       std::printf("SKIP (the fdatasync check): strace could not attach: %s\n", strace->ReadLog().c_str());
@@ -316,7 +317,8 @@ TEST(Recorder, StoresTheScenarioItIsGivenAsMetadata) {
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   rec->Signal(SIGINT);
   EXPECT_TRUE(ExitedCleanly(rec->Wait(std::chrono::seconds(10)))) << rec->ReadLog();
-  const std::string scenario_file = std::string(std::getenv("TOEHOLD_SOURCE_DIR")) + "/deploy/scenarios/stairs_paper.yaml";
+  const std::string scenario_file =
+      std::string(std::getenv("TOEHOLD_SOURCE_DIR")) + "/deploy/scenarios/stairs_paper.yaml";
   // The project's reader: the scenario's record first (its name and its file's full
   // text), the recorder's own last.
   const mcap::Reader r(file);
@@ -351,7 +353,8 @@ TEST(Recorder, StoresTheScenarioItIsGivenAsMetadata) {
   if (std::system("command -v npm >/dev/null 2>&1") == 0) {
     const std::string script = std::string(std::getenv("TOEHOLD_SOURCE_DIR")) + "/deploy/tools/mcap-decode.mjs";
     const std::string json = TempPath("metadata.json");
-    const std::string out = Shell("(node '" + script + "' '" + file + "' --metadata '" + json + "' > /dev/null)", &status);
+    const std::string out =
+        Shell("(node '" + script + "' '" + file + "' --metadata '" + json + "' > /dev/null)", &status);
     ASSERT_EQ(status, 0) << out;
     EXPECT_NE(out.find("2 metadata records"), std::string::npos) << out;
     const nlohmann::json j = nlohmann::json::parse(FileText(json));
@@ -366,8 +369,9 @@ TEST(Recorder, StoresTheScenarioItIsGivenAsMetadata) {
   }
   std::remove(file.c_str());
   // A scenario that does not load: the recorder refuses to start, saying which.
-  ChildProcess bad({BinaryPath("toehold-recorder"), "-o", TempPath("bad-scenario.mcap"), "--scenario", "no_such_scenario"},
-                   std::map<std::string, std::string>{}, TempPath("bad-scenario.log"));
+  ChildProcess bad(
+      {BinaryPath("toehold-recorder"), "-o", TempPath("bad-scenario.mcap"), "--scenario", "no_such_scenario"},
+      std::map<std::string, std::string>{}, TempPath("bad-scenario.log"));
   const auto st = bad.Wait(std::chrono::seconds(20));
   EXPECT_TRUE(st && WIFEXITED(*st) && WEXITSTATUS(*st) != 0) << bad.ReadLog();
   EXPECT_NE(bad.ReadLog().find("no_such_scenario"), std::string::npos) << bad.ReadLog();
@@ -394,7 +398,8 @@ TEST(Bag, PlaysARecordingBackWithItsSourceTimestamps) {
     dds_sample_info_t info;
     std::memset(&c, 0, sizeof c);
     while (reader.Take(c, &info)) {
-      got.emplace_back(testkit::CdrPayload(&c, &toehold_msg_JointCommand_desc), static_cast<uint64_t>(info.source_timestamp));
+      got.emplace_back(testkit::CdrPayload(&c, &toehold_msg_JointCommand_desc),
+                       static_cast<uint64_t>(info.source_timestamp));
       std::memset(&c, 0, sizeof c);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -407,7 +412,8 @@ TEST(Bag, PlaysARecordingBackWithItsSourceTimestamps) {
 TEST(Bag, SlicesAndExports) {
   const std::string sliced = TempPath("slice.mcap");
   int status = 0;
-  std::string out = Shell(BinaryPath("toehold-bag") + " slice " + Recording() + " " + sliced + " --from 0 --to 1000", &status);
+  std::string out =
+      Shell(BinaryPath("toehold-bag") + " slice " + Recording() + " " + sliced + " --from 0 --to 1000", &status);
   ASSERT_EQ(status, 0) << out;
   const mcap::Reader a(Recording()), b(sliced);
   EXPECT_EQ(a.statistics().message_count, b.statistics().message_count);
@@ -417,7 +423,8 @@ TEST(Bag, SlicesAndExports) {
   std::ifstream in(csv);
   std::string header, row;
   std::getline(in, header);
-  EXPECT_EQ(header.rfind("log_time_ns,publish_time_ns,header.tick,header.stamp_ns,header.seq,joint_name_hash,q[0],", 0), 0u);
+  EXPECT_EQ(header.rfind("log_time_ns,publish_time_ns,header.tick,header.stamp_ns,header.seq,joint_name_hash,q[0],", 0),
+            0u);
   int rows = 0;
   while (std::getline(in, row)) ++rows;
   EXPECT_EQ(rows, kCount);
@@ -433,7 +440,8 @@ TEST(Bag, CorruptOrTruncatedFilesGiveAClearErrorWithTheOffset) {
   const std::string bad = TempPath("bad.mcap");
   // Damage the last 100 bytes (summary, footer): the summary CRC no longer holds.
   std::string damaged = d;
-  for (size_t i = damaged.size() - 200; i < damaged.size() - 100; ++i) damaged[i] = static_cast<char>(damaged[i] ^ 0xff);
+  for (size_t i = damaged.size() - 200; i < damaged.size() - 100; ++i)
+    damaged[i] = static_cast<char>(damaged[i] ^ 0xff);
   std::ofstream(bad, std::ios::binary) << damaged;
   int status = 0;
   std::string out = Shell(BinaryPath("toehold-bag") + " info " + bad, &status);

@@ -3,9 +3,6 @@
 // ground truth, the estimator, the planner and the controller and checks
 // the physics: the robot settles from its initial errors and stands, the
 // estimate matches the truth, pushes are survived.
-#include "child_process.hpp"
-#include "toehold/services/topics.hpp"
-
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -14,6 +11,9 @@
 #include <map>
 #include <memory>
 #include <thread>
+
+#include "child_process.hpp"
+#include "toehold/services/topics.hpp"
 
 using namespace toehold;
 using testkit::BinaryPath;
@@ -33,7 +33,9 @@ bool ExitedCleanly(const std::optional<int>& st) { return st && WIFEXITED(*st) &
 
 std::map<uint64_t, Tick> RunStack(const std::string& scenario, double duration) {
   dds::Participant participant(dds::ResolveDomainConfig(std::nullopt));
-  auto mk = [&](const services::TopicInfo& info) { return services::MakeTopic(participant, info, services::TimeMode::kLockstep); };
+  auto mk = [&](const services::TopicInfo& info) {
+    return services::MakeTopic(participant, info, services::TimeMode::kLockstep);
+  };
   auto t_gt = mk(services::TopicOf<toehold_msg_GroundTruth>::kInfo);
   auto t_est = mk(services::TopicOf<toehold_msg_EstimatorState>::kInfo);
   auto t_ref = mk(services::TopicOf<toehold_msg_PlannerReference>::kInfo);
@@ -92,7 +94,10 @@ std::string MissingTicks(const std::map<uint64_t, Tick>& ticks, uint64_t last) {
   std::string out;
   uint64_t k = 0;
   while (k <= last) {
-    if (ticks.count(k)) { ++k; continue; }
+    if (ticks.count(k)) {
+      ++k;
+      continue;
+    }
     const uint64_t from = k;
     while (k <= last && !ticks.count(k)) ++k;
     out += (out.empty() ? "" : ", ") + std::to_string(from) + (k - 1 > from ? "-" + std::to_string(k - 1) : "");
@@ -132,10 +137,11 @@ TEST(Stack, StandsAndSettlesFromInitialErrors) {
     icp_err = std::max(icp_err, IcpError(t));
     ++counted;
   }
-  std::printf("stand: initial ICP error %.1f mm; after 2 s: CoM %.2f mm, height %.2f mm, ICP %.2f mm; "
-              "estimated CoM error %.3f mm standing (%.3f mm in the first second); max |residual| %.2g\n",
-              initial_icp_err * 1e3, com_err * 1e3, height_err * 1e3, icp_err * 1e3, est_err * 1e3,
-              est_err_landing * 1e3, residual);
+  std::printf(
+      "stand: initial ICP error %.1f mm; after 2 s: CoM %.2f mm, height %.2f mm, ICP %.2f mm; "
+      "estimated CoM error %.3f mm standing (%.3f mm in the first second); max |residual| %.2g\n",
+      initial_icp_err * 1e3, com_err * 1e3, height_err * 1e3, icp_err * 1e3, est_err * 1e3, est_err_landing * 1e3,
+      residual);
   EXPECT_GT(counted, 2900);
   EXPECT_EQ(non_foot, 0u) << "a non-foot contact: the robot fell or stumbled";
   EXPECT_GT(initial_icp_err, 0.01) << "the scenario should start with an ICP error";
@@ -173,15 +179,17 @@ TEST(Stack, SurvivesPushesAtThePelvis) {
 TEST(Stack, FaultySensorsMakeTheControllerDamp) {
   dds::Participant participant(dds::ResolveDomainConfig(std::nullopt));
   auto topic = services::MakeTopic<toehold_msg_JointCommand>(participant, services::TimeMode::kLockstep);
-  dds::Reader<toehold_msg_JointCommand> reader(participant, topic, dds::Qos::LosslessReader(dds::QosProfile::kLockstep));
+  dds::Reader<toehold_msg_JointCommand> reader(participant, topic,
+                                               dds::Qos::LosslessReader(dds::QosProfile::kLockstep));
   auto st_topic = services::MakeTopic<toehold_msg_ServiceStatus>(participant, services::TimeMode::kLockstep);
   dds::Reader<toehold_msg_ServiceStatus> status(participant, st_topic);
   const std::string tmp = "/tmp/toehold-faults-" + std::to_string(getpid()) + "-";
   ChildProcess est({BinaryPath("toehold-estimator"), "--frozen-ticks", "20"}, {}, tmp + "estimator.log");
   ChildProcess plan({BinaryPath("toehold-planner")}, {}, tmp + "planner.log");
   ChildProcess ctrl({BinaryPath("toehold-controller")}, {}, tmp + "controller.log");
-  ChildProcess bridge({BinaryPath("toehold-bridge-mock"), "--duration", "1.0", "--nan-every", "50", "--freeze-after", "800"},
-                      {}, tmp + "bridge.log");
+  ChildProcess bridge(
+      {BinaryPath("toehold-bridge-mock"), "--duration", "1.0", "--nan-every", "50", "--freeze-after", "800"}, {},
+      tmp + "bridge.log");
   std::map<uint64_t, toehold_msg_CommandMode> modes;
   uint64_t est_rejected = 0;
   auto drain = [&] {
@@ -208,7 +216,8 @@ TEST(Stack, FaultySensorsMakeTheControllerDamp) {
   int nan_ticks_damped = 0, frozen_damped = 0, torque = 0;
   for (const auto& [k, mode] : modes) {
     torque += mode == toehold_msg_COMMAND_TORQUE;
-    if (k % 50 == 49 && k < 800) nan_ticks_damped += mode == toehold_msg_COMMAND_DAMPING;  // sample k + 1 carried the NaN
+    if (k % 50 == 49 && k < 800)
+      nan_ticks_damped += mode == toehold_msg_COMMAND_DAMPING;  // sample k + 1 carried the NaN
     if (k > 830) frozen_damped += mode == toehold_msg_COMMAND_DAMPING;
   }
   std::printf("faults: %d torque ticks, %d NaN ticks damped, %d frozen ticks damped, estimator refused %llu\n", torque,

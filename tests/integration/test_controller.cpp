@@ -5,19 +5,19 @@
 // compensation plus a stabilising PD (--gravity-comp) or joint damping.
 // Can inject command faults at chosen ticks, dump the robot_state CDR
 // stream, and write a JSON summary of what the ground truth did.
-#include "standing_controller.hpp"
-#include "toehold/services/robot_messages.hpp"
-#include "toehold/services/service.hpp"
-
 #include <dds/ddsi/ddsi_serdata.h>
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <vector>
+#include <nlohmann/json.hpp>
 #include <optional>
+#include <vector>
+
+#include "standing_controller.hpp"
+#include "toehold/services/robot_messages.hpp"
+#include "toehold/services/service.hpp"
 
 using namespace toehold;
 using namespace toehold::services;
@@ -52,8 +52,9 @@ int main(int argc, char** argv) {
   app.add_flag("--gravity-comp", gravity_comp, "RNEA gravity compensation + PD (needs ground_truth)");
   app.add_option("--dump", dump_path, "write each tick's first robot_state CDR sample here");
   app.add_option("--summary", summary_path, "write a JSON summary at exit");
-  app.add_option("--fault", fault_texts, "KIND@TICK: nan, inf, wrong-hash, stale, future, bad-mode, negative-damping, "
-                                         "duplicate, drop, delay");
+  app.add_option("--fault", fault_texts,
+                 "KIND@TICK: nan, inf, wrong-hash, stale, future, bad-mode, negative-damping, "
+                 "duplicate, drop, delay");
   app.add_option("--delay-ms", delay_ms, "how late a 'delay' fault sends");
   app.add_option("--stop-after", stop_after, "stop sending commands after this tick (0: never)");
   CLI11_PARSE(app, argc, argv);
@@ -148,17 +149,29 @@ int main(int argc, char** argv) {
       }
       for (const std::string& kind : due) {
         toehold_msg_JointCommand bad = cmd;
-        if (kind == "nan") bad.tau[3] = std::nan("");
-        else if (kind == "inf") bad.tau[0] = INFINITY;
-        else if (kind == "wrong-hash") bad.joint_name_hash ^= 1;
-        else if (kind == "stale") bad.header.tick = tick - 1;
-        else if (kind == "future") bad.header.tick = tick + 5;
-        else if (kind == "bad-mode") bad.mode = static_cast<toehold_msg_CommandMode>(7);
-        else if (kind == "negative-damping") { bad.mode = toehold_msg_COMMAND_DAMPING; bad.damping = -3; }
-        else if (kind == "duplicate") { command_writer.Write(cmd); }
-        else if (kind == "drop") { send = false; continue; }
-        else if (kind == "delay") {
-          delayed.emplace_back(std::chrono::steady_clock::now() + std::chrono::microseconds(int64_t(delay_ms * 1e3)), cmd);
+        if (kind == "nan")
+          bad.tau[3] = std::nan("");
+        else if (kind == "inf")
+          bad.tau[0] = INFINITY;
+        else if (kind == "wrong-hash")
+          bad.joint_name_hash ^= 1;
+        else if (kind == "stale")
+          bad.header.tick = tick - 1;
+        else if (kind == "future")
+          bad.header.tick = tick + 5;
+        else if (kind == "bad-mode")
+          bad.mode = static_cast<toehold_msg_CommandMode>(7);
+        else if (kind == "negative-damping") {
+          bad.mode = toehold_msg_COMMAND_DAMPING;
+          bad.damping = -3;
+        } else if (kind == "duplicate") {
+          command_writer.Write(cmd);
+        } else if (kind == "drop") {
+          send = false;
+          continue;
+        } else if (kind == "delay") {
+          delayed.emplace_back(std::chrono::steady_clock::now() + std::chrono::microseconds(int64_t(delay_ms * 1e3)),
+                               cmd);
           send = false;
           continue;
         } else {
@@ -200,7 +213,8 @@ int main(int argc, char** argv) {
           ddsi_serdata* batch[8];
           dds_sample_info_t infos[8];
           dds_return_t n;
-          while ((n = dds::Check(dds_takecdr(state_reader.handle(), batch, 8, infos, DDS_ANY_STATE), "dds_takecdr")) > 0) {
+          while ((n = dds::Check(dds_takecdr(state_reader.handle(), batch, 8, infos, DDS_ANY_STATE), "dds_takecdr")) >
+                 0) {
             for (dds_return_t k = 0; k < n; ++k) {
               if (infos[k].valid_data) {
                 const uint32_t size = ddsi_serdata_size(batch[k]);
@@ -211,8 +225,8 @@ int main(int argc, char** argv) {
                 ddsi_serdata_to_sample(batch[k], &s, nullptr, nullptr);
                 // Ground truth of this tick arrives first in lockstep; take it now.
                 toehold_msg_GroundTruth g;
-                while (truth_reader.Take(g)) truths[g.header.tick] = g, last_truth = g,
-                                             first_truth = first_truth ? first_truth : std::optional(g);
+                while (truth_reader.Take(g))
+                  truths[g.header.tick] = g, last_truth = g, first_truth = first_truth ? first_truth : std::optional(g);
                 handle_state(s, bytes.data(), size);
               }
               ddsi_serdata_unref(batch[k]);

@@ -1,9 +1,9 @@
 // The list of wire types, for tests that do the same thing to each.
 #pragma once
 
-#include "toehold/services/topics.hpp"
-
 #include <tuple>
+
+#include "toehold/services/topics.hpp"
 
 namespace toehold::testkit {
 

@@ -14,9 +14,8 @@ namespace toehold::services {
 namespace {
 
 const std::map<std::string, int> kPrimitiveSize = {
-    {"boolean", 1}, {"octet", 1}, {"char", 1},         {"short", 2},  {"unsigned short", 2},
-    {"long", 4},    {"float", 4}, {"unsigned long", 4}, {"double", 8}, {"long long", 8},
-    {"unsigned long long", 8},
+    {"boolean", 1}, {"octet", 1},         {"char", 1},   {"short", 2},     {"unsigned short", 2},     {"long", 4},
+    {"float", 4},   {"unsigned long", 4}, {"double", 8}, {"long long", 8}, {"unsigned long long", 8},
 };
 
 class Lexer {
@@ -225,7 +224,8 @@ const IdlSchema& IdlSchema::Builtin() {
   return s;
 }
 
-void IdlSchema::Deps(const std::string& scoped, std::vector<std::string>& order, std::map<std::string, bool>& seen) const {
+void IdlSchema::Deps(const std::string& scoped, std::vector<std::string>& order,
+                     std::map<std::string, bool>& seen) const {
   if (seen[scoped]) return;
   seen[scoped] = true;
   const Decl& d = decls_.at(scoped);
@@ -314,7 +314,8 @@ std::vector<std::string> IdlSchema::Columns(const std::string& scoped_name) cons
   return cols;
 }
 
-std::vector<std::string> IdlSchema::Decode(const std::string& scoped_name, std::string_view cdr, bool enum_names) const {
+std::vector<std::string> IdlSchema::Decode(const std::string& scoped_name, std::string_view cdr,
+                                           bool enum_names) const {
   if (!Has(scoped_name)) throw IdlError("no type '" + scoped_name + "' in the IDL");
   if (cdr.size() < 4) throw IdlError("CDR sample shorter than its 4-byte encapsulation header");
   if (cdr[0] != 0 || cdr[1] != 1) throw IdlError("only little-endian plain CDR (encapsulation 0x0001) is supported");
@@ -347,8 +348,8 @@ std::vector<std::string> IdlSchema::Decode(const std::string& scoped_name, std::
             os << std::setprecision(9) << v;
           } else if (m.type == "long" || m.type == "short" || m.type == "long long") {
             const int bits = it->second * 8;
-            const int64_t v = bits == 64 ? static_cast<int64_t>(raw)
-                                         : static_cast<int64_t>(raw << (64 - bits)) >> (64 - bits);
+            const int64_t v =
+                bits == 64 ? static_cast<int64_t>(raw) : static_cast<int64_t>(raw << (64 - bits)) >> (64 - bits);
             os << v;
           } else {
             os << raw;

@@ -1,12 +1,12 @@
 #include "toehold/services/recording.hpp"
 
-#include "toehold/services/idl_schema.hpp"
-
 #include <dds/ddsi/ddsi_cdrstream.h>
 
 #include <cstring>
 #include <stdexcept>
 #include <string>
+
+#include "toehold/services/idl_schema.hpp"
 
 namespace toehold::services {
 
@@ -14,7 +14,8 @@ uint16_t RecordingChannels::Add(mcap::Writer& writer, const TopicInfo& info, Tim
   auto it = schema_of_.find(info.type_name);
   if (it == schema_of_.end()) {
     const std::string name(info.type_name);
-    it = schema_of_.emplace(info.type_name, writer.AddSchema(name, "omgidl", IdlSchema::Builtin().Flattened(name))).first;
+    it = schema_of_.emplace(info.type_name, writer.AddSchema(name, "omgidl", IdlSchema::Builtin().Flattened(name)))
+             .first;
   }
   return writer.AddChannel(it->second, std::string(info.name), "cdr",
                            {{"qos_profile", dds::ToString(ProfileFor(info.kind, mode))}});
@@ -44,7 +45,7 @@ std::optional<uint64_t> HeaderSeq(const TopicInfo& info, std::string_view cdr) {
 }
 
 namespace {
-constexpr uint32_t kXcdr1 = 1;                      // CDR_ENC_VERSION_1 (q_protocol.h)
+constexpr uint32_t kXcdr1 = 1;                         // CDR_ENC_VERSION_1 (q_protocol.h)
 constexpr uint8_t kCdrLittleEndian[2] = {0x00, 0x01};  // encapsulation identifier CDR_LE, big-endian on the wire
 }  // namespace
 

@@ -1,11 +1,11 @@
 #include "toehold/services/robot_messages.hpp"
 
-#include "toehold/services/wire_conversions.hpp"
-
 #include <spdlog/spdlog.h>
 
 #include <cmath>
 #include <sstream>
+
+#include "toehold/services/wire_conversions.hpp"
 
 namespace toehold::services {
 
@@ -63,18 +63,20 @@ std::string CheckJointCommand(const toehold_msg_JointCommand& cmd, uint64_t expe
   }
   if (exact_tick ? cmd.header.tick != min_tick : cmd.header.tick < min_tick) {
     return std::string("tick: expected ") + (exact_tick ? "" : ">= ") + std::to_string(min_tick) + ", got " +
-           std::to_string(cmd.header.tick) + (cmd.header.tick < min_tick ? " (stale or out of order)" : " (from the future)");
+           std::to_string(cmd.header.tick) +
+           (cmd.header.tick < min_tick ? " (stale or out of order)" : " (from the future)");
   }
   if (cmd.mode != toehold_msg_COMMAND_OFF && cmd.mode != toehold_msg_COMMAND_TORQUE &&
       cmd.mode != toehold_msg_COMMAND_DAMPING) {
     return "mode: expected OFF, TORQUE or DAMPING, got " + std::to_string(static_cast<int>(cmd.mode));
   }
   for (int j = 0; j < kNumJoints; ++j) {
-    if (!std::isfinite(cmd.tau[j])) return "tau[" + std::to_string(j) + "]: expected a finite torque, got " + std::to_string(cmd.tau[j]);
+    if (!std::isfinite(cmd.tau[j]))
+      return "tau[" + std::to_string(j) + "]: expected a finite torque, got " + std::to_string(cmd.tau[j]);
   }
   if (!std::isfinite(cmd.damping) || cmd.damping < 0 || cmd.damping > kMaxJointDamping) {
-    return "damping: expected a finite value in [0, " + std::to_string(static_cast<long>(kMaxJointDamping)) + "] N m s/rad, got " +
-           std::to_string(cmd.damping);
+    return "damping: expected a finite value in [0, " + std::to_string(static_cast<long>(kMaxJointDamping)) +
+           "] N m s/rad, got " + std::to_string(cmd.damping);
   }
   return {};
 }

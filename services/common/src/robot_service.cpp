@@ -1,11 +1,11 @@
 #include "toehold/services/robot_service.hpp"
 
-#include "toehold/services/robot_messages.hpp"
-
 #include <spdlog/spdlog.h>
 
 #include <cmath>
 #include <limits>
+
+#include "toehold/services/robot_messages.hpp"
 
 namespace toehold::services {
 
@@ -13,25 +13,26 @@ namespace {
 constexpr dds_attach_t kCommandToken = 1, kPerturbationToken = 2;
 constexpr auto kPeriod = std::chrono::milliseconds(1);
 // A push from the wire is held to what a scenario file may ask for (scenario.cpp):
-constexpr double kMaxPushForce = 1e5;      // N, |f|
-constexpr double kMaxPushTorque = 1e5;     // N m, |tau|
-constexpr double kMaxPushDuration = 60;    // s
-constexpr double kMaxPushLead = 3600;      // s, how far ahead of now it may start
+constexpr double kMaxPushForce = 1e5;    // N, |f|
+constexpr double kMaxPushTorque = 1e5;   // N m, |tau|
+constexpr double kMaxPushDuration = 60;  // s
+constexpr double kMaxPushLead = 3600;    // s, how far ahead of now it may start
 
 // Why a push from the wire is refused (empty: acceptable). A finite but huge
 // wrench would make the simulation diverge; one that ended already, or
 // starts in an hour or more, can only pile up in the plant's list.
 std::string CheckPush(const plant::PerturbationConfig& p, double now) {
-  if (!p.wrench.allFinite() || p.wrench.tail<3>().norm() > kMaxPushForce || p.wrench.head<3>().norm() > kMaxPushTorque) {
-    return fmt::format("wrench: expected finite, |f| <= {:g} N and |tau| <= {:g} N m, got |f| = {:g}, |tau| = {:g}", kMaxPushForce,
-                       kMaxPushTorque, p.wrench.tail<3>().norm(), p.wrench.head<3>().norm());
+  if (!p.wrench.allFinite() || p.wrench.tail<3>().norm() > kMaxPushForce ||
+      p.wrench.head<3>().norm() > kMaxPushTorque) {
+    return fmt::format("wrench: expected finite, |f| <= {:g} N and |tau| <= {:g} N m, got |f| = {:g}, |tau| = {:g}",
+                       kMaxPushForce, kMaxPushTorque, p.wrench.tail<3>().norm(), p.wrench.head<3>().norm());
   }
   if (!(p.duration >= 0 && p.duration <= kMaxPushDuration)) {
     return fmt::format("duration: expected [0, {:g}] s, got {:g}", kMaxPushDuration, p.duration);
   }
   if (!(p.start + p.duration >= now && p.start <= now + kMaxPushLead)) {
-    return fmt::format("start: expected a push not over at t = {:.3f} s and starting within {:g} s, got [{:g}, {:g}] s", now,
-                       kMaxPushLead, p.start, p.start + p.duration);
+    return fmt::format("start: expected a push not over at t = {:.3f} s and starting within {:g} s, got [{:g}, {:g}] s",
+                       now, kMaxPushLead, p.start, p.start + p.duration);
   }
   return {};
 }
@@ -120,8 +121,8 @@ void RobotService::PublishState() {
     state_writer_.Write(state_msg_);
     if (twice) state_writer_.Write(state_msg_);
   } else if (!drop) {
-    const auto due = std::chrono::steady_clock::now() +
-                     std::chrono::microseconds(static_cast<int64_t>(faults_.delay_ms * 1000));
+    const auto due =
+        std::chrono::steady_clock::now() + std::chrono::microseconds(static_cast<int64_t>(faults_.delay_ms * 1000));
     delayed_.emplace_back(due, state_msg_);
     if (twice) delayed_.emplace_back(due, state_msg_);
   }
@@ -185,7 +186,8 @@ void RobotService::OnCommands() {
     const uint64_t min_tick = lockstep ? pending_command_tick() : gate_.MinTick(tick_);
     std::string why = CheckJointCommand(cmd, hash_, min_tick, lockstep);
     if (!lockstep && why.empty() && cmd.header.tick > tick_) {
-      why = "tick: expected <= " + std::to_string(tick_) + ", got " + std::to_string(cmd.header.tick) + " (from the future)";
+      why = "tick: expected <= " + std::to_string(tick_) + ", got " + std::to_string(cmd.header.tick) +
+            " (from the future)";
     } else if (!lockstep && cmd.header.tick < min_tick && why.rfind("tick:", 0) == 0) {
       why = gate_.Reason(cmd.header.tick, tick_);
     }
@@ -205,7 +207,8 @@ void RobotService::OnCommands() {
       // Re-arming after safe mode: the robot stays in damping until the
       // commands have been admissible rearm_commands times in a row.
       if (gate_.streak() == 1) {
-        spdlog::info("re-arming at tick {}: torque after {} valid joint_command in a row", cmd.header.tick, gate_.rearm());
+        spdlog::info("re-arming at tick {}: torque after {} valid joint_command in a row", cmd.header.tick,
+                     gate_.rearm());
       }
       node_.SetState(toehold_msg_SERVICE_SAFE, "re-arming: " + std::to_string(gate_.streak()) + " of " +
                                                    std::to_string(gate_.rearm()) + " valid joint_command in a row");
@@ -220,7 +223,9 @@ void RobotService::OnCommands() {
     have_applied_ = true;
     applied_tick_ = cmd.header.tick;
     if (tick_ - cmd.header.tick < kPublishRing) {
-      latency_.Add(std::chrono::duration<double, std::micro>(last_valid_command_ - published_[cmd.header.tick % kPublishRing]).count());
+      latency_.Add(
+          std::chrono::duration<double, std::micro>(last_valid_command_ - published_[cmd.header.tick % kPublishRing])
+              .count());
     }
     if (safe_) {
       spdlog::info("valid joint_command again at tick {}: leaving safe mode", cmd.header.tick);
@@ -269,7 +274,8 @@ void RobotService::OnPerturbations() {
 std::optional<std::chrono::steady_clock::time_point> RobotService::WatchdogDue(bool lockstep) const {
   const double timeout_s = lockstep ? opt_.lockstep_timeout_s : opt_.safe_timeout_s;
   if (safe_ || (lockstep && !(timeout_s > 0))) return std::nullopt;
-  return last_valid_command_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(timeout_s));
+  return last_valid_command_ +
+         std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(timeout_s));
 }
 
 void RobotService::CheckWatchdog(bool lockstep) {
@@ -292,9 +298,10 @@ void RobotService::Run() {
     const bool ok = state_writer_.WaitForSubscribers(opt_.wait_state_readers, timeout) &&
                     (!sim_ || truth_writer_.WaitForSubscribers(opt_.wait_truth_readers, timeout));
     if (!ok) {
-      spdlog::warn("expected {} robot_state and {} ground_truth readers within {:.0f} s, got {} and {}; starting anyway",
-                   opt_.wait_state_readers, opt_.wait_truth_readers, opt_.wait_timeout_s,
-                   state_writer_.MatchedSubscriptions(), truth_writer_.MatchedSubscriptions());
+      spdlog::warn(
+          "expected {} robot_state and {} ground_truth readers within {:.0f} s, got {} and {}; starting anyway",
+          opt_.wait_state_readers, opt_.wait_truth_readers, opt_.wait_timeout_s, state_writer_.MatchedSubscriptions(),
+          truth_writer_.MatchedSubscriptions());
     }
   }
   // Until a controller speaks, the robot is held in damping.
@@ -307,8 +314,8 @@ void RobotService::Run() {
     spdlog::info("pipelined lockstep: tick k+1 steps with the joint_command of tick k-1 (one tick of actuation delay)");
   }
   next_tick_ = std::chrono::steady_clock::now() + kPeriod;
-  const auto republish = std::chrono::duration_cast<std::chrono::nanoseconds>(
-      std::chrono::duration<double>(opt_.republish_s));
+  const auto republish =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(opt_.republish_s));
   node_.Run(
       [&](dds_attach_t token) {
         if (token == kCommandToken) OnCommands();
@@ -339,7 +346,8 @@ void RobotService::Run() {
       [&]() -> std::chrono::nanoseconds {
         const auto now = std::chrono::steady_clock::now();
         std::chrono::nanoseconds wait = lockstep ? republish - (now - last_publish_) : next_tick_ - now;
-        if (const auto due = WatchdogDue(true); lockstep && due) wait = std::min<std::chrono::nanoseconds>(wait, *due - now);
+        if (const auto due = WatchdogDue(true); lockstep && due)
+          wait = std::min<std::chrono::nanoseconds>(wait, *due - now);
         if (!delayed_.empty()) wait = std::min<std::chrono::nanoseconds>(wait, delayed_.front().first - now);
         return std::max(std::chrono::nanoseconds(0), wait);
       });
@@ -355,17 +363,22 @@ void RobotService::Run() {
     constexpr auto kAckTimeout = std::chrono::seconds(2);
     bool acked = state_writer_.WaitForAcks(kAckTimeout);
     if (sim_) acked = truth_writer_.WaitForAcks(kAckTimeout) && acked;
-    if (!acked) spdlog::warn("the last robot_state/ground_truth samples were not acknowledged within 2 s (a reader is gone or slow)");
+    if (!acked)
+      spdlog::warn(
+          "the last robot_state/ground_truth samples were not acknowledged within 2 s (a reader is gone or slow)");
   }
   spdlog::info("stopped at tick {} (t = {:.3f} s); refused {} joint_command samples", tick_,
                static_cast<double>(robot_.Now()) * 1e-9, refused_commands());
   if (!lockstep) {
-    spdlog::info("realtime: {} of {} ticks stepped without their own joint_command (missed deadlines, {:.3f} %, from the first command on)", missed_,
-                 stepped_, stepped_ ? 100.0 * static_cast<double>(missed_) / static_cast<double>(stepped_) : 0.0);
+    spdlog::info(
+        "realtime: {} of {} ticks stepped without their own joint_command (missed deadlines, {:.3f} %, from the first "
+        "command on)",
+        missed_, stepped_, stepped_ ? 100.0 * static_cast<double>(missed_) / static_cast<double>(stepped_) : 0.0);
   }
-  spdlog::info("command latency (state publish -> its joint_command received): p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us "
-               "over {} commands",
-               latency_.PercentileUs(0.5), latency_.PercentileUs(0.99), latency_.max_us(), latency_.count());
+  spdlog::info(
+      "command latency (state publish -> its joint_command received): p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us "
+      "over {} commands",
+      latency_.PercentileUs(0.5), latency_.PercentileUs(0.99), latency_.max_us(), latency_.count());
   // From the first step to the last: the stack's pace, without start-up and shutdown.
   const double wall_s = stepped_ > 1 ? std::chrono::duration<double>(last_step_ - first_step_).count() : 0.0;
   const double sim_s = static_cast<double>(stepped_ > 1 ? stepped_ - 1 : 0) * kTickPeriodSeconds;

@@ -1,15 +1,15 @@
 #include "toehold/services/scenario.hpp"
 
-#include "toehold/model/algorithms.hpp"
-#include "toehold/services/robot_messages.hpp"
-
+#include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
-#include <sys/stat.h>
+
+#include "toehold/model/algorithms.hpp"
+#include "toehold/services/robot_messages.hpp"
 
 #ifndef TOEHOLD_SCENARIO_DIR
 #define TOEHOLD_SCENARIO_DIR ""
@@ -156,7 +156,8 @@ namespace {
 std::string ReadFile(const std::string& path, const std::string& what) {
   std::ifstream in(path);
   struct stat st {};
-  if (!in || (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))) throw ScenarioError(path + ": cannot read the " + what);
+  if (!in || (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)))
+    throw ScenarioError(path + ": cannot read the " + what);
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
@@ -219,11 +220,13 @@ std::string OverrideScenario(const std::string& text, const std::vector<std::str
     std::vector<YAML::Node> chain{root};
     for (size_t i = 0; i + 1 < keys.size(); ++i) {
       YAML::Node parent = chain.back();
-      if (parent.IsScalar()) throw ScenarioError(source + ": override '" + a + "': no section to find '" + keys[i] + "' in (a value)");
+      if (parent.IsScalar())
+        throw ScenarioError(source + ": override '" + a + "': no section to find '" + keys[i] + "' in (a value)");
       chain.push_back(parent.IsSequence() ? parent[index_in(parent, keys[i])] : parent[keys[i]]);
     }
     YAML::Node parent = chain.back();
-    if (parent.IsScalar()) throw ScenarioError(source + ": override '" + a + "': the parent of '" + keys.back() + "' is a value");
+    if (parent.IsScalar())
+      throw ScenarioError(source + ": override '" + a + "': the parent of '" + keys.back() + "' is a value");
     if (parent.IsSequence()) {
       parent[index_in(parent, keys.back())] = value;
     } else {
@@ -244,7 +247,9 @@ Scenario LoadScenario(const std::string& path, const model::Model& model, const 
   return s;
 }
 
-FootstepPlan LoadFootstepPlan(const std::string& path) { return ParseFootstepPlan(ReadFile(path, "footstep plan"), path); }
+FootstepPlan LoadFootstepPlan(const std::string& path) {
+  return ParseFootstepPlan(ReadFile(path, "footstep plan"), path);
+}
 
 FootstepPlan ParseFootstepPlan(const std::string& text, const std::string& source) {
   Section top(ParseYaml(text, source, "footstep plan"), source, "");
@@ -260,7 +265,8 @@ FootstepPlan ParseFootstepPlan(const std::string& text, const std::string& sourc
     const std::string side = f.String("side", std::nullopt);
     if (side != "left" && side != "right") f.Fail(f.KeyPath("side"), "'left' or 'right'", "'" + side + "'");
     step.foot = side == "left" ? 0 : 1;
-    if (!plan.steps.empty() && plan.steps.back().foot == step.foot) f.Fail(f.KeyPath("side"), "the other foot than the step before", "'" + side + "'");
+    if (!plan.steps.empty() && plan.steps.back().foot == step.foot)
+      f.Fail(f.KeyPath("side"), "the other foot than the step before", "'" + side + "'");
     step.sole = f.Vector("position", std::nullopt);
     step.yaw = f.Number("yaw", 0.0, -M_PI, M_PI);
     f.Done("side, position, yaw");
@@ -304,7 +310,8 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
     pc.contact.damping = c.Number("damping", pc.contact.damping, 0, 1e7);
     pc.contact.friction = c.Number("friction", pc.contact.friction, 0, 10);
     const std::string non_foot = c.String("non_foot", "collide");
-    if (non_foot != "collide" && non_foot != "detect") c.Fail(c.KeyPath("non_foot"), "'collide' or 'detect'", "'" + non_foot + "'");
+    if (non_foot != "collide" && non_foot != "detect")
+      c.Fail(c.KeyPath("non_foot"), "'collide' or 'detect'", "'" + non_foot + "'");
     pc.contact.non_foot_collide = non_foot == "collide";
     c.Done("stiffness, damping, friction, non_foot");
   }
@@ -388,8 +395,9 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
     noise("imu_angular_velocity", pc.noise.imu_angular_velocity);
     noise("imu_linear_acceleration", pc.noise.imu_linear_acceleration);
     noise("foot_force", pc.noise.foot_force);
-    s.Done("seed, joint_position, joint_velocity, joint_torque, imu_orientation, imu_angular_velocity, "
-           "imu_linear_acceleration, foot_force");
+    s.Done(
+        "seed, joint_position, joint_velocity, joint_torque, imu_orientation, imu_angular_velocity, "
+        "imu_linear_acceleration, foot_force");
   }
   {
     YAML::Node list = top.Raw("perturbations");
@@ -423,7 +431,8 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       plant::MassScale s;
       s.link = m.String("link", std::nullopt);
       if (model.FindBody(s.link) < 0) m.Fail(m.KeyPath("link"), "a moving link of the URDF", "'" + s.link + "'");
-      if (!m.Has("mass_scale") && !m.Has("contact_offset")) m.Fail(m.KeyPath("mass_scale"), "mass_scale or contact_offset (or both)");
+      if (!m.Has("mass_scale") && !m.Has("contact_offset"))
+        m.Fail(m.KeyPath("mass_scale"), "mass_scale or contact_offset (or both)");
       s.scale = m.Number("mass_scale", 1.0, 0.1, 10);
       if (m.Has("contact_offset")) {
         // A foot's four contact points where the plant has them, off the URDF's (foot body axes).
@@ -432,9 +441,11 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
         for (int f = 0; f < 2 && model.has_humanoid_layout(); ++f) {
           if (model.humanoid().foot_body[f] == body) foot = f;
         }
-        if (foot < 0) m.Fail(m.KeyPath("contact_offset"), "a foot link (contact points are on the feet)", "'" + s.link + "'");
+        if (foot < 0)
+          m.Fail(m.KeyPath("contact_offset"), "a foot link (contact points are on the feet)", "'" + s.link + "'");
         const Eigen::Vector3d offset = m.Vector("contact_offset", std::nullopt);
-        if (!(offset.norm() <= 0.05)) m.Fail(m.KeyPath("contact_offset"), "an offset of at most 0.05 m", std::to_string(offset.norm()) + " m");
+        if (!(offset.norm() <= 0.05))
+          m.Fail(m.KeyPath("contact_offset"), "an offset of at most 0.05 m", std::to_string(offset.norm()) + " m");
         pc.contact_offset[static_cast<size_t>(foot)] += offset;
       }
       m.Done("link, mass_scale, contact_offset");
@@ -445,7 +456,8 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
     Section w = top.Child("walking");
     planner::WalkingConfig& wc = sc.walking;
     wc.stairs = pc.stairs;
-    wc.stairs_geometry = {pc.stairs_config.tread, pc.stairs_config.rise, pc.stairs_config.start_x, pc.stairs_config.count};
+    wc.stairs_geometry = {pc.stairs_config.tread, pc.stairs_config.rise, pc.stairs_config.start_x,
+                          pc.stairs_config.count};
     if (w.node().IsDefined()) {
       wc.steps = w.Integer("steps", std::nullopt, 0, 1000);
       if (pc.stairs && wc.steps > pc.stairs_config.count) {
@@ -453,12 +465,14 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
                std::to_string(wc.steps));
       }
       sc.start_time = w.Number("start_time", std::nullopt, 0, 3600);
-      if (sc.start_time >= sc.duration) w.Fail(w.KeyPath("start_time"), "less than duration", std::to_string(sc.start_time));
+      if (sc.start_time >= sc.duration)
+        w.Fail(w.KeyPath("start_time"), "less than duration", std::to_string(sc.start_time));
       wc.swing_time = w.Number("swing_time", wc.swing_time, 0.1, 5);
       wc.swing_speed_max = w.Number("swing_speed_max", wc.swing_speed_max, 0.0, 10.0);
       wc.transfer_time = w.Number("transfer_time", wc.transfer_time, 0.05, 5);
       wc.step_length = w.Number("step_length", wc.step_length, -0.6, 0.6);
-      if (pc.stairs && w.Has("step_length")) w.Fail(w.KeyPath("step_length"), "no step_length on stairs (tread sets it)");
+      if (pc.stairs && w.Has("step_length"))
+        w.Fail(w.KeyPath("step_length"), "no step_length on stairs (tread sets it)");
       wc.step_width = w.Number("step_width", wc.step_width, 0, 0.6);
       wc.com_height = w.Number("com_height", wc.com_height, 0.5, 1.3);
       wc.height_start_fraction = w.Number("height_start_fraction", wc.height_start_fraction, 0, 1);
@@ -475,7 +489,8 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.toes_only_on_stairs = w.Bool("toes_only_on_stairs", wc.toes_only_on_stairs);
       wc.close_at_top = w.Bool("close_at_top", wc.close_at_top);
       const std::string profile = w.String("height_profile", "paper");
-      if (profile != "paper" && profile != "pitch_line") w.Fail(w.KeyPath("height_profile"), "'paper' or 'pitch_line'", "'" + profile + "'");
+      if (profile != "paper" && profile != "pitch_line")
+        w.Fail(w.KeyPath("height_profile"), "'paper' or 'pitch_line'", "'" + profile + "'");
       wc.height_profile = profile == "pitch_line" ? planner::HeightProfile::kPitchLine : planner::HeightProfile::kPaper;
       wc.icp_gate_along = w.Number("icp_gate_along", wc.icp_gate_along, 1e-4, 1.0);
       wc.icp_gate_across = w.Number("icp_gate_across", wc.icp_gate_across, 1e-4, 1.0);
@@ -492,15 +507,22 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.step_adjust_max_inward = w.Number("step_adjust_max_inward", wc.step_adjust_max_inward, 0.0, 0.2);
       wc.step_adjust_freeze = w.Number("step_adjust_freeze", wc.step_adjust_freeze, 0.0, 5.0);
       wc.step_adjust_tread_margin = w.Number("step_adjust_tread_margin", wc.step_adjust_tread_margin, 0.0, 0.3);
-      w.Done("steps, start_time, swing_time, swing_speed_max, transfer_time, step_length, step_width, com_height, height_start_fraction, "
-             "com_behind_toe, orbital_energy_limit, pcmp_back, pcmp_back_flat, swing_clearance, swing_waypoint_back, swing_pitch, "
-             "trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs, close_at_top, height_profile, icp_gate_along, "
-             "icp_gate_across, icp_gate_wait, toe_off_fraction, stance_knee_min, toe_pitch_max, fall_height_error, torso_lean_fraction, "
-             "step_adjustment, step_adjust_cop_fraction, step_adjust_max_along, step_adjust_max_outward, step_adjust_max_inward, "
-             "step_adjust_freeze, step_adjust_tread_margin");
+      w.Done(
+          "steps, start_time, swing_time, swing_speed_max, transfer_time, step_length, step_width, com_height, "
+          "height_start_fraction, "
+          "com_behind_toe, orbital_energy_limit, pcmp_back, pcmp_back_flat, swing_clearance, swing_waypoint_back, "
+          "swing_pitch, "
+          "trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs, close_at_top, height_profile, "
+          "icp_gate_along, "
+          "icp_gate_across, icp_gate_wait, toe_off_fraction, stance_knee_min, toe_pitch_max, fall_height_error, "
+          "torso_lean_fraction, "
+          "step_adjustment, step_adjust_cop_fraction, step_adjust_max_along, step_adjust_max_outward, "
+          "step_adjust_max_inward, "
+          "step_adjust_freeze, step_adjust_tread_margin");
     }
   }
-  top.Done("name, description, duration, world, contact, solver, robot, sensors, perturbations, model_mismatch, walking");
+  top.Done(
+      "name, description, duration, world, contact, solver, robot, sensors, perturbations, model_mismatch, walking");
   return sc;
 }
 

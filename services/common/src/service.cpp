@@ -1,14 +1,13 @@
 #include "toehold/services/service.hpp"
 
-#include <spdlog/sinks/stdout_color_sinks.h>
 #include <sched.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
-
 #include <stdexcept>
 
 namespace toehold::services {
@@ -26,8 +25,7 @@ void AddCommonOptions(CLI::App& app, CommonOptions& options) {
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
   app.add_flag("--realtime", options.realtime,
                "Per-tick topics best-effort/keep-last-1 (wall-clock operation) instead of lockstep");
-  app.add_option("--heartbeat", options.heartbeat_s, "service_status period in seconds")
-      ->check(CLI::Range(0.01, 60.0));
+  app.add_option("--heartbeat", options.heartbeat_s, "service_status period in seconds")->check(CLI::Range(0.01, 60.0));
   app.add_option("--rt-priority", options.rt_priority,
                  "SCHED_FIFO priority for the service and its DDS threads, memory locked (0: normal scheduling)")
       ->check(CLI::Range(0, 98));
@@ -40,9 +38,10 @@ std::string ApplyScheduling(const CommonOptions& o) {
     sched_param param{};
     param.sched_priority = o.rt_priority;
     if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {
-      spdlog::warn("--rt-priority {}: SCHED_FIFO not permitted ({}; needs root, CAP_SYS_NICE or an rtprio limit): "
-                   "running with normal scheduling",
-                   o.rt_priority, std::strerror(errno));
+      spdlog::warn(
+          "--rt-priority {}: SCHED_FIFO not permitted ({}; needs root, CAP_SYS_NICE or an rtprio limit): "
+          "running with normal scheduling",
+          o.rt_priority, std::strerror(errno));
     } else {
       what = "SCHED_FIFO priority " + std::to_string(o.rt_priority);
       if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
@@ -112,7 +111,8 @@ ServiceNode::~ServiceNode() {
   try {
     SetState(toehold_msg_SERVICE_STOPPING, "shutting down");
     // Let the last status (with the final counters) reach its readers.
-    if (!status_writer_.WaitForAcks(std::chrono::milliseconds(200))) spdlog::debug("{}: last status not acknowledged", name_);
+    if (!status_writer_.WaitForAcks(std::chrono::milliseconds(200)))
+      spdlog::debug("{}: last status not acknowledged", name_);
   } catch (const std::exception& e) {
     spdlog::warn("{}: last status not sent: {}", name_, e.what());
   }
@@ -128,9 +128,8 @@ void ServiceNode::SetState(toehold_msg_ServiceState state, const std::string& de
 void ServiceNode::PublishStatus() {
   ++status_.header.seq;
   status_.header.tick = status_.last_tick;
-  status_.header.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                std::chrono::system_clock::now().time_since_epoch())
-                                .count();
+  status_.header.stamp_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   status_writer_.Write(status_);
   last_heartbeat_ = std::chrono::steady_clock::now();
 }

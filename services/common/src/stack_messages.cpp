@@ -1,10 +1,10 @@
 #include "toehold/services/stack_messages.hpp"
 
-#include "toehold/services/robot_messages.hpp"
-#include "toehold/services/wire_conversions.hpp"
-
 #include <cmath>
 #include <iterator>
+
+#include "toehold/services/robot_messages.hpp"
+#include "toehold/services/wire_conversions.hpp"
 
 namespace toehold::services {
 
@@ -37,7 +37,8 @@ constexpr bool FootConstraintIsTheIdls() {
          static_cast<int>(E::kToeLine) == toehold_msg_FOOT_TOE_LINE;
 }
 static_assert(WalkingStateIsTheIdls<planner::WalkingState>() && WalkingStateIsTheIdls<controller::WalkingState>());
-static_assert(FootConstraintIsTheIdls<planner::FootConstraint>() && FootConstraintIsTheIdls<controller::FootConstraint>());
+static_assert(FootConstraintIsTheIdls<planner::FootConstraint>() &&
+              FootConstraintIsTheIdls<controller::FootConstraint>());
 
 }  // namespace
 
@@ -163,9 +164,10 @@ std::string CheckFinite(const toehold_msg_EstimatorState& s) {
   if (!Finite(s.q, kNumJoints) || !Finite(s.qd, kNumJoints)) return "non-finite joint state";
   if (!Finite(&s.pelvis.position.x, 7) || !Finite(&s.pelvis_twist.angular.x, 6)) return "non-finite pelvis state";
   // What the planner reads too: CoM, ICP, feet.
-  const double v[] = {s.com.x, s.com.y, s.com.z, s.com_velocity.x, s.com_velocity.y, s.com_velocity.z, s.icp.x, s.icp.y,
-                      s.icp.z, s.omega0, s.foot_normal_force[0], s.foot_normal_force[1]};
-  if (!Finite(v, std::size(v)) || !Finite(&s.centroidal_momentum.angular.x, 6)) return "non-finite CoM, momentum or ICP";
+  const double v[] = {s.com.x, s.com.y, s.com.z, s.com_velocity.x, s.com_velocity.y,       s.com_velocity.z,
+                      s.icp.x, s.icp.y, s.icp.z, s.omega0,         s.foot_normal_force[0], s.foot_normal_force[1]};
+  if (!Finite(v, std::size(v)) || !Finite(&s.centroidal_momentum.angular.x, 6))
+    return "non-finite CoM, momentum or ICP";
   for (const auto& f : s.feet)
     if (!Finite(&f.position.x, 7)) return "non-finite foot pose";
   return {};
@@ -178,8 +180,8 @@ std::string CheckFinite(const toehold_msg_PlannerReference& s) {
     }
   }
   const double v[] = {s.com_height, s.com_height_slope, s.com_height_curvature};
-  if (!Finite(v, std::size(v)) || !Finite(&s.icp.x, 3) || !Finite(&s.icp_velocity.x, 3) || !Finite(&s.pcmp_nominal.x, 3) ||
-      !Finite(s.upper_body_q, 14) || !Finite(s.upper_body_qd, 14)) {
+  if (!Finite(v, std::size(v)) || !Finite(&s.icp.x, 3) || !Finite(&s.icp_velocity.x, 3) ||
+      !Finite(&s.pcmp_nominal.x, 3) || !Finite(s.upper_body_q, 14) || !Finite(s.upper_body_qd, 14)) {
     return "non-finite reference";
   }
   return {};

@@ -1,8 +1,5 @@
 #include "toehold/services/stack_steps.hpp"
 
-#include "toehold/services/stack_messages.hpp"
-#include "toehold/services/wire_conversions.hpp"
-
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -11,16 +8,19 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "toehold/services/stack_messages.hpp"
+#include "toehold/services/wire_conversions.hpp"
+
 namespace toehold::services {
 
 namespace {
 constexpr size_t kMaxPendingOperatorCommands = 16;
-constexpr double kMaxSwingTime = 5.0;       // s, an operator plan's longest swing
+constexpr double kMaxSwingTime = 5.0;  // s, an operator plan's longest swing
 // An operator plan's footstep from the sole standing while it swings: twice
 // the longest step a scenario may ask for (walking.step_length, step_width
 // 0.6 m), and a rise above the steepest staircase's (0.35 m).
-constexpr double kMaxStepReach = 1.2;       // m, horizontal
-constexpr double kMaxStepRise = 0.6;        // m, up or down
+constexpr double kMaxStepReach = 1.2;  // m, horizontal
+constexpr double kMaxStepRise = 0.6;   // m, up or down
 constexpr int64_t kProgressPeriodNs = 500'000'000;
 constexpr const char* kWalkingStateNames[] = {"halt", "transfer", "single support"};
 
@@ -92,7 +92,8 @@ StepOutcome EstimatorStep::Process(const toehold_msg_RobotState& s) {
 
 // ---------------------------------------------------------------- planner
 
-std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan* plan, double start_at, double stop_at) {
+std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan* plan, double start_at,
+                                                              double stop_at) {
   std::vector<toehold_msg_OperatorCommand> commands;
   auto add = [&](toehold_msg_OperatorAction action, double at) {
     toehold_msg_OperatorCommand c{};
@@ -127,15 +128,18 @@ std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan
 std::string ReadFootstepPlan(const toehold_msg_OperatorCommand& op, std::vector<planner::Footstep>& plan,
                              const std::array<model::Transform, 2>* feet) {
   if (op.footstep_count > kMaxFootsteps) {
-    return "footstep_count: expected <= " + std::to_string(kMaxFootsteps) + ", got " + std::to_string(op.footstep_count);
+    return "footstep_count: expected <= " + std::to_string(kMaxFootsteps) + ", got " +
+           std::to_string(op.footstep_count);
   }
   for (uint32_t i = 0; i < op.footstep_count; ++i) {
     const toehold_msg_Footstep& f = op.footsteps[i];
     if (f.side != toehold_msg_SUPPORT_LEFT && f.side != toehold_msg_SUPPORT_RIGHT) {
-      return "footsteps[" + std::to_string(i) + "].side: expected SUPPORT_LEFT or SUPPORT_RIGHT, got " + std::to_string(f.side);
+      return "footsteps[" + std::to_string(i) + "].side: expected SUPPORT_LEFT or SUPPORT_RIGHT, got " +
+             std::to_string(f.side);
     }
     const model::Transform X = wire::Get(f.pose);
-    if (!X.p.allFinite() || !X.R.allFinite()) return "footsteps[" + std::to_string(i) + "].pose: expected finite, got NaN or inf";
+    if (!X.p.allFinite() || !X.R.allFinite())
+      return "footsteps[" + std::to_string(i) + "].pose: expected finite, got NaN or inf";
     planner::Footstep step;
     step.foot = f.side == toehold_msg_SUPPORT_LEFT ? 0 : 1;
     step.sole = X.p;
@@ -146,17 +150,18 @@ std::string ReadFootstepPlan(const toehold_msg_OperatorCommand& op, std::vector<
     if (stance) {
       const model::Vector3d d = step.sole - *stance;
       if (d.head<2>().norm() > kMaxStepReach || std::abs(d.z()) > kMaxStepRise) {
-        return fmt::format("footsteps[{}].pose: expected within {:g} m across and {:g} m up or down of the {}, got ({:g}, {:g}, "
-                           "{:g}) m away",
-                           i, kMaxStepReach, kMaxStepRise, plan.empty() ? "other foot's sole" : "step before", d.x(), d.y(),
-                           d.z());
+        return fmt::format(
+            "footsteps[{}].pose: expected within {:g} m across and {:g} m up or down of the {}, got ({:g}, {:g}, "
+            "{:g}) m away",
+            i, kMaxStepReach, kMaxStepRise, plan.empty() ? "other foot's sole" : "step before", d.x(), d.y(), d.z());
       }
     }
     step.yaw = model::Yaw(X.R);
     plan.push_back(step);
   }
   if (!(op.swing_time >= 0) || op.swing_time > kMaxSwingTime) {
-    return "swing_time: expected 0 (keep) or (0, " + std::to_string(kMaxSwingTime) + "] s, got " + std::to_string(op.swing_time);
+    return "swing_time: expected 0 (keep) or (0, " + std::to_string(kMaxSwingTime) + "] s, got " +
+           std::to_string(op.swing_time);
   }
   return {};
 }
@@ -180,8 +185,9 @@ void PlannerStep::Offer(const toehold_msg_OperatorCommand& op) {
       why = "pending commands: expected < " + std::to_string(kMaxPendingOperatorCommands) + ", got " +
             std::to_string(pending_.size()) + " waiting for their time, all due before this one";
     } else {
-      refused_.Report("operator command: the pending one due last (t = " + std::to_string(Seconds(pending_.back().header.stamp_ns)) +
-                      " s) dropped for one due before it (" + std::to_string(kMaxPendingOperatorCommands) + " wait already)");
+      refused_.Report("operator command: the pending one due last (t = " +
+                      std::to_string(Seconds(pending_.back().header.stamp_ns)) + " s) dropped for one due before it (" +
+                      std::to_string(kMaxPendingOperatorCommands) + " wait already)");
       pending_.pop_back();
     }
   }

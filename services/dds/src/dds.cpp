@@ -86,10 +86,14 @@ DomainConfig ResolveDomainConfig(std::optional<long> cli_domain) {
 
 const char* ToString(QosProfile profile) {
   switch (profile) {
-    case QosProfile::kLockstep: return "lockstep";
-    case QosProfile::kRealtime: return "realtime";
-    case QosProfile::kCommand: return "command";
-    case QosProfile::kStatus: return "status";
+    case QosProfile::kLockstep:
+      return "lockstep";
+    case QosProfile::kRealtime:
+      return "realtime";
+    case QosProfile::kCommand:
+      return "command";
+    case QosProfile::kStatus:
+      return "status";
   }
   return "?";
 }
@@ -134,7 +138,8 @@ Qos Qos::LosslessReader(QosProfile profile) {
 }
 
 Qos Qos::RecorderReader(QosProfile profile, int32_t depth) {
-  if (depth < 1) throw std::invalid_argument("recorder reader history depth: expected >= 1, got " + std::to_string(depth));
+  if (depth < 1)
+    throw std::invalid_argument("recorder reader history depth: expected >= 1, got " + std::to_string(depth));
   Qos q(profile);
   dds_qset_history(q.qos_, DDS_HISTORY_KEEP_LAST, depth);
   return q;
@@ -147,12 +152,12 @@ Participant::Participant(const DomainConfig& config) : domain_id_(config.domain_
     // PRECONDITION_NOT_MET: this process made the domain already; reuse it.
     if (d != DDS_RETCODE_PRECONDITION_NOT_MET) domain_ = Entity(Check(d, "dds_create_domain", what));
   }
-  participant_ = Entity(Check(dds_create_participant(config.domain_id, nullptr, nullptr),
-                              "dds_create_participant", what));
+  participant_ =
+      Entity(Check(dds_create_participant(config.domain_id, nullptr, nullptr), "dds_create_participant", what));
 }
 
-Topic::Topic(const Participant& participant, const dds_topic_descriptor_t* descriptor,
-             std::string name, QosProfile profile)
+Topic::Topic(const Participant& participant, const dds_topic_descriptor_t* descriptor, std::string name,
+             QosProfile profile)
     : name_(std::move(name)), profile_(profile), descriptor_(descriptor) {
   Qos qos(profile);
   topic_ = Entity(Check(dds_create_topic(participant.handle(), descriptor, name_.c_str(), qos.get(), nullptr),
@@ -180,16 +185,14 @@ uint32_t RawReader::MatchedPublications() const {
   // A reader's matched writers: the subscription-matched status (the
   // publication-matched one is a writer's and fails on a reader).
   dds_subscription_matched_status_t st;
-  Check(dds_get_subscription_matched_status(reader_.handle(), &st), "dds_get_subscription_matched_status",
-        topic_name_);
+  Check(dds_get_subscription_matched_status(reader_.handle(), &st), "dds_get_subscription_matched_status", topic_name_);
   return st.current_count;
 }
 
 bool RawReader::IsMatched(dds_instance_handle_t publication) const {
   dds_instance_handle_t handles[64];
-  const dds_return_t n =
-      Check(dds_get_matched_publications(reader_.handle(), handles, std::size(handles)), "dds_get_matched_publications",
-            topic_name_);
+  const dds_return_t n = Check(dds_get_matched_publications(reader_.handle(), handles, std::size(handles)),
+                               "dds_get_matched_publications", topic_name_);
   if (static_cast<size_t>(n) > std::size(handles)) return true;  // more writers than we list: take it as there
   return std::find(handles, handles + n, publication) != handles + n;
 }
@@ -210,8 +213,7 @@ void RawWriter::WriteSample(const void* sample, dds_time_t source_timestamp) {
 
 uint32_t RawWriter::MatchedSubscriptions() const {
   dds_publication_matched_status_t st;
-  Check(dds_get_publication_matched_status(writer_.handle(), &st), "dds_get_publication_matched_status",
-        topic_name_);
+  Check(dds_get_publication_matched_status(writer_.handle(), &st), "dds_get_publication_matched_status", topic_name_);
   return st.current_count;
 }
 
@@ -224,8 +226,7 @@ bool RawWriter::WaitForAcks(std::chrono::milliseconds timeout) const {
 
 bool RawWriter::WaitForSubscribers(uint32_t count, std::chrono::milliseconds timeout) const {
   // A waitset on the writer's publication-matched status: blocks, no polling.
-  Check(dds_set_status_mask(writer_.handle(), DDS_PUBLICATION_MATCHED_STATUS), "dds_set_status_mask",
-        topic_name_);
+  Check(dds_set_status_mask(writer_.handle(), DDS_PUBLICATION_MATCHED_STATUS), "dds_set_status_mask", topic_name_);
   const dds_entity_t participant = dds_get_participant(writer_.handle());
   Entity ws(Check(dds_create_waitset(participant), "dds_create_waitset", topic_name_));
   Check(dds_waitset_attach(ws.handle(), writer_.handle(), 0), "dds_waitset_attach", topic_name_);
@@ -252,8 +253,8 @@ WaitSet::WaitSet(const Participant& participant)
     : waitset_(Check(dds_create_waitset(participant.handle()), "dds_create_waitset")) {}
 
 void WaitSet::AttachReader(const RawReader& reader, dds_attach_t token) {
-  Entity rc(Check(dds_create_readcondition(reader.handle(), DDS_ANY_STATE), "dds_create_readcondition",
-                  reader.topic_name()));
+  Entity rc(
+      Check(dds_create_readcondition(reader.handle(), DDS_ANY_STATE), "dds_create_readcondition", reader.topic_name()));
   Check(dds_waitset_attach(waitset_.handle(), rc.handle(), token), "dds_waitset_attach", reader.topic_name());
   read_conditions_.push_back(std::move(rc));
   ++attached_;
@@ -268,9 +269,8 @@ void WaitSet::AttachGuard(const GuardCondition& guard, dds_attach_t token) {
 
 const std::vector<dds_attach_t>& WaitSet::Wait(std::chrono::nanoseconds timeout) {
   triggered_.resize(attached_);
-  const dds_return_t n =
-      Check(dds_waitset_wait(waitset_.handle(), triggered_.data(), triggered_.size(), timeout.count()),
-            "dds_waitset_wait");
+  const dds_return_t n = Check(
+      dds_waitset_wait(waitset_.handle(), triggered_.data(), triggered_.size(), timeout.count()), "dds_waitset_wait");
   triggered_.resize(std::min<size_t>(static_cast<size_t>(n), attached_));
   return triggered_;
 }

@@ -1,15 +1,14 @@
 #include "toehold/mcap/mcap.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <zlib.h>
 #include <zstd.h>
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <cerrno>
 #include <cstring>
-#include <limits>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace toehold::mcap {
@@ -33,7 +32,8 @@ void PutU64(std::string& b, uint64_t v) {
 }
 void PutString(std::string& b, std::string_view s) {
   if (s.size() > std::numeric_limits<uint32_t>::max()) {
-    throw std::invalid_argument("MCAP string of " + std::to_string(s.size()) + " bytes: at most 2^32 - 1 fit its length prefix");
+    throw std::invalid_argument("MCAP string of " + std::to_string(s.size()) +
+                                " bytes: at most 2^32 - 1 fit its length prefix");
   }
   PutU32(b, static_cast<uint32_t>(s.size()));
   b.append(s);
@@ -90,8 +90,8 @@ class Cursor {
   uint64_t left() const { return end_ - pos_; }
   void Need(uint64_t n, const char* what) const {
     if (n > left()) {
-      throw McapError(base_ + pos_, std::string("truncated ") + what + ": need " + std::to_string(n) +
-                                        " bytes, " + std::to_string(left()) + " left");
+      throw McapError(base_ + pos_, std::string("truncated ") + what + ": need " + std::to_string(n) + " bytes, " +
+                                        std::to_string(left()) + " left");
     }
   }
   uint64_t Uint(int bytes, const char* what) {
@@ -200,8 +200,8 @@ void Writer::Raw(const void* data, size_t size) {
     // The part that made it goes again, so the file ends at its last complete record.
     if (done > 0 && ::ftruncate(fd_, static_cast<off_t>(offset_)) != 0) {
       throw WriteError(code, "MCAP write to '" + path_ + "' failed at byte " + std::to_string(offset_ + done) + ": " +
-                                 std::strerror(code) + " (and cutting the partial record off failed: " +
-                                 std::strerror(errno) + ")");
+                                 std::strerror(code) +
+                                 " (and cutting the partial record off failed: " + std::strerror(errno) + ")");
     }
     throw WriteError(code, "MCAP write to '" + path_ + "' failed at byte " + std::to_string(offset_ + done) + ": " +
                                std::strerror(code));
@@ -322,7 +322,8 @@ void Writer::FlushChunk() {
   const std::string_view records = [&]() -> std::string_view {
     if (opt_.compression.empty()) return chunk_;
     compressed_.resize(ZSTD_compressBound(chunk_.size()));
-    const size_t n = ZSTD_compress(compressed_.data(), compressed_.size(), chunk_.data(), chunk_.size(), opt_.zstd_level);
+    const size_t n =
+        ZSTD_compress(compressed_.data(), compressed_.size(), chunk_.data(), chunk_.size(), opt_.zstd_level);
     if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n));
     compressed_.resize(n);
     return compressed_;
@@ -380,7 +381,8 @@ std::map<uint16_t, uint64_t> Writer::DiscardOpenChunk() {
   stats_.message_start_time = stats_.message_end_time = 0;
   for (size_t i = 0; i < chunk_indexes_.size(); ++i) {
     const ChunkIndex& idx = chunk_indexes_[i];
-    if (i == 0 || idx.message_start_time < stats_.message_start_time) stats_.message_start_time = idx.message_start_time;
+    if (i == 0 || idx.message_start_time < stats_.message_start_time)
+      stats_.message_start_time = idx.message_start_time;
     if (i == 0 || idx.message_end_time > stats_.message_end_time) stats_.message_end_time = idx.message_end_time;
   }
   // A schema or channel first defined in the dropped chunk is not in the file.
@@ -690,7 +692,8 @@ void Reader::ScanDataSection(const std::function<bool(const Message&)>* f, bool 
     const uint8_t op = c.U8("record opcode");
     const uint64_t len = c.U64("record length");
     if (len > c.left()) {
-      if (has_summary_) throw McapError(at, "record of " + std::to_string(len) + " bytes runs past the end of the file");
+      if (has_summary_)
+        throw McapError(at, "record of " + std::to_string(len) + " bytes runs past the end of the file");
       break;  // a chunk the crash cut off: everything before it stands
     }
     Cursor r(data_, c.pos(), c.pos() + len);
@@ -723,7 +726,8 @@ void Reader::ScanDataSection(const std::function<bool(const Message&)>* f, bool 
       chunk_buf.resize(usize);
       const size_t n = ZSTD_decompress(chunk_buf.data(), chunk_buf.size(), records.data(), records.size());
       if (ZSTD_isError(n) || n != usize) {
-        throw McapError(at, std::string("chunk does not decompress: ") + (ZSTD_isError(n) ? ZSTD_getErrorName(n) : "size mismatch"));
+        throw McapError(at, std::string("chunk does not decompress: ") +
+                                (ZSTD_isError(n) ? ZSTD_getErrorName(n) : "size mismatch"));
       }
       plain = chunk_buf;
     } else {
@@ -766,7 +770,8 @@ void Reader::ScanDataSection(const std::function<bool(const Message&)>* f, bool 
         m.log_time = rr.U64("message log time");
         m.publish_time = rr.U64("message publish time");
         m.data = rr.Bytes(rr.left(), "message data");
-        if (!channels_.count(m.channel_id)) throw McapError(at, "message on unknown channel " + std::to_string(m.channel_id));
+        if (!channels_.count(m.channel_id))
+          throw McapError(at, "message on unknown channel " + std::to_string(m.channel_id));
         if (count) {
           ++stats_.message_count;
           ++stats_.channel_message_counts[m.channel_id];
@@ -782,8 +787,6 @@ void Reader::ScanDataSection(const std::function<bool(const Message&)>* f, bool 
   }
 }
 
-void Reader::ForEachMessage(const std::function<bool(const Message&)>& f) const {
-  ScanDataSection(&f, false);
-}
+void Reader::ForEachMessage(const std::function<bool(const Message&)>& f) const { ScanDataSection(&f, false); }
 
 }  // namespace toehold::mcap

@@ -6,11 +6,11 @@
 // Everything is preallocated: a tick allocates nothing. No DDS.
 #pragma once
 
-#include "toehold/controller/support.hpp"
-#include "toehold/model/algorithms.hpp"
-
 #include <array>
 #include <cstdint>
+
+#include "toehold/controller/support.hpp"
+#include "toehold/model/algorithms.hpp"
 
 namespace toehold::controller {
 
@@ -25,9 +25,9 @@ enum class WalkingState { kHalt, kTransfer, kSingleSupport };
 // One foot's reference from the planner (world frame).
 struct FootReference {
   FootConstraint constraint = FootConstraint::kFlat;
-  Transform X_d;                            // desired sole pose
-  Vector6d V_d = Vector6d::Zero();          // desired (omega; pdot of the sole origin)
-  Vector6d A_ff = Vector6d::Zero();         // feed-forward (alpha; pddot of the sole origin)
+  Transform X_d;                     // desired sole pose
+  Vector6d V_d = Vector6d::Zero();   // desired (omega; pdot of the sole origin)
+  Vector6d A_ff = Vector6d::Zero();  // feed-forward (alpha; pddot of the sole origin)
 };
 
 struct Reference {
@@ -41,13 +41,13 @@ struct Reference {
 };
 
 struct Gains {
-  double k_ic = 4.0;                  // ICP feedback, 1/s
-  double k_z = 100.0, b_z = 20.0;     // CoM height PD
+  double k_ic = 4.0;                                      // ICP feedback, 1/s
+  double k_z = 100.0, b_z = 20.0;                         // CoM height PD
   double f_z_min_fraction = 0.1, f_z_max_fraction = 2.5;  // of m g
-  double min_pendulum_length = 0.2;   // m, lower bound of D = (z - z_PCoP) - f' (x - x_PCMP)
-  double min_com_height = 0.2;        // m, CoM above the pseudo-CoP below which the tick damps (fallen)
-  double max_cmp_offset = 0.05;       // m
-  double toe_line_margin = 0.015;     // m, a toe line's CoP stays this far inside its ends
+  double min_pendulum_length = 0.2;                       // m, lower bound of D = (z - z_PCoP) - f' (x - x_PCMP)
+  double min_com_height = 0.2;     // m, CoM above the pseudo-CoP below which the tick damps (fallen)
+  double max_cmp_offset = 0.05;    // m
+  double toe_line_margin = 0.015;  // m, a toe line's CoP stays this far inside its ends
   // m: a flat foot standing alone (single support) keeps its CoP this far
   // inside its sides (across the foot). A CoP on a corner puts the whole load on one contact
   // point, which has no friction torque against yaw: a 150 N push at 45 deg
@@ -61,15 +61,15 @@ struct Gains {
   // m: the toe and heel rounding; contact points are the bottoms of spheres of
   // this radius (the estimator's contact_radius, the ODE plant's sphere_radius).
   double contact_radius = model::HumanoidLayout::kContactRadius;
-  double k_yaw = 25.0, b_yaw = 10.0;  // pelvis yaw -> normal torque (per kg m^2)
-  double yaw_inertia = 8.0;           // kg m^2
-  double k_tilt = 10.0, b_tilt = 6.0; // pelvis roll/pitch -> CMP offset (low gain, paper VI-C)
-  double tilt_inertia = 12.0;         // kg m^2
-  double k_u = 100.0, b_u = 20.0;     // upper body PD (27)
+  double k_yaw = 25.0, b_yaw = 10.0;   // pelvis yaw -> normal torque (per kg m^2)
+  double yaw_inertia = 8.0;            // kg m^2
+  double k_tilt = 10.0, b_tilt = 6.0;  // pelvis roll/pitch -> CMP offset (low gain, paper VI-C)
+  double tilt_inertia = 12.0;          // kg m^2
+  double k_u = 100.0, b_u = 20.0;      // upper body PD (27)
   double kp_foot = 400.0, kd_foot = 40.0, kp_foot_rot = 300.0, kd_foot_rot = 35.0;  // SE(3) PD
-  double dls_epsilon = 0.04, dls_lambda_max = 0.05;  // damped least squares (smallest singular value)
+  double dls_epsilon = 0.04, dls_lambda_max = 0.05;     // damped least squares (smallest singular value)
   double escape_gain = 20.0, escape_knee_angle = 0.25;  // singularity escape, rad/s^2 and rad
-  double damping = 8.0;                // safe mode joint damping, N m s/rad
+  double damping = 8.0;                                 // safe mode joint damping, N m s/rad
   // s between the state a tick reads and the time its torques start to act
   // (toehold-plant --pipeline: one tick, 0.001). When > 0 the tick controls
   // the state predicted that far ahead, q and v carried forward by the last
@@ -88,15 +88,15 @@ enum class Mode { kTorque, kSafeDamping };
 
 struct Diagnostics {
   Mode mode = Mode::kSafeDamping;
-  Vector6d W_gr = Vector6d::Zero();          // desired W_GR^c (17), about the CoM, world axes
-  std::array<Vector6d, 2> foot_wrench{};     // (tau; f) at each foot's CoP, world axes
+  Vector6d W_gr = Vector6d::Zero();       // desired W_GR^c (17), about the CoM, world axes
+  std::array<Vector6d, 2> foot_wrench{};  // (tau; f) at each foot's CoP, world axes
   std::array<Vector3d, 2> foot_cop{};
   Vector3d pseudo_cop = Vector3d::Zero(), pseudo_cmp = Vector3d::Zero(), cmp_offset = Vector3d::Zero();
   Vector3d icp = Vector3d::Zero();
   double w = 0.5, omega0 = 0;
-  Vector6d residual = Vector6d::Zero();      // floating-base residual of inverse dynamics
+  Vector6d residual = Vector6d::Zero();  // floating-base residual of inverse dynamics
   std::array<bool, 2> support{};
-  const char* reason = "";                   // why safe mode (static text)
+  const char* reason = "";  // why safe mode (static text)
 };
 
 class MomentumController {
@@ -138,8 +138,8 @@ class MomentumController {
   // Section IV-A and IV-B: the total ground-reaction wrench from the ICP,
   // height and pelvis-tilt control, and its distribution over the feet (diag_).
   bool GroundReactionWrench(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref);
-  PseudoCmp DesiredPseudoCmp(const Reference& ref, const Vector3d& r, const Vector3d& rd, double omega0,
-                             double height, const Vec2& kdot_tilt) const;
+  PseudoCmp DesiredPseudoCmp(const Reference& ref, const Vector3d& r, const Vector3d& rd, double omega0, double height,
+                             const Vec2& kdot_tilt) const;
   CopSplit DistributeOverFeet(const Vec2& r_pcop) const;
   // Section IV-C: joint accelerations compatible with the wrench (vdot_).
   void CompatibleAccelerations(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Reference& ref);
@@ -155,7 +155,7 @@ class MomentumController {
   model::Data d_;
   Diagnostics diag_;
   Eigen::VectorXd tau_, vdot_;
-  Eigen::VectorXd v_u_;  // scratch
+  Eigen::VectorXd v_u_;                      // scratch
   Eigen::VectorXd q_pred_, v_pred_, v_mid_;  // the state actuation_delay ahead
   Reference ref_pred_;                       // the reference actuation_delay ahead
   bool have_vdot_ = false;                   // vdot_ is the last tick's command

@@ -7,20 +7,20 @@
 // (paper eq. 13). No DDS, no allocation per tick.
 #pragma once
 
-#include "toehold/model/algorithms.hpp"
-
 #include <array>
 #include <string>
+
+#include "toehold/model/algorithms.hpp"
 
 namespace toehold::estimator {
 
 // What the estimator reads from a robot_state sample.
 struct SensorInput {
-  Eigen::VectorXd q, qd;                     // joints, wire order
+  Eigen::VectorXd q, qd;                                                // joints, wire order
   Eigen::Quaterniond imu_orientation = Eigen::Quaterniond::Identity();  // IMU frame in world
-  model::Vector3d imu_angular_velocity = model::Vector3d::Zero();        // IMU frame
-  model::Vector3d imu_linear_acceleration = model::Vector3d::Zero();     // specific force, IMU frame
-  std::array<std::array<double, 4>, 2> contact_normal_force{};           // per foot, per contact point
+  model::Vector3d imu_angular_velocity = model::Vector3d::Zero();       // IMU frame
+  model::Vector3d imu_linear_acceleration = model::Vector3d::Zero();    // specific force, IMU frame
+  std::array<std::array<double, 4>, 2> contact_normal_force{};          // per foot, per contact point
 };
 
 struct EstimatorConfig {
@@ -55,11 +55,11 @@ struct EstimatorConfig {
   // sample), not integrated: one such value in the filter leaves the estimate
   // far off, or non-finite, for good. Far above what the robot does (the
   // URDF's joint speeds: 12 rad/s), so noise never trips them.
-  double joint_limit_margin = 0.5;    // rad beyond a joint's URDF limits
-  double max_joint_speed = 100;       // rad/s
-  double max_angular_rate = 100;      // rad/s, IMU
-  double max_specific_force = 1000;   // m/s^2, IMU (100 g)
-  double max_contact_force = 1e5;     // N per contact point, either sign
+  double joint_limit_margin = 0.5;   // rad beyond a joint's URDF limits
+  double max_joint_speed = 100;      // rad/s
+  double max_angular_rate = 100;     // rad/s, IMU
+  double max_specific_force = 1000;  // m/s^2, IMU (100 g)
+  double max_contact_force = 1e5;    // N per contact point, either sign
 };
 
 struct EstimatorOutput {

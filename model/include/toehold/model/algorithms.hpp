@@ -4,9 +4,9 @@
 // model.hpp for their layout. "Calc" functions compute and store in Data.
 #pragma once
 
-#include "toehold/model/model.hpp"
-
 #include <span>
+
+#include "toehold/model/model.hpp"
 
 namespace toehold::model {
 

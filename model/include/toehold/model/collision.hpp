@@ -5,9 +5,9 @@
 // step, a fall) and `toehold-bag view` draws them.
 #pragma once
 
-#include "toehold/model/model.hpp"
-
 #include <vector>
+
+#include "toehold/model/model.hpp"
 
 namespace toehold::model {
 

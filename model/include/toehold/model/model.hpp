@@ -9,14 +9,14 @@
 // order of its moving joints: that is the wire order.
 #pragma once
 
-#include "toehold/model/spatial.hpp"
-
 #include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "toehold/model/spatial.hpp"
 
 namespace toehold::model {
 
@@ -34,7 +34,7 @@ struct Body {
   Transform X_parent_joint;  // joint frame in the parent body frame (URDF <origin>)
   JointType joint_type = JointType::kRevolute;
   Vector3d axis = Vector3d::UnitZ();  // unit axis in the joint frame (= child frame)
-  SpatialInertia inertia;              // in the body frame, fixed-joint children merged
+  SpatialInertia inertia;             // in the body frame, fixed-joint children merged
   // The same inertia as mass, CoM and central inertia (what the world-frame
   // algorithms transform every tick), filled when the model is built.
   Vector3d com_B = Vector3d::Zero();
@@ -144,22 +144,22 @@ struct Data {
   explicit Data(const Model& model);
 
   // Kinematics (world frame).
-  std::vector<Transform> X_WB;        // body poses
-  std::vector<Vector6d> S;            // joint motion subspace in world, per body (base unused)
-  std::vector<Vector6d> V;            // body twists T_b^{w,w}
-  std::vector<Vector6d> A;            // body spatial accelerations (world)
-  std::vector<Vector6d> A_bias;       // with zero joint and base accelerations
-  std::vector<Vector6d> F;            // body wrenches in RNEA
-  std::vector<SpatialInertia> I_W;    // body inertias in world
-  std::vector<SpatialInertia> Ic_W;   // composite inertias in world
+  std::vector<Transform> X_WB;       // body poses
+  std::vector<Vector6d> S;           // joint motion subspace in world, per body (base unused)
+  std::vector<Vector6d> V;           // body twists T_b^{w,w}
+  std::vector<Vector6d> A;           // body spatial accelerations (world)
+  std::vector<Vector6d> A_bias;      // with zero joint and base accelerations
+  std::vector<Vector6d> F;           // body wrenches in RNEA
+  std::vector<SpatialInertia> I_W;   // body inertias in world
+  std::vector<SpatialInertia> Ic_W;  // composite inertias in world
 
   // Dynamics results.
-  Eigen::VectorXd tau;                // joint torques (nj)
-  Vector6d base_wrench;               // floating-base residual (world, about world origin)
-  Eigen::MatrixXd M;                  // mass matrix (nv x nv)
+  Eigen::VectorXd tau;                          // joint torques (nj)
+  Vector6d base_wrench;                         // floating-base residual (world, about world origin)
+  Eigen::MatrixXd M;                            // mass matrix (nv x nv)
   Eigen::Matrix<double, 6, Eigen::Dynamic> Ag;  // centroidal momentum matrix A (6 x nv)
-  Vector6d Agdot_v;                   // A-dot v (centroidal frame)
-  Vector6d h_c;                       // centroidal momentum (k; l) about the CoM
+  Vector6d Agdot_v;                             // A-dot v (centroidal frame)
+  Vector6d h_c;                                 // centroidal momentum (k; l) about the CoM
   Vector3d com = Vector3d::Zero();
   Vector3d com_velocity = Vector3d::Zero();
   Eigen::Matrix<double, 3, Eigen::Dynamic> J_com;  // 3 x nv

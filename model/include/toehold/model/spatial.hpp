@@ -7,10 +7,9 @@
 // part as the velocity of the body-fixed point at A's origin.
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <cmath>
 
 namespace toehold::model {
 
@@ -107,7 +106,9 @@ struct SpatialInertia {
   }
 
   Vector3d Com() const { return m > 0 ? Vector3d(h / m) : Vector3d::Zero(); }
-  Matrix3d RotationalInertiaAboutCom() const { return I_O + (m > 0 ? Matrix3d(Skew(h) * Skew(h) / m) : Matrix3d::Zero()); }
+  Matrix3d RotationalInertiaAboutCom() const {
+    return I_O + (m > 0 ? Matrix3d(Skew(h) * Skew(h) / m) : Matrix3d::Zero());
+  }
 
   Vector6d operator*(const Vector6d& v) const {
     Vector6d r;
@@ -122,7 +123,9 @@ struct SpatialInertia {
     return *this;
   }
   // Expressed in B -> expressed in A, given X_AB.
-  SpatialInertia Transformed(const Transform& X_AB) const { return FromMassComTransformed(m, Com(), RotationalInertiaAboutCom(), X_AB); }
+  SpatialInertia Transformed(const Transform& X_AB) const {
+    return FromMassComTransformed(m, Com(), RotationalInertiaAboutCom(), X_AB);
+  }
 
   // Inertia of mass m with CoM c_B and central inertia I_c_B (in B), expressed in A.
   // -m [c]x^2 = m (|c|^2 1 - c c^T), written out to keep forward kinematics cheap.

@@ -6,18 +6,17 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <array>
 #include <vector>
 
 namespace toehold::planner {
 
 struct Footstep {
-  int foot = 0;                                      // 0 left, 1 right
-  Eigen::Vector3d sole = Eigen::Vector3d::Zero();    // sole frame origin, world
-  Eigen::Vector3d toe = Eigen::Vector3d::Zero();     // centre of the toe line, world
-  bool toes_only = false;                            // stance on the toes (a stair's nosing)
-  double yaw = 0;                                    // sole heading, rad
+  int foot = 0;                                    // 0 left, 1 right
+  Eigen::Vector3d sole = Eigen::Vector3d::Zero();  // sole frame origin, world
+  Eigen::Vector3d toe = Eigen::Vector3d::Zero();   // centre of the toe line, world
+  bool toes_only = false;                          // stance on the toes (a stair's nosing)
+  double yaw = 0;                                  // sole heading, rad
 };
 
 struct StairsGeometry {
@@ -39,7 +38,8 @@ std::vector<Footstep> StairFootsteps(const StairsGeometry& stairs, int steps, do
 std::vector<Footstep> ClosingFootsteps(const StairsGeometry& stairs, const Footstep& last, double toe_ahead,
                                        double heel_behind, double toe_margin = 0.02);
 // Flat ground: steps of `length`, alternating feet from the right.
-std::vector<Footstep> FlatFootsteps(int steps, double length, double step_width, double toe_ahead, double start_x = 0.0);
+std::vector<Footstep> FlatFootsteps(int steps, double length, double step_width, double toe_ahead,
+                                    double start_x = 0.0);
 
 // A polynomial per axis from p0 at rest (zero velocity and acceleration)
 // through waypoints at given fractions of the duration to p1 at rest: degree
@@ -52,7 +52,8 @@ class SwingTrajectory {
   };
   SwingTrajectory(const Eigen::Vector3d& p0, const Eigen::Vector3d& waypoint, const Eigen::Vector3d& p1, double T)
       : SwingTrajectory(p0, std::vector<Waypoint>{{0.5, waypoint}}, p1, T) {}
-  SwingTrajectory(const Eigen::Vector3d& p0, const std::vector<Waypoint>& waypoints, const Eigen::Vector3d& p1, double T);
+  SwingTrajectory(const Eigen::Vector3d& p0, const std::vector<Waypoint>& waypoints, const Eigen::Vector3d& p1,
+                  double T);
   double duration() const { return T_; }
   Eigen::Vector3d Position(double t) const;
   Eigen::Vector3d Velocity(double t) const;

@@ -17,16 +17,16 @@
 // No DDS.
 #pragma once
 
-#include "toehold/model/model.hpp"
-#include "toehold/planner/footsteps.hpp"
-#include "toehold/planner/state_machine.hpp"
-#include "toehold/planner/trajectories.hpp"
-
 #include <array>
 #include <limits>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "toehold/model/model.hpp"
+#include "toehold/planner/footsteps.hpp"
+#include "toehold/planner/state_machine.hpp"
+#include "toehold/planner/trajectories.hpp"
 
 namespace toehold::planner {
 
@@ -70,34 +70,34 @@ enum class HeightProfile { kPaper, kPitchLine };
 
 // How the robot walks; the defaults walk on flat ground.
 struct WalkingConfig {
-  bool stairs = false;             // footsteps from the stairs geometry, else flat ground
+  bool stairs = false;  // footsteps from the stairs geometry, else flat ground
   StairsGeometry stairs_geometry;
-  int steps = 0;                   // footsteps planned at start (0: the robot only stands)
-  double step_length = 0.25;       // flat ground, m
-  double step_width = 0;           // m between the soles; 0 keeps the initial distance
-  double swing_time = 0.45;        // s (paper): the shortest swing
+  int steps = 0;              // footsteps planned at start (0: the robot only stands)
+  double step_length = 0.25;  // flat ground, m
+  double step_width = 0;      // m between the soles; 0 keeps the initial distance
+  double swing_time = 0.45;   // s (paper): the shortest swing
   // m/s: the swing foot's mean horizontal speed at most; a longer stride
   // swings longer, T = max(swing_time, stride / swing_speed_max) for the walk
   // (the paper's 0.45 s over 2 x 0.25 m is 1.11 m/s). 0: swing_time always.
   double swing_speed_max = 1.12;
-  double transfer_time = 0.3;      // s, nominal ICP move in transfer
-  double com_height = 1.05;        // m above the stance toe: the constant parts z_j (flat: = halt height)
-  double height_start_fraction = 0.5;  // x_final,j between the stance toe and the next toe (paper: halfway)
-  double com_behind_toe = 0.05;    // m, planned CoM x behind the landing toe at touchdown (x_initial,j+1)
+  double transfer_time = 0.3;           // s, nominal ICP move in transfer
+  double com_height = 1.05;             // m above the stance toe: the constant parts z_j (flat: = halt height)
+  double height_start_fraction = 0.5;   // x_final,j between the stance toe and the next toe (paper: halfway)
+  double com_behind_toe = 0.05;         // m, planned CoM x behind the landing toe at touchdown (x_initial,j+1)
   double orbital_energy_limit = 0.005;  // m^4/s^2, eq. (31)
-  double pcmp_back = 0;            // m, nominal pseudo-CMP behind the toe line of a toes-only stance foot
-  double pcmp_back_flat = 0.04;    // m, the same for a flat stance foot
-  double swing_clearance = 0.06;   // m, waypoint above the higher of lift-off and target
-  double swing_waypoint_back = 0;  // m, waypoint behind the target (stairs: keeps the toes off the nosing)
-  double swing_pitch = 0;          // rad, swing foot pitch (toes down +)
+  double pcmp_back = 0;                 // m, nominal pseudo-CMP behind the toe line of a toes-only stance foot
+  double pcmp_back_flat = 0.04;         // m, the same for a flat stance foot
+  double swing_clearance = 0.06;        // m, waypoint above the higher of lift-off and target
+  double swing_waypoint_back = 0;       // m, waypoint behind the target (stairs: keeps the toes off the nosing)
+  double swing_pitch = 0;               // rad, swing foot pitch (toes down +)
   // rad: a toes-only stance foot turns about its toe line from the pitch it
   // landed with (swing_pitch) to this one as the CoM moves from where it was
   // at touchdown to the next footstep's toe (the heel rises as the leg
   // becomes the trailing one and stretches).
   double trailing_pitch = 0;
-  double toe_margin = 0.02;        // m, toes past the nosing
+  double toe_margin = 0.02;             // m, toes past the nosing
   double touchdown_min_fraction = 0.5;  // of the swing time before contact counts as touchdown
-  bool toes_only_on_stairs = true; // stance on a stair footstep is on the toes (FOOT_TOE_LINE)
+  bool toes_only_on_stairs = true;      // stance on a stair footstep is on the toes (FOOT_TOE_LINE)
   // A climb that reaches the top step ends with two more footsteps, both
   // feet flat on the top landing (ClosingFootsteps): the robot halts as on
   // flat ground, no leg stretched down to the step below.
@@ -107,16 +107,16 @@ struct WalkingConfig {
   // ellipse about its reference (stance foot axes, m): on a toe line single
   // support has no sagittal CoP authority, so an error there grows as exp(omega0 t).
   double icp_gate_along = 1.0, icp_gate_across = 1.0;
-  double icp_gate_wait = 0.1;      // s past the transfer's nominal ICP move that the gate holds at most
-  double toe_off_fraction = 0.5;   // of the CoM's way to the leading toe before a flat trailing foot's heel lifts
+  double icp_gate_wait = 0.1;     // s past the transfer's nominal ICP move that the gate holds at most
+  double toe_off_fraction = 0.5;  // of the CoM's way to the leading toe before a flat trailing foot's heel lifts
   // rad: a stance foot's knee keeps at least this bend: a flat trailing foot
   // rises onto its toes, and a toes-only foot pitches further than its blend
   // (up to toe_pitch_max), before the hip's distance to the ankle needs more.
   // The heel rises with the hip, not on a schedule: how far the hip climbs in
   // a transfer follows from the stairs' rise and the height profile.
   double stance_knee_min = 0.2;
-  double toe_pitch_max = 1.0;      // rad, toes down: what the reach may ask of a toes-only stance foot
-  double fall_height_error = 0.25; // m: |z_CoM - z_d| beyond this is a fall: walking ends in halt
+  double toe_pitch_max = 1.0;       // rad, toes down: what the reach may ask of a toes-only stance foot
+  double fall_height_error = 0.25;  // m: |z_CoM - z_d| beyond this is a fall: walking ends in halt
   // Climbing, the torso leans forward (spine pitch, toward the stairs) by
   // this fraction of the flight's slope angle atan(rise / tread), the same
   // fraction for every staircase: its mass ahead of the hips puts the hips,
@@ -144,11 +144,11 @@ struct WalkingConfig {
   // mm): adjustment acts on disturbances only.
   bool step_adjustment = true;
   double step_adjust_cop_fraction = 0.5;
-  double step_adjust_max_along = 0.2;     // m
-  double step_adjust_max_outward = 0.15;  // m
-  double step_adjust_max_inward = 0.05;   // m
-  double step_adjust_freeze = 0.1;        // s before the swing's end: the target stays where it is
-  double step_adjust_tread_margin = 0.03; // m: an adjusted toe stays this far from the next riser
+  double step_adjust_max_along = 0.2;      // m
+  double step_adjust_max_outward = 0.15;   // m
+  double step_adjust_max_inward = 0.05;    // m
+  double step_adjust_freeze = 0.1;         // s before the swing's end: the target stays where it is
+  double step_adjust_tread_margin = 0.03;  // m: an adjusted toe stays this far from the next riser
 };
 
 struct PlannerConfig {
@@ -223,7 +223,8 @@ class Planner {
   std::array<Vector3d, 2> hip_in_pelvis_{}, ankle_in_sole_{};
   std::array<double, 2> reach_max_{};
   // The last tick's toe-line pitch (infinity: the foot was not on its toes) and its time (rate feed-forward).
-  std::array<double, 2> reach_pitch_prev_{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  std::array<double, 2> reach_pitch_prev_{std::numeric_limits<double>::infinity(),
+                                          std::numeric_limits<double>::infinity()};
   double reach_time_prev_ = -1;
   std::array<bool, 2> reach_exhausted_{};  // a toe-line foot at toe_pitch_max with the hip beyond reach_max
   std::vector<Footstep> steps_;
@@ -244,7 +245,7 @@ class Planner {
   Vector3d icp_from_ = Vector3d::Zero(), icp_to_ = Vector3d::Zero();
   double icp_move_time_ = 0.3;
   IcpPingPong ping_pong_;
-  IcpPingPong transfer_icp_;          // transfer on a toes-only leading foot
+  IcpPingPong transfer_icp_;  // transfer on a toes-only leading foot
   bool transfer_ping_pong_ = false;
   std::vector<Vector3d> touchdown_icp_;  // planned ICP at each footstep's touchdown
   // Swing: one path, or (a flat footstep a step up) a reach to above the

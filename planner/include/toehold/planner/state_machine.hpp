@@ -13,23 +13,25 @@ enum class WalkingState { kHalt, kTransfer, kSingleSupport };
 enum class FootConstraint { kFree, kFlat, kToeLine };
 
 struct TickInput {
-  bool start = false, stop = false;      // operator commands this tick
-  double orbital_energy = 0;             // of the upcoming polynomial part (31)
+  bool start = false, stop = false;  // operator commands this tick
+  double orbital_energy = 0;         // of the upcoming polynomial part (31)
   // The next step passes over the stance toe (it lands ahead of it), so the
   // CoM needs the orbital energy to get there; a step that ends the walk
   // beside the stance foot (a climb's closing step) does not.
   bool passes_stance_toe = true;
-  double swing_elapsed = 0;              // s since lift-off
-  bool swing_touchdown = false;          // swing foot contact detected
-  bool stance_loaded = true;             // the foot that will stand alone is in contact
-  bool icp_converged = true;             // the ICP is close enough to its reference to stand on one foot
-  bool fallen = false;                   // a fall was detected: walking ends
+  double swing_elapsed = 0;      // s since lift-off
+  bool swing_touchdown = false;  // swing foot contact detected
+  bool stance_loaded = true;     // the foot that will stand alone is in contact
+  bool icp_converged = true;     // the ICP is close enough to its reference to stand on one foot
+  bool fallen = false;           // a fall was detected: walking ends
 };
 
 class WalkingStateMachine {
  public:
   WalkingStateMachine(int steps_planned, double swing_time, double orbital_energy_limit, int first_swing_foot = 1)
-      : steps_planned_(steps_planned), swing_time_(swing_time), energy_limit_(orbital_energy_limit),
+      : steps_planned_(steps_planned),
+        swing_time_(swing_time),
+        energy_limit_(orbital_energy_limit),
         swing_foot_(first_swing_foot) {}
 
   // Advances one tick; returns true when the state changed.

@@ -5,7 +5,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <array>
 #include <vector>
 
@@ -78,7 +77,8 @@ struct IcpPingPong {
   bool diverge_past_end = false;
   // t_f from (15) with a constant nominal pseudo-CMP:
   // t_f = ln(|r_j1 - P r_PCMP| / |r_j - P r_PCMP|) / omega0.
-  static IcpPingPong Make(const Eigen::Vector2d& r_j, const Eigen::Vector2d& r_j1, const Eigen::Vector2d& pcmp, double omega0);
+  static IcpPingPong Make(const Eigen::Vector2d& r_j, const Eigen::Vector2d& r_j1, const Eigen::Vector2d& pcmp,
+                          double omega0);
   Eigen::Vector2d Position(double t) const;
   Eigen::Vector2d Velocity(double t) const;
 };

@@ -4,20 +4,20 @@
 // sensors with seeded noise, perturbations and model mismatch. No DDS.
 #pragma once
 
-#include "toehold/model/algorithms.hpp"
-#include "toehold/plant/robot_interface.hpp"
-
 #include <memory>
 #include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "toehold/model/algorithms.hpp"
+#include "toehold/plant/robot_interface.hpp"
+
 namespace toehold::plant {
 
 struct StairsConfig {
-  double tread = 0.15;    // m
-  double rise = 0.35;     // m
+  double tread = 0.15;  // m
+  double rise = 0.35;   // m
   int count = 10;
   double start_x = 0.20;  // x of the first riser (world)
   double width = 1.5;     // m, along y
@@ -73,9 +73,9 @@ struct SensorNoiseConfig {
 };
 
 struct PerturbationConfig {
-  std::string body;                                                // link name
-  double start = 0;                                                // s
-  double duration = 0;                                             // s
+  std::string body;                                                          // link name
+  double start = 0;                                                          // s
+  double duration = 0;                                                       // s
   Eigen::Matrix<double, 6, 1> wrench = Eigen::Matrix<double, 6, 1>::Zero();  // (tau; f), world, at the link CoM
 };
 
@@ -91,7 +91,7 @@ struct PlantConfig {
   SolverConfig solver;
   SensorNoiseConfig noise;
   bool gravity = true;
-  bool ground = true;  // false: no environment at all (robot in free space)
+  bool ground = true;         // false: no environment at all (robot in free space)
   Eigen::VectorXd initial_q;  // model configuration (nq); empty = neutral
   Eigen::VectorXd initial_v;  // nv; empty = zero
   std::vector<PerturbationConfig> perturbations;
@@ -111,20 +111,20 @@ struct ContactTruth {
 
 struct GroundTruthState {
   int64_t stamp_ns = 0;
-  model::Transform X_WP;                    // pelvis pose
-  Eigen::Matrix<double, 6, 1> V_WP;         // (omega; pdot of the pelvis origin), world axes
-  Eigen::VectorXd q, v;                     // model configuration and velocity (v_p in the paper's convention)
+  model::Transform X_WP;             // pelvis pose
+  Eigen::Matrix<double, 6, 1> V_WP;  // (omega; pdot of the pelvis origin), world axes
+  Eigen::VectorXd q, v;              // model configuration and velocity (v_p in the paper's convention)
   Eigen::Vector3d com = Eigen::Vector3d::Zero(), com_velocity = Eigen::Vector3d::Zero();
-  std::array<ContactTruth, 8> contacts;     // left 0..3, right 4..7
-  std::array<model::Transform, 2> soles;    // sole frame poses, left 0, right 1
-  uint32_t non_foot_contact_count = 0;      // non-foot geoms touching the world this tick
-  uint64_t non_foot_contact_links = 0;      // bit b: model body b touched the world
-  double non_foot_penetration = 0;          // m: deepest non-foot geom inside the world this tick
+  std::array<ContactTruth, 8> contacts;   // left 0..3, right 4..7
+  std::array<model::Transform, 2> soles;  // sole frame poses, left 0, right 1
+  uint32_t non_foot_contact_count = 0;    // non-foot geoms touching the world this tick
+  uint64_t non_foot_contact_links = 0;    // bit b: model body b touched the world
+  double non_foot_penetration = 0;        // m: deepest non-foot geom inside the world this tick
 };
 
 struct PlantStats {
-  uint64_t torque_clamps = 0;            // joint-ticks with |tau| above the effort limit
-  double max_anchor_separation = 0;      // m, joint-anchor error over the run
+  uint64_t torque_clamps = 0;        // joint-ticks with |tau| above the effort limit
+  double max_anchor_separation = 0;  // m, joint-anchor error over the run
   double last_anchor_separation = 0;
   uint64_t substeps = 0;
 };

@@ -6,7 +6,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -35,8 +34,8 @@ enum class CommandMode { kOff, kTorque, kDamping };
 
 struct JointCommandIn {
   CommandMode mode = CommandMode::kDamping;
-  Eigen::VectorXd tau;   // nj, used in kTorque
-  double damping = 0;    // N m s/rad, used in kDamping
+  Eigen::VectorXd tau;  // nj, used in kTorque
+  double damping = 0;   // N m s/rad, used in kDamping
 };
 
 class RobotInterface {

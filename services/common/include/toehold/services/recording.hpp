@@ -5,14 +5,14 @@
 // (CdrEncoder), so every analysis and viewer reads both alike.
 #pragma once
 
-#include "toehold/mcap/mcap.hpp"
-#include "toehold/services/topics.hpp"
-
 #include <cstdint>
 #include <map>
 #include <optional>
 #include <string_view>
 #include <vector>
+
+#include "toehold/mcap/mcap.hpp"
+#include "toehold/services/topics.hpp"
 
 namespace toehold::services {
 

@@ -2,12 +2,12 @@
 // the checks a consumer applies before it trusts a sample.
 #pragma once
 
-#include "toehold.h"
-#include "toehold/plant/ode_plant.hpp"
-
 #include <chrono>
 #include <cstdint>
 #include <string>
+
+#include "toehold.h"
+#include "toehold/plant/ode_plant.hpp"
 
 namespace toehold::services {
 

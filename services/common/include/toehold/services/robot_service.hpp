@@ -20,21 +20,21 @@
 // command; after `safe_timeout` without one, joint damping and state SAFE.
 #pragma once
 
-#include "toehold/plant/ode_plant.hpp"
-#include "toehold/services/robot_messages.hpp"
-#include "toehold/services/service.hpp"
-#include "toehold/services/tick.hpp"
-
 #include <array>
 #include <chrono>
 #include <deque>
 #include <optional>
 
+#include "toehold/plant/ode_plant.hpp"
+#include "toehold/services/robot_messages.hpp"
+#include "toehold/services/service.hpp"
+#include "toehold/services/tick.hpp"
+
 namespace toehold::services {
 
 struct RobotServiceOptions {
-  double duration_s = 0;           // sim/run length; 0 = until SIGINT
-  double safe_timeout_s = 0.020;   // realtime watchdog
+  double duration_s = 0;          // sim/run length; 0 = until SIGINT
+  double safe_timeout_s = 0.020;  // realtime watchdog
   // Lockstep watchdog, s (0: off): with no valid joint_command for the
   // pending tick this long, joint damping. A simulation's time stands still
   // while it waits (the plant: off); a robot's hardware does not, and keeps
@@ -47,8 +47,8 @@ struct RobotServiceOptions {
   // this many admissible commands in a row before torque resumes after safe mode.
   uint64_t max_command_age = RealtimeCommandGate::kDefaultMaxAge;
   int rearm_commands = RealtimeCommandGate::kDefaultRearm;
-  double safe_damping = 8.0;       // N m s/rad in safe mode
-  double republish_s = 0.1;        // lockstep: re-send the pending state
+  double safe_damping = 8.0;  // N m s/rad in safe mode
+  double republish_s = 0.1;   // lockstep: re-send the pending state
   // Before the first state: wait (up to wait_timeout_s) for this many
   // robot_state and ground_truth readers, so a recorder hears tick 0.
   uint32_t wait_state_readers = 0, wait_truth_readers = 0;
@@ -57,12 +57,12 @@ struct RobotServiceOptions {
 
 // Faults a mock bridge injects into its robot_state stream.
 struct SensorFaults {
-  int drop_every = 0;        // drop every N-th sample
-  int duplicate_every = 0;   // send every N-th sample twice
-  int nan_every = 0;         // every N-th sample has q[0] = NaN
-  bool wrong_hash = false;   // announce a different joint list
-  int64_t freeze_after = -1; // sensor values stop changing after this tick (ticks still advance)
-  double delay_ms = 0;       // every sample leaves this much later
+  int drop_every = 0;         // drop every N-th sample
+  int duplicate_every = 0;    // send every N-th sample twice
+  int nan_every = 0;          // every N-th sample has q[0] = NaN
+  bool wrong_hash = false;    // announce a different joint list
+  int64_t freeze_after = -1;  // sensor values stop changing after this tick (ticks still advance)
+  double delay_ms = 0;        // every sample leaves this much later
   bool any() const {
     return drop_every || duplicate_every || nan_every || wrong_hash || freeze_after >= 0 || delay_ms > 0;
   }

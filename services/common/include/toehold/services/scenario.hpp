@@ -5,13 +5,13 @@
 // path and what was expected.
 #pragma once
 
-#include "toehold/model/model.hpp"
-#include "toehold/planner/planner.hpp"
-#include "toehold/plant/ode_plant.hpp"
-
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "toehold/model/model.hpp"
+#include "toehold/planner/planner.hpp"
+#include "toehold/plant/ode_plant.hpp"
 
 namespace toehold::services {
 

@@ -4,13 +4,8 @@
 // and hands a handler to Run().
 #pragma once
 
-#include "toehold/dds/dds.hpp"
-#include "toehold/services/robot_messages.hpp"
-#include "toehold/services/tick.hpp"
-#include "toehold/services/topics.hpp"
-
 #include <CLI/CLI.hpp>
-
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -18,7 +13,11 @@
 #include <optional>
 #include <string>
 #include <vector>
-#include <algorithm>
+
+#include "toehold/dds/dds.hpp"
+#include "toehold/services/robot_messages.hpp"
+#include "toehold/services/tick.hpp"
+#include "toehold/services/topics.hpp"
 
 namespace toehold::services {
 

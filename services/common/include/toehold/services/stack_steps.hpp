@@ -11,6 +11,10 @@
 // one must not make the source's later samples stale.
 #pragma once
 
+#include <cstdint>
+#include <string>
+#include <vector>
+
 #include "toehold.h"
 #include "toehold/controller/controller.hpp"
 #include "toehold/estimator/estimator.hpp"
@@ -18,10 +22,6 @@
 #include "toehold/services/robot_messages.hpp"
 #include "toehold/services/scenario.hpp"
 #include "toehold/services/tick.hpp"
-
-#include <cstdint>
-#include <string>
-#include <vector>
 
 namespace toehold::services {
 
@@ -96,7 +96,8 @@ class PlannerStep {
 // The operator's commands, in the order sent: the footstep plan (if any, at
 // once), START at `start_at` and STOP at `stop_at` (s of simulated time; < 0:
 // not sent). toehold-operator sends them; toehold-sim offers them itself.
-std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan* plan, double start_at, double stop_at);
+std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan* plan, double start_at,
+                                                              double stop_at);
 
 // A footstep plan from the wire; empty string when it is usable. Each
 // footstep must be within a step's reach of the sole standing while it swings

@@ -140,7 +140,8 @@ class TickBuffer {
     items_.insert(it, sample);
   }
   const T* Find(uint64_t tick) const {
-    auto it = std::lower_bound(items_.begin(), items_.end(), tick, [](const T& a, uint64_t k) { return a.header.tick < k; });
+    auto it =
+        std::lower_bound(items_.begin(), items_.end(), tick, [](const T& a, uint64_t k) { return a.header.tick < k; });
     return it != items_.end() && it->header.tick == tick ? &*it : nullptr;
   }
   void EraseBefore(uint64_t tick) { items_.erase(items_.begin(), LowerBound(tick)); }
@@ -153,7 +154,8 @@ class TickBuffer {
 
  private:
   typename std::vector<T>::iterator LowerBound(uint64_t tick) {
-    return std::lower_bound(items_.begin(), items_.end(), tick, [](const T& a, uint64_t k) { return a.header.tick < k; });
+    return std::lower_bound(items_.begin(), items_.end(), tick,
+                            [](const T& a, uint64_t k) { return a.header.tick < k; });
   }
   size_t capacity_;
   std::vector<T> items_;
@@ -190,7 +192,9 @@ class RealtimeCommandGate {
     if (!armed_ && ++streak_ >= rearm_) armed_ = true;
     return armed_;
   }
-  void Refuse() { if (!armed_) streak_ = 0; }
+  void Refuse() {
+    if (!armed_) streak_ = 0;
+  }
   void Disarm() {
     armed_ = false;
     streak_ = 0;
@@ -229,7 +233,8 @@ class LatencyHistogram {
     uint64_t seen = 0;
     for (size_t b = 0; b < bins_.size(); ++b) {
       seen += bins_[b];
-      if (seen >= rank) return b == kMaxUs ? max_ : std::min(static_cast<double>(b + 1), max_);  // the last bin: above kMaxUs
+      if (seen >= rank)
+        return b == kMaxUs ? max_ : std::min(static_cast<double>(b + 1), max_);  // the last bin: above kMaxUs
     }
     return max_;
   }

@@ -2,11 +2,11 @@
 // Nothing else in the project types a topic name.
 #pragma once
 
-#include "toehold.h"
-#include "toehold/dds/dds.hpp"
-
 #include <array>
 #include <string_view>
+
+#include "toehold.h"
+#include "toehold/dds/dds.hpp"
 
 namespace toehold::services {
 
@@ -20,8 +20,10 @@ constexpr dds::QosProfile ProfileFor(TopicKind kind, TimeMode mode) {
   switch (kind) {
     case TopicKind::kStream:
       return mode == TimeMode::kLockstep ? dds::QosProfile::kLockstep : dds::QosProfile::kRealtime;
-    case TopicKind::kCommand: return dds::QosProfile::kCommand;
-    case TopicKind::kStatus: return dds::QosProfile::kStatus;
+    case TopicKind::kCommand:
+      return dds::QosProfile::kCommand;
+    case TopicKind::kStatus:
+      return dds::QosProfile::kStatus;
   }
   return dds::QosProfile::kLockstep;
 }
@@ -36,9 +38,9 @@ struct TopicInfo {
 template <class T>
 struct TopicOf;  // specialised once per message type below
 
-#define TOEHOLD_TOPIC(Type, Name, Kind)                                                              \
-  template <>                                                                                        \
-  struct TopicOf<toehold_msg_##Type> {                                                               \
+#define TOEHOLD_TOPIC(Type, Name, Kind)                                                               \
+  template <>                                                                                         \
+  struct TopicOf<toehold_msg_##Type> {                                                                \
     static constexpr TopicInfo kInfo{Name, "toehold::msg::" #Type, &toehold_msg_##Type##_desc, Kind}; \
   };
 
@@ -55,10 +57,10 @@ TOEHOLD_TOPIC(Perturbation, "toehold/sim/perturbation", TopicKind::kCommand)
 
 // Every topic of the wire contract, for the recorder and the player.
 inline constexpr std::array<TopicInfo, 9> kAllTopics{
-    TopicOf<toehold_msg_RobotState>::kInfo,          TopicOf<toehold_msg_GroundTruth>::kInfo,
-    TopicOf<toehold_msg_EstimatorState>::kInfo,      TopicOf<toehold_msg_PlannerReference>::kInfo,
-    TopicOf<toehold_msg_JointCommand>::kInfo,        TopicOf<toehold_msg_ControllerDiagnostics>::kInfo,
-    TopicOf<toehold_msg_OperatorCommand>::kInfo,     TopicOf<toehold_msg_ServiceStatus>::kInfo,
+    TopicOf<toehold_msg_RobotState>::kInfo,      TopicOf<toehold_msg_GroundTruth>::kInfo,
+    TopicOf<toehold_msg_EstimatorState>::kInfo,  TopicOf<toehold_msg_PlannerReference>::kInfo,
+    TopicOf<toehold_msg_JointCommand>::kInfo,    TopicOf<toehold_msg_ControllerDiagnostics>::kInfo,
+    TopicOf<toehold_msg_OperatorCommand>::kInfo, TopicOf<toehold_msg_ServiceStatus>::kInfo,
     TopicOf<toehold_msg_Perturbation>::kInfo,
 };
 

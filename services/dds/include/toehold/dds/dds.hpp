@@ -115,8 +115,7 @@ class Participant {
 
 class Topic {
  public:
-  Topic(const Participant& participant, const dds_topic_descriptor_t* descriptor,
-        std::string name, QosProfile profile);
+  Topic(const Participant& participant, const dds_topic_descriptor_t* descriptor, std::string name, QosProfile profile);
   dds_entity_t handle() const { return topic_.handle(); }
   const std::string& name() const { return name_; }
   QosProfile profile() const { return profile_; }

@@ -121,9 +121,9 @@ class Writer {
   struct Options {
     std::string compression = "zstd";  // "zstd" or "" (none)
     int zstd_level = 1;
-    size_t chunk_size = 512 * 1024;    // uncompressed bytes that close a chunk
+    size_t chunk_size = 512 * 1024;           // uncompressed bytes that close a chunk
     uint64_t chunk_duration_ns = 1000000000;  // ... or this much log time (bounds what a crash loses)
-    std::string profile;               // "" (no well-known profile)
+    std::string profile;                      // "" (no well-known profile)
     std::string library = "toehold";
   };
 
