@@ -108,12 +108,6 @@ void RobotService::PublishState() {
   if (faults_.nan_every > 0 && samples_ % static_cast<uint64_t>(faults_.nan_every) == 0) {
     state_msg_.q[0] = std::numeric_limits<double>::quiet_NaN();
   }
-  if (sim_) {
-    ToMessage(sim_->ground_truth(), truth_msg_);
-    truth_msg_.header.tick = tick_;
-    truth_msg_.header.seq = samples_;
-    truth_writer_.Write(truth_msg_);
-  }
   const bool drop = faults_.drop_every > 0 && samples_ % static_cast<uint64_t>(faults_.drop_every) == 0;
   const bool twice = faults_.duplicate_every > 0 && samples_ % static_cast<uint64_t>(faults_.duplicate_every) == 0;
   if (!drop && !(faults_.delay_ms > 0)) {
@@ -129,6 +123,14 @@ void RobotService::PublishState() {
   Flush(false);
   last_publish_ = std::chrono::steady_clock::now();
   published_[tick_ % kPublishRing] = last_publish_;
+  // Ground truth after the state: only the recorder reads it, and a write
+  // (serialise, one send per reader) costs ~25 us the chain need not wait.
+  if (sim_) {
+    ToMessage(sim_->ground_truth(), truth_msg_);
+    truth_msg_.header.tick = tick_;
+    truth_msg_.header.seq = samples_;
+    truth_writer_.Write(truth_msg_);
+  }
   node_.NoteTick(tick_);
 }
 
