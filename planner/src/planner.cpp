@@ -814,7 +814,17 @@ const Reference& Planner::Update(const PlannerInput& in) {
       tick.icp_converged = (!full_move || t >= nominal) &&
                            (t >= nominal + w.icp_gate_wait || reach_exhausted_[swing] || IcpConverged(in, stance));
     }
-    tick.fallen = std::abs(in.com.z() - ref_.z_d) > w.fall_height_error;
+    // A fall: the CoM far off its height, or the pelvis far off upright.
+    const double height_error = std::abs(in.com.z() - ref_.z_d);
+    const double tilt = std::acos(std::clamp(in.pelvis.R(2, 2), -1.0, 1.0));
+    tick.fallen = height_error > w.fall_height_error || tilt > w.fall_pelvis_tilt;
+    if (tick.fallen && fall_reason_.empty()) {  // the one time: a string may be built
+      fall_reason_ = height_error > w.fall_height_error
+                         ? "CoM height off z_d by " + std::to_string(height_error) + " m (limit " +
+                               std::to_string(w.fall_height_error) + " m)"
+                         : "pelvis tilted " + std::to_string(tilt) + " rad from upright (limit " +
+                               std::to_string(w.fall_pelvis_tilt) + " rad)";
+    }
     if (ref_.state == WalkingState::kSingleSupport) {
       tick.swing_elapsed = t;
       tick.swing_touchdown = in.foot_in_contact[swing] && t >= w.touchdown_min_fraction * w.swing_time;

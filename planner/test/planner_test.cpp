@@ -316,6 +316,55 @@ TEST(Planner, TheTorsoLeansIntoTheStairsByHalfTheirSlopeAndStraightensOnTheLandi
   EXPECT_EQ(walk.max_lean_jump, 0);
 }
 
+// A fall while walking, either limit: walking ends in halt, for good, and
+// the planner says which limit and by how much.
+TEST(Planner, AFallByHeightOrPelvisTiltEndsTheWalkAndSaysWhy) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg;
+  cfg.walking.steps = 4;
+  for (const bool tilt : {false, true}) {
+    Planner planner(model, cfg);
+    PlannerInput in;
+    for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
+    in.foot_in_contact = {true, true};
+    in.com = Vector3d(0.02, 0, 1.05);
+    for (int k = 0; k < 800; ++k) {
+      in.time = k * 1e-3;
+      if (k == 100) planner.Start();
+      if (k == 300) {  // in the first transfer
+        ASSERT_EQ(planner.state(), WalkingState::kTransfer);
+        if (tilt) {
+          in.pelvis.R = Eigen::AngleAxisd(1.0, Vector3d::UnitY()).toRotationMatrix();  // pitched 57 deg
+        } else {
+          in.com.z() = 0.7;  // collapsed
+        }
+      }
+      planner.Update(in);
+      if (k < 300) {
+        EXPECT_FALSE(planner.fallen()) << "k = " << k << ": " << planner.fall_reason();
+      }
+    }
+    EXPECT_TRUE(planner.fallen());
+    EXPECT_EQ(planner.state(), WalkingState::kHalt);
+    EXPECT_NE(planner.fall_reason().find(tilt ? "pelvis tilted 1.0" : "CoM height off z_d"), std::string::npos)
+        << planner.fall_reason();
+    EXPECT_NE(planner.Start(), "") << "no start after a fall";
+  }
+  // Upright within the limit is no fall.
+  Planner planner(model, cfg);
+  PlannerInput in;
+  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
+  in.foot_in_contact = {true, true};
+  in.com = Vector3d(0.02, 0, 1.05);
+  in.pelvis.R = Eigen::AngleAxisd(0.8, Vector3d::UnitY()).toRotationMatrix();
+  for (int k = 0; k < 400; ++k) {
+    in.time = k * 1e-3;
+    if (k == 100) planner.Start();
+    planner.Update(in);
+  }
+  EXPECT_FALSE(planner.fallen());
+}
+
 TEST(Planner, StopInTransferReturnsToHaltWithoutAnotherStep) {
   const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
   PlannerConfig cfg;

@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
           if (step.state_changed()) {
             const bool fault = step.planner().fallen();
             node.SetState(fault ? toehold_msg_SERVICE_FAULT : toehold_msg_SERVICE_RUNNING,
-                          (fault ? "fall detected: " : "") + step.progress());
+                          (fault ? "fall detected (" + step.planner().fall_reason() + "): " : "") + step.progress());
           }
           node.NoteTick(s.header.tick);
         }

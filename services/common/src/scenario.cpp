@@ -499,6 +499,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.stance_knee_min = w.Number("stance_knee_min", wc.stance_knee_min, 0.0, 1.4);
       wc.toe_pitch_max = w.Number("toe_pitch_max", wc.toe_pitch_max, 0.1, 1.4);
       wc.fall_height_error = w.Number("fall_height_error", wc.fall_height_error, 0.05, 2.0);
+      wc.fall_pelvis_tilt = w.Number("fall_pelvis_tilt", wc.fall_pelvis_tilt, 0.1, 3.2);
       wc.torso_lean_fraction = w.Number("torso_lean_fraction", wc.torso_lean_fraction, 0.0, 1.0);
       wc.step_adjustment = w.Bool("step_adjustment", wc.step_adjustment);
       wc.step_adjust_cop_fraction = w.Number("step_adjust_cop_fraction", wc.step_adjust_cop_fraction, 0.0, 1.0);
@@ -515,6 +516,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
           "trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs, close_at_top, height_profile, "
           "icp_gate_along, "
           "icp_gate_across, icp_gate_wait, toe_off_fraction, stance_knee_min, toe_pitch_max, fall_height_error, "
+          "fall_pelvis_tilt, "
           "torso_lean_fraction, "
           "step_adjustment, step_adjust_cop_fraction, step_adjust_max_along, step_adjust_max_outward, "
           "step_adjust_max_inward, "

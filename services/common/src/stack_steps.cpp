@@ -254,8 +254,8 @@ StepOutcome PlannerStep::Process(const toehold_msg_EstimatorState& s) {
       progress_ = std::string(kWalkingStateNames[static_cast<int>(planner_.state())]) + ", " +
                   std::to_string(out_.steps_completed) + "/" + std::to_string(out_.steps_planned) + " steps";
       if (planner_.fallen() && state_changed_) {
-        spdlog::error("t = {:.3f} s: fall detected (CoM height off z_d by more than {:.2f} m): walking ended in halt",
-                      Seconds(now_ns_), config_.walking.fall_height_error);
+        spdlog::error("t = {:.3f} s: fall detected ({}): walking ended in halt", Seconds(now_ns_),
+                      planner_.fall_reason());
       }
       spdlog::info("progress t = {:.3f} s: {}", Seconds(now_ns_), progress_);
       next_progress_ns_ = (now_ns_ / kProgressPeriodNs + 1) * kProgressPeriodNs;

@@ -117,6 +117,9 @@ struct WalkingConfig {
   double stance_knee_min = 0.2;
   double toe_pitch_max = 1.0;       // rad, toes down: what the reach may ask of a toes-only stance foot
   double fall_height_error = 0.25;  // m: |z_CoM - z_d| beyond this is a fall: walking ends in halt
+  // rad: the pelvis's z axis this far off vertical is a fall too (the paper's
+  // stairs climb tilts it 0.37 rad at most, leaning into them; a push more)
+  double fall_pelvis_tilt = 0.9;
   // Climbing, the torso leans forward (spine pitch, toward the stairs) by
   // this fraction of the flight's slope angle atan(rise / tread), the same
   // fraction for every staircase: its mass ahead of the hips puts the hips,
@@ -177,6 +180,8 @@ class Planner {
   const HeightTrajectory& height() const { return height_; }
   double orbital_energy() const { return energy_; }
   bool fallen() const { return sm_ && sm_->fallen(); }
+  // Why the fall was declared ("" before one): which limit, by how much.
+  const std::string& fall_reason() const { return fall_reason_; }
   // omega0 of the pendulum on the stance foot's toe (sqrt(g / (f(x_toe) - z_toe))).
   double OmegaOn(int stance) const;
 
@@ -260,6 +265,7 @@ class Planner {
   Eigen::Vector2d adjust_ = Eigen::Vector2d::Zero();
   std::array<Quintic, 2> adjust_path_{};
   bool adjusting_ = false;
+  std::string fall_reason_;
   // Torso lean (torso_lean_fraction): the spine pitch's index in q_u_d (-1:
   // the model has none) and its blend from `from` at t0 to `to` over T.
   int spine_pitch_ = -1;
