@@ -159,12 +159,14 @@ class Fuzz(unittest.TestCase):
         # other. The recording of a stream may start a few ticks late (the recorder matches the estimator's,
         # planner's and controller's writers while the plant starts; the planner has nothing for tick 0),
         # but long before the fuzz.
+        firsts = {}
         for topic in ("robot_state", "ground_truth", "estimator_state", "planner_reference", "joint_command"):
             ticks = {int(r["header.tick"]) for r in tables[topic]}
-            first = min(ticks)
+            first = firsts[topic] = min(ticks)
             self.assertLess(first, FUZZ_START // 2, f"{topic}: recorded from tick {first}")
             self.assertEqual(set(range(first, TICKS)) - ticks, set(), f"{topic}: ticks missing")
             self.assertEqual(ticks - set(range(TICKS + 1)), set(), f"{topic}: ticks the plant never had")
+        print(f"first tick recorded: {firsts}", flush=True)
         modes = {}
         for r in tables["joint_command"]:
             modes[r["mode"]] = modes.get(r["mode"], 0) + 1
