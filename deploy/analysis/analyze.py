@@ -26,7 +26,7 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TOPICS = ["ground_truth", "planner_reference", "controller_diagnostics", "joint_command"]
-STATES = {"WALKING_HALT": 0, "WALKING_TRANSFER": 1, "WALKING_SINGLE_SUPPORT": 2}
+STATES = {"WALKING_HALT": 0, "WALKING_TRANSFER": 1, "WALKING_SINGLE_SUPPORT": 2, "WALKING_FALLEN": 3}
 CONSTRAINTS = {"FOOT_FREE": 0, "FOOT_FLAT": 1, "FOOT_TOE_LINE": 2}
 WALL_CLOCK_KEYS = ("wall_seconds", "realtime_factor", "controller_tick_us_p50", "controller_tick_us_p99")
 KEYS = ["scenario", "fell", "fall_time_s", "fall_step", "fall_state", "steps_planned", "steps_completed",
@@ -42,7 +42,7 @@ FELL_TILT = 1.0           # rad: the true pelvis this far from upright counts as
 LANDED_TOLERANCE = 0.03   # m: a step counts when the true sole lands this close to its target
 LANDED_CONTACT_WINDOW = 0.05  # s: ... and the foot touches the world within this time of the touchdown
 MAX_CMP_OFFSET = 0.05     # m: the controller's default limit on the CMP offset (controller::Gains)
-STATE_NAMES = ["halt", "transfer", "single support"]
+STATE_NAMES = ["halt", "transfer", "single support", "fallen"]
 
 
 class AnalysisError(Exception):

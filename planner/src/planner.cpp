@@ -134,6 +134,7 @@ double Planner::OmegaAt(const Vector3d& toe) const {
 }
 
 std::string Planner::Start() {
+  if (ref_.state == WalkingState::kFallen) return "start refused: the robot fell (" + fall_reason_ + ")";
   if (ref_.state != WalkingState::kHalt) return "start: already walking";
   if (steps_.empty() && cfg_.walking.steps == 0)
     return "start: no footsteps planned (walking.steps is 0 and no plan was sent); staying in halt";
@@ -142,12 +143,14 @@ std::string Planner::Start() {
 }
 
 std::string Planner::Stop() {
+  if (ref_.state == WalkingState::kFallen) return "stop: walking already ended in a fall";
   if (ref_.state == WalkingState::kHalt) return "stop: already in halt";
   stop_pending_ = true;
   return ref_.state == WalkingState::kTransfer ? "stop: back to halt" : "stop: after this step";
 }
 
 std::string Planner::SetFootsteps(std::vector<Footstep> plan, double swing_time) {
+  if (ref_.state == WalkingState::kFallen) return "footstep plan refused: the robot fell";
   if (ref_.state != WalkingState::kHalt) return "footstep plan refused: expected halt, got walking (stop first)";
   for (size_t i = 1; i < plan.size(); ++i) {
     if (plan[i].foot == plan[i - 1].foot)
@@ -831,8 +834,8 @@ const Reference& Planner::Update(const PlannerInput& in) {
     }
     if (sm_->Step(tick)) {
       ref_.state = sm_->state();
-      if (ref_.state == WalkingState::kHalt)
-        EnterHalt(in);
+      if (ref_.state == WalkingState::kHalt || ref_.state == WalkingState::kFallen)
+        EnterHalt(in);  // fallen: the last reference stays a stand where the feet are (the controller damps)
       else if (ref_.state == WalkingState::kTransfer)
         EnterTransfer(in);
       else

@@ -7,7 +7,7 @@ bool WalkingStateMachine::Step(const TickInput& in) {
   if (in.stop) stop_requested_ = true;
   if (in.fallen || fallen_) {
     fallen_ = true;
-    state_ = WalkingState::kHalt;
+    state_ = WalkingState::kFallen;
     return state_ != before;
   }
   switch (state_) {
@@ -28,6 +28,8 @@ bool WalkingStateMachine::Step(const TickInput& in) {
         state_ = WalkingState::kSingleSupport;
       }
       break;
+    case WalkingState::kFallen:
+      break;  // not reached: a fall returns above
     case WalkingState::kSingleSupport:
       // A step in progress always finishes; a stop takes effect in the next transfer.
       if (in.swing_touchdown || in.swing_elapsed >= swing_time_) {

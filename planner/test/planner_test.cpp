@@ -316,8 +316,8 @@ TEST(Planner, TheTorsoLeansIntoTheStairsByHalfTheirSlopeAndStraightensOnTheLandi
   EXPECT_EQ(walk.max_lean_jump, 0);
 }
 
-// A fall while walking, either limit: walking ends in halt, for good, and
-// the planner says which limit and by how much.
+// A fall while walking, either limit: walking ends in `fallen`, for good,
+// and the planner says which limit and by how much.
 TEST(Planner, AFallByHeightOrPelvisTiltEndsTheWalkAndSaysWhy) {
   const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
   PlannerConfig cfg;
@@ -345,10 +345,11 @@ TEST(Planner, AFallByHeightOrPelvisTiltEndsTheWalkAndSaysWhy) {
       }
     }
     EXPECT_TRUE(planner.fallen());
-    EXPECT_EQ(planner.state(), WalkingState::kHalt);
+    EXPECT_EQ(planner.state(), WalkingState::kFallen);
     EXPECT_NE(planner.fall_reason().find(tilt ? "pelvis tilted 1.0" : "CoM height off z_d"), std::string::npos)
         << planner.fall_reason();
-    EXPECT_NE(planner.Start(), "") << "no start after a fall";
+    EXPECT_EQ(planner.Start().rfind("start refused: the robot fell (", 0), 0u) << "no start after a fall";
+    EXPECT_EQ(planner.state(), WalkingState::kFallen);
   }
   // Upright within the limit is no fall.
   Planner planner(model, cfg);

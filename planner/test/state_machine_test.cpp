@@ -60,11 +60,11 @@ TEST(WalkingStateMachine, SingleSupportWaitsForTheIcpAndAFallEndsTheWalk) {
   EXPECT_TRUE(sm.Step({.orbital_energy = 1.0}));
   ASSERT_EQ(sm.state(), WalkingState::kSingleSupport);
   EXPECT_TRUE(sm.Step({.swing_elapsed = 0.1, .fallen = true}));
-  EXPECT_EQ(sm.state(), WalkingState::kHalt) << "a fall ends the step in progress";
+  EXPECT_EQ(sm.state(), WalkingState::kFallen) << "a fall ends the step in progress";
   EXPECT_TRUE(sm.fallen());
   EXPECT_EQ(sm.steps_completed(), 0) << "the step in progress is not counted";
   EXPECT_FALSE(sm.Step({.start = true}));
-  EXPECT_EQ(sm.state(), WalkingState::kHalt) << "no start after a fall";
+  EXPECT_EQ(sm.state(), WalkingState::kFallen) << "no start after a fall";
 }
 
 }  // namespace toehold::planner

@@ -10,6 +10,7 @@
 #include <cfloat>
 #include <cmath>
 #include <functional>
+#include <map>
 
 #include "../sim/sim.hpp"
 #include "cdr.hpp"
@@ -457,6 +458,42 @@ TEST(ControllerStep, LockstepWaitsForTheReferenceOfItsTickAndDampsAnInvalidTickA
 // Pipelined (toehold-plant --pipeline) the state of tick k+1 can come while
 // tick k still waits for its reference: it waits its turn, and each tick is
 // answered once, in order; a tick beyond the next is still refused.
+// The planner's fall (WALKING_FALLEN) is answered with joint damping, not
+// torques, for as long as it lasts: a robot that is down is not balanced.
+TEST(ControllerStep, AFallTheCommandIsJointDamping) {
+  PlantSamples robot;
+  EstimatorStep estimator(Robot(), estimator::EstimatorConfig{});
+  planner::PlannerConfig cfg;
+  PlannerStep planner(Robot(), cfg);
+  ControllerStep step(Robot(), controller::Gains{}, /*lockstep=*/true);
+  std::map<uint64_t, toehold_msg_CommandMode> modes;  // by tick
+  auto collect = [&](const ControllerStep::Output& o) { modes[o.command->header.tick] = o.command->mode; };
+  std::vector<uint64_t> fallen;  // ticks whose reference says WALKING_FALLEN
+  bool torque = false;
+  for (int k = 0; k < 20; ++k) {
+    estimator.Process(robot.Next());
+    step.OfferState(estimator.output());
+    if (estimator.output().valid && planner.Process(estimator.output()) == StepOutcome::kPublish) {
+      toehold_msg_PlannerReference r = planner.output();
+      if (torque) {  // once it stood under torque: the planner says the robot fell
+        r.state = toehold_msg_WALKING_FALLEN;
+        fallen.push_back(r.header.tick);
+      }
+      step.OfferReference(r);
+    }
+    step.Process(collect);
+    for (const auto& [tick, mode] : modes) torque |= mode == toehold_msg_COMMAND_TORQUE;
+  }
+  ASSERT_TRUE(torque) << "the robot never stood under torque";
+  ASSERT_GE(fallen.size(), 3u);
+  for (uint64_t tick : fallen) {
+    ASSERT_EQ(modes.count(tick), 1u) << "tick " << tick << " not answered";
+    EXPECT_EQ(modes[tick], toehold_msg_COMMAND_DAMPING) << "tick " << tick;
+  }
+  EXPECT_TRUE(step.safe());
+  EXPECT_STREQ(step.safe_reason(), "the planner detected a fall");
+}
+
 TEST(ControllerStep, LockstepTakesTheNextStateWhileATickWaitsForItsReference) {
   PlantSamples robot;
   EstimatorStep estimator(Robot(), estimator::EstimatorConfig{});

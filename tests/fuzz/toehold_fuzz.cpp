@@ -159,7 +159,7 @@ void Visit(toehold_msg_EstimatorState& s, V& v) {
 }
 template <class V>
 void Visit(toehold_msg_PlannerReference& s, V& v) {
-  v.Enum(s.state, 3);
+  v.Enum(s.state, 4);
   v.Enum(s.support, 3);
   for (auto& f : s.feet) {
     v.Enum(f.constraint, 3);

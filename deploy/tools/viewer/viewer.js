@@ -14,7 +14,7 @@ const data = JSON.parse(document.getElementById("toehold-data").textContent);
 const live = !!data.live;
 let frames = data.frames;
 const tEnd = live ? 0 : frames[frames.length - 1].t;
-const WALKING = ["HALT", "TRANSFER", "SINGLE_SUPPORT"];
+const WALKING = ["HALT", "TRANSFER", "SINGLE_SUPPORT", "FALLEN"];
 const SUPPORT = ["both", "left", "right"];
 const NEWTONS_PER_METRE = 1000; // contact force arrows: 1 m per kN
 

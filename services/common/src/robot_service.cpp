@@ -157,12 +157,12 @@ void RobotService::Advance() {
   }
 }
 
-// Lockstep, after the command of tick `c` (or damping instead of it) was
-// written: the step it drives. Pipelined, tick 0's command waits for the
-// step 1 -> 2, so 0 -> 1 runs first in the damping the robot is held in.
-void RobotService::StepOn(uint64_t c) {
+// Pipelined lockstep, the command of tick `c` (or damping instead of it)
+// arriving while the robot is still at tick c (tick 0: the plant waited for
+// the chain): 0 -> 1 runs first, in the damping the robot is held in, and
+// tick c's command drives 1 -> 2.
+void RobotService::StepIntoPipeline(uint64_t c) {
   if (opt_.pipeline && tick_ == c) Advance();
-  if (!finished_) Advance();
 }
 
 void RobotService::EnterSafe(const std::string& why) {
@@ -198,7 +198,8 @@ void RobotService::OnCommands() {
       refused_.Report(why);
       if (lockstep && cmd.header.tick == pending_command_tick()) {
         EnterSafe("refused joint_command for tick " + std::to_string(cmd.header.tick) + ": " + why);
-        StepOn(cmd.header.tick);
+        StepIntoPipeline(cmd.header.tick);
+        if (!finished_) Advance();  // the step the damping drives
       }
       if (!lockstep) gate_.Refuse();
       continue;
@@ -216,8 +217,8 @@ void RobotService::OnCommands() {
                                                    std::to_string(gate_.rearm()) + " valid joint_command in a row");
       continue;
     }
-    if (lockstep && opt_.pipeline && tick_ == cmd.header.tick) {
-      Advance();  // pipelined, tick 0: the chain is there; 0 -> 1 in damping, tick 0's command drives 1 -> 2
+    if (lockstep) {
+      StepIntoPipeline(cmd.header.tick);
       if (finished_) break;
     }
     FromMessage(cmd, command_in_);

@@ -29,7 +29,8 @@ template <class E>
 constexpr bool WalkingStateIsTheIdls() {
   return static_cast<int>(E::kHalt) == toehold_msg_WALKING_HALT &&
          static_cast<int>(E::kTransfer) == toehold_msg_WALKING_TRANSFER &&
-         static_cast<int>(E::kSingleSupport) == toehold_msg_WALKING_SINGLE_SUPPORT;
+         static_cast<int>(E::kSingleSupport) == toehold_msg_WALKING_SINGLE_SUPPORT &&
+         static_cast<int>(E::kFallen) == toehold_msg_WALKING_FALLEN;
 }
 template <class E>
 constexpr bool FootConstraintIsTheIdls() {

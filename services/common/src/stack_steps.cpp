@@ -22,7 +22,7 @@ constexpr double kMaxSwingTime = 5.0;  // s, an operator plan's longest swing
 constexpr double kMaxStepReach = 1.2;  // m, horizontal
 constexpr double kMaxStepRise = 0.6;   // m, up or down
 constexpr int64_t kProgressPeriodNs = 500'000'000;
-constexpr const char* kWalkingStateNames[] = {"halt", "transfer", "single support"};
+constexpr const char* kWalkingStateNames[] = {"halt", "transfer", "single support", "fallen"};
 
 double Seconds(int64_t ns) { return 1e-9 * static_cast<double>(ns); }
 }  // namespace
@@ -254,8 +254,8 @@ StepOutcome PlannerStep::Process(const toehold_msg_EstimatorState& s) {
       progress_ = std::string(kWalkingStateNames[static_cast<int>(planner_.state())]) + ", " +
                   std::to_string(out_.steps_completed) + "/" + std::to_string(out_.steps_planned) + " steps";
       if (planner_.fallen() && state_changed_) {
-        spdlog::error("t = {:.3f} s: fall detected ({}): walking ended in halt", Seconds(now_ns_),
-                      planner_.fall_reason());
+        spdlog::error("t = {:.3f} s: fall detected ({}): walking ended, the controller damps the joints",
+                      Seconds(now_ns_), planner_.fall_reason());
       }
       spdlog::info("progress t = {:.3f} s: {}", Seconds(now_ns_), progress_);
       next_progress_ns_ = (now_ns_ / kProgressPeriodNs + 1) * kProgressPeriodNs;
@@ -305,6 +305,8 @@ void ControllerStep::Answer(const toehold_msg_EstimatorState& s, const toehold_m
     reason = "the estimator marked this tick invalid";
   } else if (!r) {
     reason = "no planner_reference for this tick";
+  } else if (r->state == toehold_msg_WALKING_FALLEN) {
+    reason = "the planner detected a fall";  // a robot that is down is not balanced: its joints are damped
   } else if (!(detail = CheckFinite(s)).empty() || !(detail = CheckFinite(*r)).empty()) {
     reason = "non-finite input";
   } else {

@@ -20,7 +20,7 @@ using model::Vector3d;
 using model::Vector6d;
 
 enum class FootConstraint { kFree, kFlat, kToeLine };
-enum class WalkingState { kHalt, kTransfer, kSingleSupport };
+enum class WalkingState { kHalt, kTransfer, kSingleSupport, kFallen };  // kFallen: the caller damps instead
 
 // One foot's reference from the planner (world frame).
 struct FootReference {

@@ -3,13 +3,14 @@
 // energy of the height trajectory's polynomial part exceeds a limit;
 // single support -> transfer when the swing trajectory has finished or the
 // swing foot touched down early. After the last planned step the robot
-// goes back to halt from transfer. A detected fall ends the walk in halt
-// from any state, and no start is taken after it.
+// goes back to halt from transfer. A detected fall ends the walk from any
+// state in `fallen`, which nothing leaves (no start is taken after it): the
+// controller damps the joints rather than balance a robot that is down.
 #pragma once
 
 namespace toehold::planner {
 
-enum class WalkingState { kHalt, kTransfer, kSingleSupport };
+enum class WalkingState { kHalt, kTransfer, kSingleSupport, kFallen };
 enum class FootConstraint { kFree, kFlat, kToeLine };
 
 struct TickInput {

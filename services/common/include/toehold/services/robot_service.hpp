@@ -88,7 +88,7 @@ class RobotService {
   void PublishState();
   void Flush(bool force);
   void Advance();
-  void StepOn(uint64_t command_tick);
+  void StepIntoPipeline(uint64_t command_tick);
   void OnCommands();
   void OnPerturbations();
   std::optional<std::chrono::steady_clock::time_point> WatchdogDue(bool lockstep) const;
