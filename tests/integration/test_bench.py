@@ -67,6 +67,7 @@ class Bench(unittest.TestCase):
         self.assertGreaterEqual(results["realtime_plant"]["ticks_stepped"], 2900)
         self.assertGreaterEqual(results["realtime_mock"]["ticks_stepped"], 2900)
         self.assertGreater(results["dds"]["round_trip_us"], 0)
+        self.assertGreaterEqual(results["platform"]["wakeups"], 2900, "cyclictest: a thread per CPU, 3 s at 1 kHz")
         # No service loop allocates per tick outside Cyclone (its serdata: one per sample received, two per
         # sample written); one allocation a tick of ours would read 1.0 here.
         for service, n in results["allocations"]["outside_cyclone_per_tick"].items():
