@@ -13,6 +13,16 @@
 namespace toehold::planner {
 namespace {
 
+// Standing with both feet loaded side by side (y = +-0.1 m), the CoM 1.05 m
+// up at x = com_x.
+PlannerInput StandingInput(double com_x) {
+  PlannerInput in;
+  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
+  in.foot_in_contact = {true, true};
+  in.com = Vector3d(com_x, 0, 1.05);
+  return in;
+}
+
 struct WalkLog {
   std::vector<WalkingState> states;
   std::vector<uint32_t> completed;
@@ -54,10 +64,7 @@ constexpr double kPelvisBelowCom = 0.09;
 
 WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, bool tell_pelvis = false) {
   Planner planner(model, cfg);
-  PlannerInput in;
-  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
-  in.foot_in_contact = {true, true};
-  in.com = Vector3d(0.02, 0, 1.05);
+  PlannerInput in = StandingInput(0.02);
   const double dt = 1e-3, omega = std::sqrt(9.81 / cfg.walking.com_height);
   WalkLog run;
   double transfer_start = 0, swing_start = 0, lift_z = 0;
@@ -204,10 +211,7 @@ PlannerConfig PitchLineStairs() {
 // Both feet on the ground 20 cm apart, the CoM above them: a start command,
 // so the walk is planned.
 void StartStanding(Planner& planner) {
-  PlannerInput in;
-  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
-  in.foot_in_contact = {true, true};
-  in.com = Vector3d(0.02, 0, 1.05);
+  PlannerInput in = StandingInput(0.02);
   planner.Update(in);
   planner.Start();
   planner.Update(in);
@@ -324,10 +328,7 @@ TEST(Planner, AFallByHeightOrPelvisTiltEndsTheWalkAndSaysWhy) {
   cfg.walking.steps = 4;
   for (const bool tilt : {false, true}) {
     Planner planner(model, cfg);
-    PlannerInput in;
-    for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
-    in.foot_in_contact = {true, true};
-    in.com = Vector3d(0.02, 0, 1.05);
+    PlannerInput in = StandingInput(0.02);
     for (int k = 0; k < 800; ++k) {
       in.time = k * 1e-3;
       if (k == 100) planner.Start();
@@ -353,10 +354,7 @@ TEST(Planner, AFallByHeightOrPelvisTiltEndsTheWalkAndSaysWhy) {
   }
   // Upright within the limit is no fall.
   Planner planner(model, cfg);
-  PlannerInput in;
-  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
-  in.foot_in_contact = {true, true};
-  in.com = Vector3d(0.02, 0, 1.05);
+  PlannerInput in = StandingInput(0.02);
   in.pelvis.R = Eigen::AngleAxisd(0.8, Vector3d::UnitY()).toRotationMatrix();
   for (int k = 0; k < 400; ++k) {
     in.time = k * 1e-3;
@@ -413,10 +411,7 @@ namespace {
 // The walk's swing time once started from standing with feet side by side.
 double SwingTimeOfWalk(const model::Model& model, PlannerConfig cfg) {
   Planner planner(model, cfg);
-  PlannerInput in;
-  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
-  in.foot_in_contact = {true, true};
-  in.com = Vector3d(0.0, 0, 1.05);
+  PlannerInput in = StandingInput(0.0);
   for (int k = 0; k < 3; ++k) {
     in.time = k * 1e-3;
     if (k == 1) planner.Start();
@@ -472,10 +467,7 @@ struct PushLog {
 
 PushLog PushedWalk(const model::Model& model, PlannerConfig cfg, const Vector3d& kick, double push_into_swing) {
   Planner planner(model, cfg);
-  PlannerInput in;
-  for (int f = 0; f < 2; ++f) in.feet[f].p = Vector3d(0, f == 0 ? 0.1 : -0.1, 0);
-  in.foot_in_contact = {true, true};
-  in.com = Vector3d(0.0, 0, 1.05);
+  PlannerInput in = StandingInput(0.0);
   const double dt = 1e-3, omega = std::sqrt(9.81 / cfg.walking.com_height);
   Vector3d xi = in.com;
   PushLog log;
