@@ -166,8 +166,9 @@ bool MomentumController::FindSupport(const Reference& ref) {
     if (!diag_.support[f]) continue;
     const bool toe_line = ref.feet[f].constraint == FootConstraint::kToeLine;
     const int n = toe_line ? 2 : 4;  // toes are contacts 0, 1
-    Polygon pts;
+    Polygon pts, raw;
     for (int c = 0; c < n; ++c) {
+      raw.Add(P2(contacts_[f][c]));
       // A toe line's ends move in by a margin: a CoP at one toe leaves the
       // other unloaded, and the foot rolls onto the loaded one.
       Vec2 p = P2(contacts_[f][c]);
@@ -181,6 +182,7 @@ bool MomentumController::FindSupport(const Reference& ref) {
       support_.foot_z[f] += contacts_[f][c].z() / n;
     }
     support_.foot[f] = ConvexHull(pts);
+    support_.contact[f] = ConvexHull(raw);
   }
   if (!diag_.support[0] && !diag_.support[1]) return false;
   support_.hull = ConvexHull(all);
@@ -285,17 +287,23 @@ bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Ei
   const Vector3d delta3(delta.x(), delta.y(), 0);
   // Normal torque: PD on pelvis yaw.
   const double tau_n = G.yaw_inertia * (G.k_yaw * WrapAngle(ref.pelvis_yaw_d - yaw) - G.b_yaw * v(2));
-  const double tau_n_i[2] = {w * tau_n, (1 - w) * tau_n};  // split by w (CONTROL-NOTES: (11), (12), (18))
+  // Split by w (CONTROL-NOTES: (11), (12), (18)), each share within the
+  // friction torque about that foot's CoP; the total is what the feet pass.
+  double tau_n_sum = 0;
   for (int f = 0; f < 2; ++f) {
     Vector6d& W = diag_.foot_wrench[f];
     W.setZero();
     if (!diag_.support[f]) continue;
     diag_.foot_cop[f] = r_cop[f];
     const Vector3d force = k_i[f] * (r - r_cop[f] - delta3);  // eq. (7)
-    W << 0, 0, tau_n_i[f], force;
+    const double tau_max =
+        G.friction_coefficient * std::max(force.z(), 0.0) * DepthInside(support_.contact[f], P2(r_cop[f]));
+    const double tau_n_i = std::clamp((f == 0 ? w : 1 - w) * tau_n, -tau_max, tau_max);
+    tau_n_sum += tau_n_i;
+    W << 0, 0, tau_n_i, force;
   }
   const double mw2 = m * omega0 * omega0;
-  diag_.W_gr << mw2 * (r - r_pcop).cross(delta3) + Vector3d(0, 0, tau_n), mw2 * (r - r_pcop - delta3);  // eq. (17)
+  diag_.W_gr << mw2 * (r - r_pcop).cross(delta3) + Vector3d(0, 0, tau_n_sum), mw2 * (r - r_pcop - delta3);  // eq. (17)
   diag_.pseudo_cop = r_pcop;
   diag_.cmp_offset = delta3;
   diag_.pseudo_cmp = r_pcop + delta3;  // eq. (19)

@@ -125,6 +125,22 @@ Vec2 Project(const Polygon& hull, const Vec2& p) {
   return best;
 }
 
+double DepthInside(const Polygon& hull, const Vec2& p) {
+  if (hull.n < 2) return 0.0;
+  if (hull.n == 2) {
+    const Vec2 d = hull[1] - hull[0];
+    const double len = d.norm();
+    if (len <= 0) return 0.0;
+    const double s = (p - hull[0]).dot(d) / len;
+    return std::max(0.0, std::min(s, len - s));
+  }
+  if (!Contains(hull, p)) return 0.0;
+  double depth = INFINITY;
+  for (int i = 0; i < hull.n; ++i)
+    depth = std::min(depth, (ClosestOnSegment(hull[i], hull[(i + 1) % hull.n], p) - p).norm());
+  return depth;
+}
+
 CopDistribution DistributeCop(const Polygon& foot0, const Polygon& foot1, const Vec2& desired) {
   CopDistribution out;
   // The support polygon and its two edges that join the feet (L1, L2).

@@ -87,10 +87,15 @@ bool Estimator::CheckInput(const SensorInput& s) {
 void Estimator::Attitude(const SensorInput& s) {
   const auto& hl = model_.humanoid();
   // Orientation and angular velocity of the pelvis from the IMU.
+  // The IMU sits at r_PI on the pelvis: keep the last tick's lever arm and
+  // rate, the accelerometer is integrated at the IMU's own point.
   const Transform& X_PI = model_.frames()[hl.imu_frame].X_body_frame;
+  lever_prev_ = lever_;
+  omega_prev_ = omega_W_;
   R_WI_ = s.imu_orientation.normalized().toRotationMatrix();
   R_WP_ = R_WI_ * X_PI.R.transpose();
   omega_W_ = R_WI_ * s.imu_angular_velocity;
+  lever_ = R_WP_ * X_PI.p;
 }
 
 void Estimator::LegKinematics(const SensorInput& s) {
@@ -160,12 +165,17 @@ bool Estimator::PredictOrInitialize(const SensorInput& s) {
     v_ /= w0;
     for (auto& f : loaded_) f.fill(false);
     for (auto& f : has_anchor_) f.fill(false);
+    unsettled_ticks_ = 1 << 20;  // the first loaded points count at once
     initialized_ = true;
   } else {
-    // Predict with the IMU: a = R f + g.
+    // Predict with the IMU at its own point I: a_I = R f + g, then back to
+    // the pelvis origin with this tick's lever arm (v_P = v_I - omega x r_PI).
     const Vector3d a = R_WI_ * s.imu_linear_acceleration + g;
-    p_ += v_ * dt + 0.5 * a * dt * dt;
-    v_ += a * dt;
+    Vector3d p_I = p_ + lever_prev_, v_I = v_ + omega_prev_.cross(lever_prev_);
+    p_I += v_I * dt + 0.5 * a * dt * dt;
+    v_I += a * dt;
+    p_ = p_I - lever_;
+    v_ = v_I - omega_W_.cross(lever_);
   }
   return true;
 }
@@ -176,7 +186,8 @@ void Estimator::CorrectFromContacts(const SensorInput& s) {
   // was when it became loaded.
   // A newly loaded point (a foot touching down) settles first: for
   // `settle_time` its anchor follows the estimate (the impact may still move
-  // it) and it does not count, as long as settled points carry the estimate.
+  // it) and it does not count, as long as settled points carry the estimate
+  // (or did until settle_dead_reckoning ago).
   Vector3d p_kin = Vector3d::Zero(), v_kin = Vector3d::Zero();
   double wsum = 0;
   auto sink = [&](double fn) { return Vector3d(0, 0, Sink(fn)); };
@@ -203,20 +214,27 @@ void Estimator::CorrectFromContacts(const SensorInput& s) {
       any_settled |= now && loaded_ticks_[f][c] >= settle_ticks;
     }
   }
+  // A landing foot's impact can bounce the stance foot off for a few ticks:
+  // its settling points keep waiting then, the estimate dead-reckoning on the
+  // IMU, rather than anchoring where the impact leaves them.
+  const int dead_reckoning_ticks = static_cast<int>(std::lround(cfg_.settle_dead_reckoning / dt));
+  const bool carried = any_settled || unsettled_ticks_ < dead_reckoning_ticks;
+  unsettled_ticks_ = any_settled ? 0 : unsettled_ticks_ + 1;
+  auto settling = [&](int f, int c) { return carried && loaded_ticks_[f][c] < settle_ticks; };
   for (int f = 0; f < 2; ++f) {
     for (int c = 0; c < 4; ++c) {
-      if (!loaded_[f][c]) continue;
+      if (!loaded_[f][c] || settling(f, c)) continue;
       const double fn = s.contact_normal_force[f][c];
-      if (any_settled && loaded_ticks_[f][c] < settle_ticks) {
-        anchor_[f][c] = p_ + r_[f][c] + sink(fn);
-        continue;
-      }
       anchor_[f][c] += roll_[f][c] * dt;
       p_kin += fn * (anchor_[f][c] - sink(fn) - r_[f][c]);
       v_kin += fn * (roll_[f][c] - u_[f][c]);
       wsum += fn;
     }
   }
+  // A settling point's anchor follows the estimate.
+  for (int f = 0; f < 2; ++f)
+    for (int c = 0; c < 4; ++c)
+      if (loaded_[f][c] && settling(f, c)) anchor_[f][c] = p_ + r_[f][c] + sink(s.contact_normal_force[f][c]);
   if (wsum > 0) {
     p_kin /= wsum;
     v_kin /= wsum;

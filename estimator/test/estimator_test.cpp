@@ -123,6 +123,47 @@ TEST(Estimator, ReportsErrorsUnderSensorNoise) {
   EXPECT_LT(e.com_max, 0.02) << "still usable for balance";
 }
 
+// The IMU is 5 cm above the pelvis origin: while the pelvis turns, the
+// accelerometer measures the IMU point's acceleration, not the origin's.
+// Dead reckoning alone (contact gains 0) through a 150 N m roll jolt keeps
+// the pelvis velocity with the plant's (finite-difference) accelerometer
+// only if it integrates the IMU point and moves back by omega x r_PI.
+TEST(Estimator, TheImuIsIntegratedAtItsOwnPointOnTheTurningPelvis) {
+  const Model& m = Robot();
+  ASSERT_GT(m.frames()[m.humanoid().imu_frame].X_body_frame.p.norm(), 0.01) << "the test needs a lever arm";
+  plant::PlantConfig cfg;
+  const Eigen::VectorXd q = testkit::StandingPose(m, 0.4, testkit::StaticPenetration(m));
+  cfg.initial_q = q;
+  cfg.perturbations.push_back({"pelvis", 0.2, 0.1, (model::Vector6d() << 150, 0, 0, 0, 0, 0).finished()});
+  plant::OdePlant sim(m, cfg);
+  const testkit::StandingController standing(m, q);
+  EstimatorConfig ec;
+  ec.position_gain = 0;
+  ec.velocity_gain = 0;
+  Estimator est(m, ec);
+  plant::SensorReading s;
+  double v_err = 0, omega_max = 0, v0_err = -1;
+  for (int k = 0; k < 500; ++k) {
+    sim.ReadSensors(s);
+    est.Update(testkit::ToSensorInput(s));
+    const auto& g = sim.ground_truth();
+    if (est.output().valid) {  // from the first tick with loaded contacts on
+      const double e = (est.output().V_WP.tail<3>() - g.V_WP.tail<3>()).norm();
+      if (v0_err < 0) v0_err = e;
+      v_err = std::max(v_err, e - v0_err);
+      omega_max = std::max(omega_max, g.V_WP.head<3>().norm());
+    } else {
+      ASSERT_LT(k, 5) << est.why();
+    }
+    sim.WriteCommand({plant::CommandMode::kTorque, standing.Torque(g.q.tail(m.nj()), g.v.tail(m.nj())), 0});
+    sim.Step();
+  }
+  std::printf("roll jolt: pelvis rate up to %.2f rad/s, dead-reckoned velocity drift %.3g m/s (initial error %.3g)\n",
+              omega_max, v_err, v0_err);
+  EXPECT_GT(omega_max, 0.3) << "the jolt must turn the pelvis";
+  EXPECT_LT(v_err, 1e-6);
+}
+
 TEST(Estimator, RefusesUntrustworthyReadings) {
   const Model& m = Robot();
   Estimator est(m);

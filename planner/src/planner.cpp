@@ -42,6 +42,38 @@ bool ClosesAtTop(const WalkingConfig& w) {
   return w.stairs && w.close_at_top && w.steps > 0 && w.steps >= w.stairs_geometry.count;
 }
 
+// How far the ray m + s d (d a unit vector) runs inside the convex hull of
+// the n points p, m inside it: the smallest s at which it crosses a hull
+// edge (a pair of points with every other point on one side). 0 when m is
+// outside or the points are collinear (no area).
+double RayInsideHull(const std::array<Eigen::Vector2d, 8>& p, int n, const Eigen::Vector2d& m,
+                     const Eigen::Vector2d& d) {
+  constexpr double kEps = 1e-9;
+  double s_exit = kNever;
+  bool any_edge = false;
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const Eigen::Vector2d e = p[j] - p[i];
+      if (e.norm() < kEps) continue;
+      Eigen::Vector2d nrm(-e.y(), e.x());
+      double lo = 0, hi = 0;
+      for (int k = 0; k < n; ++k) {
+        lo = std::min(lo, nrm.dot(p[k] - p[i]));
+        hi = std::max(hi, nrm.dot(p[k] - p[i]));
+      }
+      if (lo < -kEps && hi > kEps) continue;    // points on both sides: not an edge
+      if (hi <= kEps && lo >= -kEps) continue;  // all on the line
+      if (hi <= kEps) nrm = -nrm;               // the inside is where nrm points
+      any_edge = true;
+      const double g = nrm.dot(m - p[i]);
+      if (g < -kEps) return 0.0;
+      const double rate = nrm.dot(d);
+      if (rate < 0) s_exit = std::min(s_exit, std::max(g, 0.0) / -rate);
+    }
+  }
+  return any_edge && std::isfinite(s_exit) ? s_exit : 0.0;
+}
+
 // Pitch of R = Rz(yaw) Ry(pitch) Rx(roll) (toes down +).
 double Pitch(const Eigen::Matrix3d& R) { return std::atan2(-R(2, 0), std::hypot(R(0, 0), R(1, 0))); }
 
@@ -474,6 +506,28 @@ Vector3d Planner::SingleSupportWaypoint(int stance, const Vector3d& next_toe, Ve
   return *pcmp + std::exp(-OmegaOn(stance) * cfg_.walking.swing_time) * (Flat(next_toe) - *pcmp);
 }
 
+double Planner::FeasibleMoveTime(const PlannerInput& in, const Vector3d& from, const Vector3d& to, double omega) const {
+  const WalkingConfig& w = cfg_.walking;
+  const Eigen::Vector2d delta = (to - from).head<2>();
+  const double dist = delta.norm();
+  if (!(w.transfer_cop_reach > 0) || dist < 1e-6) return w.transfer_time;
+  std::array<Eigen::Vector2d, 8> pts{};
+  int n = 0;
+  for (int f = 0; f < 2; ++f) {
+    for (int c = 0; c < (toes_only_[f] ? 2 : 4); ++c)
+      pts[static_cast<size_t>(n++)] = in.feet[f].Apply(contact_in_sole_[f][c]).head<2>();
+  }
+  const Eigen::Vector2d mid = 0.5 * (from + to).head<2>();
+  const double back = RayInsideHull(pts, n, mid, -delta / dist);  // where the CMP can be behind the moving ICP
+  if (!(back > 0)) return w.transfer_time;
+  constexpr double kPeakSpeed = 15.0 / 8.0;  // Smooth's largest ds/du
+  // At most kMaxStretch x transfer_time: a midpoint near the support's edge
+  // (back -> 0) asks a move the CoP cannot drive at any pace.
+  constexpr double kMaxStretch = 3.0;
+  return std::clamp(kPeakSpeed * dist / (omega * w.transfer_cop_reach * back), w.transfer_time,
+                    kMaxStretch * w.transfer_time);
+}
+
 void Planner::EnterHalt(const PlannerInput& in) {
   toe_off_at_.fill(kNever);
   BeginLean(0, in.time);
@@ -542,6 +596,7 @@ void Planner::EnterTransfer(const PlannerInput& in) {
   transfer_ping_pong_ = false;
   if (static_cast<size_t>(j) < steps_.size()) {
     icp_to_ = SingleSupportWaypoint(stance, touchdown_icp_[static_cast<size_t>(j)], &ref_.pcmp_nominal);
+    if (j == 0) icp_move_time_ = FeasibleMoveTime(in, icp_from_, icp_to_, OmegaOn(stance));  // from standing
     // On the toes: the ICP diverges from the leading toe to the waypoint (see PlanTouchdownIcp).
     const Eigen::Vector2d r = ref_.icp_d.head<2>(), W = icp_to_.head<2>(), c = ref_.pcmp_nominal.head<2>();
     // Only from an ICP already past that toe toward the waypoint and with a
@@ -802,7 +857,7 @@ const Reference& Planner::Update(const PlannerInput& in) {
       // The gate waits at most icp_gate_wait past the transfer's nominal ICP
       // move, and not once the trailing leg is out of reach (its toes at
       // toe_pitch_max and the hip still climbing away).
-      const double nominal = transfer_ping_pong_ ? transfer_icp_.t_f : w.transfer_time;
+      const double nominal = transfer_move_time();
       // On stairs never before the nominal move ends: until then the
       // reference is on its way to the single-support waypoint, and on a toe
       // line single support has no sagittal CoP to finish it (on flat ground

@@ -28,8 +28,9 @@ struct WalkLog {
   std::vector<uint32_t> completed;
   double max_icp_jump = 0, max_z_jump = 0, max_touchdown_error = 0;
   int touchdowns = 0;
-  double max_stance_leg = 0;  // m, hip-ankle distance of a stance foot (a pelvis following the CoM)
-  double min_transfer = 1e9;  // s, the shortest transfer that ended in single support
+  double max_stance_leg = 0;            // m, hip-ankle distance of a stance foot (a pelvis following the CoM)
+  double min_transfer = 1e9;            // s, the shortest transfer that ended in single support
+  double min_transfer_past_move = 1e9;  // s, the least a transfer outlasted its nominal ICP move
   // The torso lean (spine pitch reference): its largest value, its value at
   // the end of each count of completed steps, its largest change in a tick,
   // and how far its rate reference is from the change of its position.
@@ -67,7 +68,7 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
   PlannerInput in = StandingInput(0.02);
   const double dt = 1e-3, omega = std::sqrt(9.81 / cfg.walking.com_height);
   WalkLog run;
-  double transfer_start = 0, swing_start = 0, lift_z = 0;
+  double transfer_start = 0, transfer_move = 0, swing_start = 0, lift_z = 0;
   Reference prev;
   bool have_prev = false;
   int spine = -1;
@@ -124,9 +125,14 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
       }
     }
     if (run.states.empty() || run.states.back() != r.state) {
-      if (r.state == WalkingState::kTransfer) transfer_start = in.time;
-      if (r.state == WalkingState::kSingleSupport && !run.states.empty())
+      if (r.state == WalkingState::kTransfer) {
+        transfer_start = in.time;
+        transfer_move = planner.transfer_move_time();
+      }
+      if (r.state == WalkingState::kSingleSupport && !run.states.empty()) {
         run.min_transfer = std::min(run.min_transfer, in.time - transfer_start);
+        run.min_transfer_past_move = std::min(run.min_transfer_past_move, in.time - transfer_start - transfer_move);
+      }
       run.states.push_back(r.state);
       run.completed.push_back(r.steps_completed);
     }
@@ -229,7 +235,8 @@ TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
   // On stairs single support starts only after the transfer's nominal ICP
   // move, although this scripted robot is on its ICP reference all along
   // (on flat ground the gate would let it go as soon as the orbital energy does).
-  EXPECT_GE(run.min_transfer, cfg.walking.transfer_time - 2e-3);
+  EXPECT_GE(run.min_transfer_past_move, -2e-3);
+  EXPECT_GE(run.min_transfer, 0.5 * cfg.walking.transfer_time);  // a ping-pong move lasts 0.5-2 transfer_time
   // f(x) = z_toe + z_c on every toe of the flight (the line through them), slope rise / tread.
   StartStanding(planner);
   ASSERT_EQ(planner.footsteps().size(), 4u);

@@ -41,6 +41,7 @@ constexpr auto kGainFields = std::to_array<GainField>({
     {"k_yaw", &controller::Gains::k_yaw},
     {"b_yaw", &controller::Gains::b_yaw},
     {"yaw_inertia", &controller::Gains::yaw_inertia},
+    {"friction_coefficient", &controller::Gains::friction_coefficient},
     {"k_tilt", &controller::Gains::k_tilt},
     {"b_tilt", &controller::Gains::b_tilt},
     {"tilt_inertia", &controller::Gains::tilt_inertia},

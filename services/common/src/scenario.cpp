@@ -470,6 +470,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.swing_time = w.Number("swing_time", wc.swing_time, 0.1, 5);
       wc.swing_speed_max = w.Number("swing_speed_max", wc.swing_speed_max, 0.0, 10.0);
       wc.transfer_time = w.Number("transfer_time", wc.transfer_time, 0.05, 5);
+      wc.transfer_cop_reach = w.Number("transfer_cop_reach", wc.transfer_cop_reach, 0, 1);
       wc.step_length = w.Number("step_length", wc.step_length, -0.6, 0.6);
       if (pc.stairs && w.Has("step_length"))
         w.Fail(w.KeyPath("step_length"), "no step_length on stairs (tread sets it)");

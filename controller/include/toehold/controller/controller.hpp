@@ -61,7 +61,13 @@ struct Gains {
   // m: the toe and heel rounding; contact points are the bottoms of spheres of
   // this radius (the estimator's contact_radius, the ODE plant's sphere_radius).
   double contact_radius = model::HumanoidLayout::kContactRadius;
-  double k_yaw = 25.0, b_yaw = 10.0;   // pelvis yaw -> normal torque (per kg m^2)
+  double k_yaw = 25.0, b_yaw = 10.0;  // pelvis yaw -> normal torque (per kg m^2)
+  // The ground friction coefficient the controller counts on (the plant's
+  // is 1.0). Each foot's share of the normal torque is limited to the
+  // friction torque its CoP leaves, friction_coefficient x its normal force
+  // x how far its CoP lies inside its contact points (DepthInside): beyond
+  // it the foot spins. On a toe line with one toe unloaded that is zero.
+  double friction_coefficient = 0.7;
   double yaw_inertia = 8.0;            // kg m^2
   double k_tilt = 10.0, b_tilt = 6.0;  // pelvis roll/pitch -> CMP offset (low gain, paper VI-C)
   double tilt_inertia = 12.0;          // kg m^2
@@ -120,7 +126,8 @@ class MomentumController {
   // What the planner's constraints support this tick: per-foot polygons (a
   // toe line's ends moved in by toe_line_margin), their hull, their heights.
   struct Support {
-    Polygon foot[2];
+    Polygon foot[2];     // where the CoP may go (toe lines' ends moved in)
+    Polygon contact[2];  // the contact points' own hull (the lever against yaw)
     Polygon hull;
     double foot_z[2] = {0, 0};
   };

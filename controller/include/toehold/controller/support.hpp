@@ -25,6 +25,11 @@ Polygon ConvexHull(const Polygon& points);
 bool Contains(const Polygon& hull, const Vec2& p, double tolerance = 1e-12);
 // The closest point of the (convex) hull to p; p itself when inside.
 Vec2 Project(const Polygon& hull, const Vec2& p);
+// How far p lies inside the (convex) hull: the distance to its nearest edge;
+// for a segment (a toe line) the distance along it to its nearer end; 0 for
+// a point or when p is outside. A CoP that far inside has at least that lever
+// for friction against a torque about the normal.
+double DepthInside(const Polygon& hull, const Vec2& p);
 
 // The paper's Fig. 3 in double support: line L_CoP through the desired CoP
 // and the intersection of the support-polygon edges L1, L2 that join the

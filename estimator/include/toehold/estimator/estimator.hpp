@@ -31,6 +31,12 @@ struct EstimatorConfig {
   // A newly loaded point is re-anchored to the estimate for this long (s)
   // before it counts, so a landing foot's impact does not shift the frame.
   double settle_time = 0.03;
+  // s: when every settled point unloads (the stance foot bounced off by the
+  // landing foot's impact) the settling points keep waiting this long, the
+  // estimate dead-reckoning on the IMU, before they carry it themselves.
+  // Anchored at once, the landing foot kept where its impact left it and
+  // the world frame jumped 1-2 mm on stairs_steep's steps.
+  double settle_dead_reckoning = 0.1;
   // A point reloading within this distance (m) of its old anchor keeps it.
   double reanchor_distance = 0.003;
   // The contact points are the bottoms of spheres of this radius (m) on the
@@ -106,11 +112,14 @@ class Estimator {
   std::array<std::array<bool, 4>, 2> loaded_{};
   std::array<std::array<int, 4>, 2> loaded_ticks_{};
   std::array<std::array<bool, 4>, 2> has_anchor_{};
+  int unsettled_ticks_ = 0;  // ticks since a settled point last carried the estimate
   std::array<std::array<model::Vector3d, 4>, 2> anchor_{};
   Eigen::VectorXd q_rel_, v_rel_;  // pelvis at the origin with the measured orientation
   // This tick's attitude and contact kinematics (see LegKinematics).
   Eigen::Matrix3d R_WI_ = Eigen::Matrix3d::Identity(), R_WP_ = Eigen::Matrix3d::Identity();
   model::Vector3d omega_W_ = model::Vector3d::Zero();
+  model::Vector3d lever_ = model::Vector3d::Zero();  // pelvis origin -> IMU, world axes
+  model::Vector3d lever_prev_ = model::Vector3d::Zero(), omega_prev_ = model::Vector3d::Zero();  // last tick's
   std::array<std::array<model::Vector3d, 4>, 2> r_{}, u_{}, roll_{};
 };
 

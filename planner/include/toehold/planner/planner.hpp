@@ -80,7 +80,16 @@ struct WalkingConfig {
   // swings longer, T = max(swing_time, stride / swing_speed_max) for the walk
   // (the paper's 0.45 s over 2 x 0.25 m is 1.11 m/s). 0: swing_time always.
   double swing_speed_max = 1.12;
-  double transfer_time = 0.3;           // s, nominal ICP move in transfer
+  double transfer_time = 0.3;  // s, nominal ICP move in transfer
+  // The walk's first transfer, from standing, lasts at least as long as the CoP can drive its move:
+  // its peak ICP speed (15/8 of the mean, quintic) asks a CMP
+  // omega0^-1 x speed behind the ICP; that stays within this fraction of
+  // the way from the move's midpoint back to the edge of both feet's contact
+  // points (a long first step from standing gets a longer transfer), and at
+  // most 3 x transfer_time. 0: transfer_time always. (Later transfers start
+  // with the ICP moving: slowed down, their reference would fall behind an
+  // ICP that runs ahead, as after a push.)
+  double transfer_cop_reach = 0.85;
   double com_height = 1.05;             // m above the stance toe: the constant parts z_j (flat: = halt height)
   double height_start_fraction = 0.5;   // x_final,j between the stance toe and the next toe (paper: halfway)
   double com_behind_toe = 0.05;         // m, planned CoM x behind the landing toe at touchdown (x_initial,j+1)
@@ -175,6 +184,9 @@ class Planner {
   std::string SetFootsteps(std::vector<Footstep> plan, double swing_time = 0);
   // This walk's swing time (swing_time, longer for long strides: swing_speed_max).
   double swing_time() const { return cfg_.walking.swing_time; }
+  // s: the current transfer's nominal ICP move (transfer_time, longer when
+  // the CoP cannot drive it that fast, or the toe-line divergence's time).
+  double transfer_move_time() const { return transfer_ping_pong_ ? transfer_icp_.t_f : icp_move_time_; }
   WalkingState state() const { return ref_.state; }
   const std::vector<Footstep>& footsteps() const { return steps_; }
   const HeightTrajectory& height() const { return height_; }
@@ -222,6 +234,8 @@ class Planner {
   Reference ref_;
   bool latched_ = false, start_pending_ = false, stop_pending_ = false;
   std::array<std::array<Vector3d, 4>, 2> contact_in_sole_{};
+  // transfer_time, or longer when the CoP cannot drive the move from -> to that fast (transfer_cop_reach).
+  double FeasibleMoveTime(const PlannerInput& in, const Vector3d& from, const Vector3d& to, double omega) const;
   Vector3d toe_in_sole_[2];
   // Leg geometry (from the model): hip joint in the pelvis, ankle in the sole,
   // and the hip-ankle distance with the knee at stance_knee_min.
