@@ -290,20 +290,23 @@ bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Ei
   // Split by w (CONTROL-NOTES: (11), (12), (18)), each share within the
   // friction torque about that foot's CoP; the total is what the feet pass.
   double tau_n_sum = 0;
+  const bool friction_limited = G.friction_coefficient > 0;
   for (int f = 0; f < 2; ++f) {
     Vector6d& W = diag_.foot_wrench[f];
     W.setZero();
     if (!diag_.support[f]) continue;
     diag_.foot_cop[f] = r_cop[f];
     const Vector3d force = k_i[f] * (r - r_cop[f] - delta3);  // eq. (7)
+    const double share = (f == 0 ? w : 1 - w) * tau_n;
     const double tau_max =
         G.friction_coefficient * std::max(force.z(), 0.0) * DepthInside(support_.contact[f], P2(r_cop[f]));
-    const double tau_n_i = std::clamp((f == 0 ? w : 1 - w) * tau_n, -tau_max, tau_max);
+    const double tau_n_i = friction_limited ? std::clamp(share, -tau_max, tau_max) : share;
     tau_n_sum += tau_n_i;
     W << 0, 0, tau_n_i, force;
   }
   const double mw2 = m * omega0 * omega0;
-  diag_.W_gr << mw2 * (r - r_pcop).cross(delta3) + Vector3d(0, 0, tau_n_sum), mw2 * (r - r_pcop - delta3);  // eq. (17)
+  diag_.W_gr << mw2 * (r - r_pcop).cross(delta3) + Vector3d(0, 0, friction_limited ? tau_n_sum : tau_n),
+      mw2 * (r - r_pcop - delta3);  // eq. (17)
   diag_.pseudo_cop = r_pcop;
   diag_.cmp_offset = delta3;
   diag_.pseudo_cmp = r_pcop + delta3;  // eq. (19)

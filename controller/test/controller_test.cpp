@@ -135,6 +135,37 @@ TEST(MomentumController, SingleSupportAndToeStance) {
   }
 }
 
+// The ground's yaw moment on a foot is friction about its CoP: a share of the
+// pelvis-yaw torque beyond friction_coefficient x F_n x DepthInside spins the
+// foot (one toe loaded leaves no lever at all). A toe stance asked for a
+// large yaw turn: the commanded normal torque stays within it, the foot
+// wrenches still sum to W_GR, and without the limit it would not.
+TEST(MomentumController, EachFootsNormalTorqueStaysWithinItsFriction) {
+  const Model& m = Robot();
+  const Eigen::VectorXd q = Standing(0.5);
+  const Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+  for (double icp_y : {0.1, 0.2}) {  // two CoPs on the toe line
+    Reference ref = HaltReference(q);
+    ref.feet[1].constraint = FootConstraint::kFree;
+    ref.feet[0].constraint = FootConstraint::kToeLine;
+    ref.icp_d = Vector3d(0.1, icp_y, 0);
+    ref.pelvis_yaw_d = 0.5;
+    Gains with_friction;
+    with_friction.friction_coefficient = 0.7;
+    MomentumController limited(m, with_friction), unlimited(m);  // the default: no limit
+    ASSERT_TRUE(limited.Compute(q, v, ref)) << limited.diagnostics().reason;
+    ASSERT_TRUE(unlimited.Compute(q, v, ref)) << unlimited.diagnostics().reason;
+    ExpectConsistent(limited, "toe stance turning");
+    const Diagnostics& d = limited.diagnostics();
+    const double depth = DepthInside(FootPolygon(limited, 0, 2), d.foot_cop[0].head<2>());
+    const double cap = with_friction.friction_coefficient * d.foot_wrench[0](5) * depth;
+    std::printf("CoP %.1f mm inside the toe line: normal torque %.2f N m (friction %.2f), unlimited %.2f N m\n",
+                depth * 1e3, d.foot_wrench[0](2), cap, unlimited.diagnostics().foot_wrench[0](2));
+    EXPECT_LE(std::abs(d.foot_wrench[0](2)), cap + 1e-9);
+    EXPECT_GT(std::abs(unlimited.diagnostics().foot_wrench[0](2)), cap + 1.0) << "the limit must bind here";
+  }
+}
+
 // A pitched foot on its toes touches the ground where its toe spheres do: the
 // bottom of a sphere of Gains::contact_radius whose bottom is the URDF point
 // with the sole flat, i.e. r (sin p, 0, cos p - 1) from that point for a foot
@@ -291,6 +322,36 @@ TEST(Icp, ClosedFormMatchesIntegration) {
   EXPECT_LT((r - IcpAfter(r0, r_pcmp, omega0, 0.5)).norm(), 1e-12);
   // The ICP diverges away from the pseudo-CMP.
   EXPECT_GT((r - r_pcmp).norm(), (r0 - r_pcmp).norm());
+}
+
+// DepthInside is a lower bound on the friction lever: for two loaded points
+// a distance L apart and a CoP s from one, the largest normal torque friction
+// can hold is mu F 2 s (L - s) / L (each point's load times its distance to
+// the CoP), at least mu F min(s, L - s), equal at the middle.
+TEST(Support, DepthInsideIsALowerBoundOnTheFrictionLever) {
+  Polygon line;
+  line.Add(Vec2(0.1, 0.05));
+  line.Add(Vec2(0.1, -0.05));
+  const double L = 0.1;
+  for (double s = 0; s <= L + 1e-12; s += 0.005) {
+    const Vec2 cop(0.1, 0.05 - s);
+    const double exact = 2 * s * (L - s) / L;  // per unit mu F
+    EXPECT_LE(DepthInside(line, cop), exact + 1e-12) << s;
+    EXPECT_NEAR(DepthInside(line, cop), std::min(s, L - s), 1e-12) << s;
+  }
+  EXPECT_NEAR(DepthInside(line, Vec2(0.1, 0.0)), 2 * 0.05 * 0.05 / L, 1e-12);
+  EXPECT_EQ(DepthInside(line, Vec2(0.1, 0.08)), 0.0);  // beyond an end
+  // A 22 x 10 cm sole: the nearest edge.
+  Polygon sole;
+  for (double x : {0.15, -0.07})
+    for (double y : {0.05, -0.05}) sole.Add(Vec2(x, y));
+  sole = ConvexHull(sole);
+  EXPECT_NEAR(DepthInside(sole, Vec2(0.04, 0.0)), 0.05, 1e-12);
+  EXPECT_NEAR(DepthInside(sole, Vec2(0.13, 0.01)), 0.02, 1e-12);
+  EXPECT_EQ(DepthInside(sole, Vec2(0.2, 0.0)), 0.0);
+  Polygon point;
+  point.Add(Vec2(0, 0));
+  EXPECT_EQ(DepthInside(point, Vec2(0, 0)), 0.0);
 }
 
 TEST(Support, HullProjectionAndFig3Distribution) {

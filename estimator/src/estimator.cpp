@@ -171,11 +171,16 @@ bool Estimator::PredictOrInitialize(const SensorInput& s) {
     // Predict with the IMU at its own point I: a_I = R f + g, then back to
     // the pelvis origin with this tick's lever arm (v_P = v_I - omega x r_PI).
     const Vector3d a = R_WI_ * s.imu_linear_acceleration + g;
-    Vector3d p_I = p_ + lever_prev_, v_I = v_ + omega_prev_.cross(lever_prev_);
-    p_I += v_I * dt + 0.5 * a * dt * dt;
-    v_I += a * dt;
-    p_ = p_I - lever_;
-    v_ = v_I - omega_W_.cross(lever_);
+    if (cfg_.imu_at_its_point) {
+      Vector3d p_I = p_ + lever_prev_, v_I = v_ + omega_prev_.cross(lever_prev_);
+      p_I += v_I * dt + 0.5 * a * dt * dt;
+      v_I += a * dt;
+      p_ = p_I - lever_;
+      v_ = v_I - omega_W_.cross(lever_);
+    } else {  // the IMU's reading taken as the pelvis origin's (see EstimatorConfig::imu_at_its_point)
+      p_ += v_ * dt + 0.5 * a * dt * dt;
+      v_ += a * dt;
+    }
   }
   return true;
 }

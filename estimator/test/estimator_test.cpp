@@ -140,6 +140,7 @@ TEST(Estimator, TheImuIsIntegratedAtItsOwnPointOnTheTurningPelvis) {
   EstimatorConfig ec;
   ec.position_gain = 0;
   ec.velocity_gain = 0;
+  ec.imu_at_its_point = true;
   Estimator est(m, ec);
   plant::SensorReading s;
   double v_err = 0, omega_max = 0, v0_err = -1;

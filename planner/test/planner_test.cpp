@@ -223,6 +223,32 @@ void StartStanding(Planner& planner) {
   planner.Update(in);
 }
 
+// The first transfer starts the ICP from rest: its move lasts as long as the
+// CoP can drive it (the peak speed's CMP within transfer_cop_reach of the way
+// back to the support's edge), longer than transfer_time for the stairs'
+// first step; with transfer_cop_reach = 0 it is transfer_time.
+TEST(Planner, TheFirstTransferIsPacedByWhatTheCopCanDrive) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  auto first_move = [&](double reach) {
+    PlannerConfig cfg = PitchLineStairs();
+    cfg.walking.transfer_cop_reach = reach;
+    Planner planner(model, cfg);
+    PlannerInput in = StandingInput(0.02);
+    planner.Update(in);
+    planner.Start();
+    EXPECT_EQ(planner.Update(in).state, WalkingState::kTransfer);
+    std::printf("transfer_cop_reach %.2f: first move %.3f s\n", reach, planner.transfer_move_time());
+    return planner.transfer_move_time();
+  };
+  const double T = PitchLineStairs().walking.transfer_time;
+  EXPECT_DOUBLE_EQ(first_move(0.0), T);
+  const double T85 = first_move(0.85);
+  EXPECT_GT(T85, T);
+  EXPECT_LE(T85, 3 * T);
+  // The peak speed's CMP distance scales with the reach: 0.6 stretches it by 0.85 / 0.6.
+  EXPECT_NEAR(first_move(0.6), std::min(T85 * 0.85 / 0.6, 3 * T), 1e-9);
+}
+
 TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
   const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
   PlannerConfig cfg = PitchLineStairs();

@@ -24,6 +24,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 0.3));
   app.add_option("--k-tilt", gains.k_tilt, "pelvis roll/pitch stiffness through the CMP offset (low gain, paper VI-C)")
       ->check(CLI::Range(0.0, 200.0));
+  app.add_option(
+         "--friction-coefficient", gains.friction_coefficient,
+         "the ground friction counted on: each foot's normal torque stays within the friction torque about its CoP")
+      ->check(CLI::Range(0.0, 10.0));
   app.add_option("--max-reference-age", max_reference_age, "realtime: ticks a planner_reference stays usable");
   bool pipeline = false;
   app.add_flag(

@@ -23,6 +23,11 @@ int main(int argc, char** argv) {
   app.add_option("--sole-stiffness", cfg.sole_stiffness,
                  "N/m per contact point: the soles sink f_n / k when loaded (0: rigid)")
       ->check(CLI::Range(0.0, 1e12));
+  app.add_flag("--imu-at-its-point", cfg.imu_at_its_point,
+               "integrate the accelerometer at the IMU's own point (off: as the pelvis origin's, the gait's tuning)");
+  app.add_option("--settle-dead-reckoning", cfg.settle_dead_reckoning,
+                 "s a landing foot keeps settling on the IMU when the stance foot bounces off (0: off)")
+      ->check(CLI::Range(0.0, 1.0));
   CLI11_PARSE(app, argc, argv);
   SetUpLogging("estimator", common.log_level);
   return GuardedMain("estimator", [&] {

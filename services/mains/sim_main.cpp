@@ -37,6 +37,11 @@ int main(int argc, char** argv) {
   app.add_option("--sole-stiffness", opt.sole_stiffness,
                  "N/m per contact point: the estimator's sole compliance (0: rigid; as toehold-estimator)")
       ->check(CLI::Range(0.0, 1e12));
+  app.add_flag("--imu-at-its-point", opt.imu_at_its_point,
+               "the estimator integrates the accelerometer at the IMU's point (as toehold-estimator)");
+  app.add_option("--settle-dead-reckoning", opt.settle_dead_reckoning,
+                 "s: the estimator's settle_dead_reckoning (as toehold-estimator)")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_flag(
       "--pipeline", opt.pipeline,
       "step tick k -> k+1 with the command of tick k-1 (one tick of actuation delay, as toehold-plant --pipeline)");

@@ -160,6 +160,8 @@ SimSummary RunSim(const SimOptions& opt) {
   planner_config.walking = scenario.walking;
   estimator::EstimatorConfig estimator_config;
   estimator_config.sole_stiffness = opt.sole_stiffness;
+  estimator_config.imu_at_its_point = opt.imu_at_its_point;
+  estimator_config.settle_dead_reckoning = opt.settle_dead_reckoning;
   EstimatorStep estimator(model, estimator_config);
   PlannerStep planner(model, planner_config);
   ControllerStep controller(model, gains, /*lockstep=*/true);

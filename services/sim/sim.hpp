@@ -27,6 +27,8 @@ struct SimOptions {
   double safe_damping = 8.0;           // N m s/rad, the robot seam's damping before the first command
   bool pipeline = false;               // step k -> k+1 with the command of tick k-1 (toehold-plant --pipeline)
   double sole_stiffness = 0;           // N/m, the estimator's sole compliance (toehold-estimator --sole-stiffness)
+  bool imu_at_its_point = false;       // toehold-estimator --imu-at-its-point
+  double settle_dead_reckoning = 0;    // s, toehold-estimator --settle-dead-reckoning
 };
 
 struct SimSummary {

@@ -67,7 +67,10 @@ struct Gains {
   // friction torque its CoP leaves, friction_coefficient x its normal force
   // x how far its CoP lies inside its contact points (DepthInside): beyond
   // it the foot spins. On a toe line with one toe unloaded that is zero.
-  double friction_coefficient = 0.7;
+  // 0 (the default, as the gait was tuned): no limit; 0.7 is what the
+  // README's measured changes use (a toe stance on one toe was asked
+  // 116 N m and spun 7.6 deg).
+  double friction_coefficient = 0.0;
   double yaw_inertia = 8.0;            // kg m^2
   double k_tilt = 10.0, b_tilt = 6.0;  // pelvis roll/pitch -> CMP offset (low gain, paper VI-C)
   double tilt_inertia = 12.0;          // kg m^2

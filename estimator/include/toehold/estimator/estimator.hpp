@@ -36,7 +36,16 @@ struct EstimatorConfig {
   // estimate dead-reckoning on the IMU, before they carry it themselves.
   // Anchored at once, the landing foot kept where its impact left it and
   // the world frame jumped 1-2 mm on stairs_steep's steps.
-  double settle_dead_reckoning = 0.1;
+  // 0 (the default): a settling point counts as soon as no settled point is
+  // left, as the stairs gait was tuned (see the README: the changes measured together).
+  double settle_dead_reckoning = 0;
+  // Integrate the accelerometer at the IMU's own point, 5 cm above the pelvis
+  // origin, and move back by omega x r_PI: right, and 42 mm/s less drift over
+  // a roll jolt with the leg kinematics off. false (the default, for now):
+  // the reading is taken as the pelvis origin's acceleration, the stairs
+  // gait's tuning (with it alone the stairs land 3.5-4.5 mm off; the README
+  // gives what it takes with it).
+  bool imu_at_its_point = false;
   // A point reloading within this distance (m) of its old anchor keeps it.
   double reanchor_distance = 0.003;
   // The contact points are the bottoms of spheres of this radius (m) on the

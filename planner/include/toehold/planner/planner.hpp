@@ -88,8 +88,9 @@ struct WalkingConfig {
   // points (a long first step from standing gets a longer transfer), and at
   // most 3 x transfer_time. 0: transfer_time always. (Later transfers start
   // with the ICP moving: slowed down, their reference would fall behind an
-  // ICP that runs ahead, as after a push.)
-  double transfer_cop_reach = 0.85;
+  // ICP that runs ahead, as after a push.) Off by default: 0.85 is what the
+  // README's measured changes use (and where the gait envelope breaks).
+  double transfer_cop_reach = 0.0;
   double com_height = 1.05;             // m above the stance toe: the constant parts z_j (flat: = halt height)
   double height_start_fraction = 0.5;   // x_final,j between the stance toe and the next toe (paper: halfway)
   double com_behind_toe = 0.05;         // m, planned CoM x behind the landing toe at touchdown (x_initial,j+1)
