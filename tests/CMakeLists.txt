@@ -102,6 +102,11 @@ toehold_warnings(stack_test)
 set_target_properties(stack_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
 toehold_mp_gtest(stack_test Stack.StandsAndSettlesFromInitialErrors Stack.SurvivesPushesAtThePelvis
   Stack.FaultySensorsMakeTheControllerDamp)
+# Whole stacks: never beside another (recorder_stack_Slow measures the chain's pace; beside this
+# stack on two cores it ran at 115 ticks/s, under its 167 bound, in a CI run of 2026-12-21).
+foreach(case StandsAndSettlesFromInitialErrors SurvivesPushesAtThePelvis FaultySensorsMakeTheControllerDamp)
+  set_tests_properties(stack_test_Stack_${case} PROPERTIES RESOURCE_LOCK toehold_stack)
+endforeach()
 
 add_executable(controller-bench bench/controller_bench.cpp)
 target_link_libraries(controller-bench PRIVATE toehold_controller toehold_estimator toehold_plant toehold_test_fixtures
