@@ -48,6 +48,7 @@ STALL_S = 2.0                # the stack runs its 5000 ticks in about 4 s here
 STALL_AFTER_S = 0.5
 WRITE_DELAY_US = 2000
 SMALL_DISK = 2 << 20         # bytes
+ROBOT_STATE_RECORDED = r"Topic: toehold/robot_state\s+\|.*\| Count:\s+[1-9]"
 
 csv.field_size_limit(1 << 30)
 
@@ -293,6 +294,16 @@ class RecorderStack(unittest.TestCase):
         recording = os.path.join(self.dir, "recording.mcap")
         launch, watcher, pid = self.start(self.stack_file(), recording)
         time.sleep(STALL_AFTER_S)
+        # Killed once a chunk of robot_state is on disk (chunks close by size and
+        # after --chunk-seconds, 1 s): a fixed 0.5 s killed it before its first
+        # chunk in a CI run where the stack ticked at 242/s, and the file then
+        # held nothing to recover. The kill must still fall mid-run.
+        deadline = time.time() + 30
+        while not re.search(ROBOT_STATE_RECORDED, self.recorder_record(recording)[0]):
+            self.assertIsNone(launch.poll(), f"the stack ended before its recorder wrote a chunk: {self.output()[-3000:]}")
+            self.assertLess(time.time(), deadline, "the recorder wrote no chunk of robot_state in 30 s")
+            time.sleep(0.05)
+        self.assertIsNone(launch.poll(), "the stack ended before the kill")
         os.kill(pid, signal.SIGKILL)
         t_kill = time.time_ns()
         rc, out = self.finish(launch, watcher)
@@ -310,7 +321,7 @@ class RecorderStack(unittest.TestCase):
         self.assertLess(pause, MAX_PAUSE_S)
         info, _, _, _ = self.recorder_record(recording)
         self.assertIn("Recovered:", info)
-        self.assertRegex(info, r"Topic: toehold/robot_state\s+\|.*\| Count:\s+[1-9]")
+        self.assertRegex(info, ROBOT_STATE_RECORDED)
 
 
 if __name__ == "__main__":
