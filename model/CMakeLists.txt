@@ -1,5 +1,6 @@
 # Robot model and rigid-body dynamics (no DDS): Eigen and urdfdom only.
-add_library(toehold_model STATIC src/model.cpp src/spatial.cpp src/algorithms.cpp src/collision.cpp)
+add_library(toehold_model STATIC src/model.cpp src/spatial.cpp src/algorithms.cpp src/collision.cpp
+                         src/polygon.cpp)
 target_include_directories(toehold_model PUBLIC include)
 # Eigen's internal bounds asserts cost 3-4x in the dynamics; the project's own
 # asserts stay on ("Release with asserts").
@@ -9,7 +10,7 @@ target_compile_definitions(toehold_model PUBLIC TOEHOLD_URDF_PATH="${CMAKE_CURRE
 toehold_warnings(toehold_model)
 
 add_executable(model_test test/model_test.cpp test/dynamics_test.cpp test/allocation_test.cpp
-                          test/stair_feasibility_test.cpp)
+                          test/stair_feasibility_test.cpp test/polygon_test.cpp)
 target_link_libraries(model_test PRIVATE toehold_model toehold_allocation_counter GTest::gtest_main)
 target_compile_definitions(model_test PRIVATE TOEHOLD_MODEL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/test/data")
 toehold_warnings(model_test)

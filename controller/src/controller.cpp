@@ -182,7 +182,7 @@ bool MomentumController::FindSupport(const Reference& ref) {
       support_.foot_z[f] += contacts_[f][c].z() / n;
     }
     support_.foot[f] = ConvexHull(pts);
-    support_.contact[f] = ConvexHull(raw);
+    if (G.friction_coefficient > 0) support_.contact[f] = ConvexHull(raw);  // the friction levers' polygon
   }
   if (!diag_.support[0] && !diag_.support[1]) return false;
   support_.hull = ConvexHull(all);
@@ -298,9 +298,12 @@ bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Ei
     diag_.foot_cop[f] = r_cop[f];
     const Vector3d force = k_i[f] * (r - r_cop[f] - delta3);  // eq. (7)
     const double share = (f == 0 ? w : 1 - w) * tau_n;
-    const double tau_max =
-        G.friction_coefficient * std::max(force.z(), 0.0) * DepthInside(support_.contact[f], P2(r_cop[f]));
-    const double tau_n_i = friction_limited ? std::clamp(share, -tau_max, tau_max) : share;
+    double tau_n_i = share;
+    if (friction_limited) {
+      const double tau_max =
+          G.friction_coefficient * std::max(force.z(), 0.0) * DepthInside(support_.contact[f], P2(r_cop[f]));
+      tau_n_i = std::clamp(share, -tau_max, tau_max);
+    }
     tau_n_sum += tau_n_i;
     W << 0, 0, tau_n_i, force;
   }

@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "toehold/model/polygon.hpp"
 #include "toehold/model/spatial.hpp"
 
 namespace toehold::planner {
@@ -40,38 +41,6 @@ Vector3d Flat(const Vector3d& v) { return Vector3d(v.x(), v.y(), 0); }
 // A stair walk to the top step ends with the two closing footsteps.
 bool ClosesAtTop(const WalkingConfig& w) {
   return w.stairs && w.close_at_top && w.steps > 0 && w.steps >= w.stairs_geometry.count;
-}
-
-// How far the ray m + s d (d a unit vector) runs inside the convex hull of
-// the n points p, m inside it: the smallest s at which it crosses a hull
-// edge (a pair of points with every other point on one side). 0 when m is
-// outside or the points are collinear (no area).
-double RayInsideHull(const std::array<Eigen::Vector2d, 8>& p, int n, const Eigen::Vector2d& m,
-                     const Eigen::Vector2d& d) {
-  constexpr double kEps = 1e-9;
-  double s_exit = kNever;
-  bool any_edge = false;
-  for (int i = 0; i < n; ++i) {
-    for (int j = i + 1; j < n; ++j) {
-      const Eigen::Vector2d e = p[j] - p[i];
-      if (e.norm() < kEps) continue;
-      Eigen::Vector2d nrm(-e.y(), e.x());
-      double lo = 0, hi = 0;
-      for (int k = 0; k < n; ++k) {
-        lo = std::min(lo, nrm.dot(p[k] - p[i]));
-        hi = std::max(hi, nrm.dot(p[k] - p[i]));
-      }
-      if (lo < -kEps && hi > kEps) continue;    // points on both sides: not an edge
-      if (hi <= kEps && lo >= -kEps) continue;  // all on the line
-      if (hi <= kEps) nrm = -nrm;               // the inside is where nrm points
-      any_edge = true;
-      const double g = nrm.dot(m - p[i]);
-      if (g < -kEps) return 0.0;
-      const double rate = nrm.dot(d);
-      if (rate < 0) s_exit = std::min(s_exit, std::max(g, 0.0) / -rate);
-    }
-  }
-  return any_edge && std::isfinite(s_exit) ? s_exit : 0.0;
 }
 
 // Pitch of R = Rz(yaw) Ry(pitch) Rx(roll) (toes down +).
@@ -511,14 +480,13 @@ double Planner::FeasibleMoveTime(const PlannerInput& in, const Vector3d& from, c
   const Eigen::Vector2d delta = (to - from).head<2>();
   const double dist = delta.norm();
   if (!(w.transfer_cop_reach > 0) || dist < 1e-6) return w.transfer_time;
-  std::array<Eigen::Vector2d, 8> pts{};
-  int n = 0;
+  model::Polygon pts;
   for (int f = 0; f < 2; ++f) {
-    for (int c = 0; c < (toes_only_[f] ? 2 : 4); ++c)
-      pts[static_cast<size_t>(n++)] = in.feet[f].Apply(contact_in_sole_[f][c]).head<2>();
+    for (int c = 0; c < (toes_only_[f] ? 2 : 4); ++c) pts.Add(in.feet[f].Apply(contact_in_sole_[f][c]).head<2>());
   }
   const Eigen::Vector2d mid = 0.5 * (from + to).head<2>();
-  const double back = RayInsideHull(pts, n, mid, -delta / dist);  // where the CMP can be behind the moving ICP
+  // Where the CMP can be behind the moving ICP.
+  const double back = model::ExitAlong(model::ConvexHull(pts), mid, -delta / dist);
   if (!(back > 0)) return w.transfer_time;
   constexpr double kPeakSpeed = 15.0 / 8.0;  // Smooth's largest ds/du
   // At most kMaxStretch x transfer_time: a midpoint near the support's edge
