@@ -818,6 +818,7 @@ const Reference& Planner::Update(const PlannerInput& in) {
       const double z_toe = ToeCentre(stance, stance_[stance]).z();
       energy_ = height_.OrbitalEnergy(x_toe, z_toe, in.com.x(), in.com_velocity.x(), -model_.gravity().z());
       tick.orbital_energy = energy_;
+      tick.past_pivot = in.com.x() > x_toe && in.com_velocity.x() >= 0;
       const Footstep& next = steps_[static_cast<size_t>(j)];
       const Vector3d stance_forward = Flat(stance_[stance].R.col(0)).normalized();
       tick.passes_stance_toe = (next.toe - ToeCentre(stance, stance_[stance])).dot(stance_forward) > kPassesToe;

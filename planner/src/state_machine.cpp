@@ -22,9 +22,11 @@ bool WalkingStateMachine::Step(const TickInput& in) {
       if (stop_requested_ || steps_completed_ >= steps_planned_) {
         state_ = WalkingState::kHalt;
         stop_requested_ = false;
-      } else if ((in.orbital_energy > energy_limit_ || !in.passes_stance_toe) && in.stance_loaded && in.icp_converged) {
-        // Enough momentum to pass over the stance toe, that foot carries load,
-        // and the ICP is where single support can continue it from.
+      } else if ((in.orbital_energy > energy_limit_ || in.past_pivot || !in.passes_stance_toe) && in.stance_loaded &&
+                 in.icp_converged) {
+        // Enough momentum to pass over the stance toe (or past it already),
+        // that foot carries load, and the ICP is where single support can
+        // continue it from.
         state_ = WalkingState::kSingleSupport;
       }
       break;

@@ -50,6 +50,21 @@ TEST(WalkingStateMachine, StopInTransferHaltsAndStopInSingleSupportFinishesTheSt
   EXPECT_EQ(sm.steps_completed(), 1);
 }
 
+TEST(WalkingStateMachine, ACoMAlreadyPastThePivotPassesWhateverItsOrbitalEnergy) {
+  // A slow first transfer lets the CoM come to rest ahead of the pivot,
+  // under an ICP stopped at the single-support waypoint: (31) is negative
+  // there (-g h s^2 / 2 at rest), yet the pendulum falls forward. Gated on
+  // the energy alone, the transfer waited forever (0.15 m flat steps, 0.6 s swing).
+  WalkingStateMachine sm(2, 0.6, 0.005);
+  sm.Step({.start = true});
+  for (int tick = 0; tick < 1000; ++tick) EXPECT_FALSE(sm.Step({.orbital_energy = -0.02}));
+  EXPECT_EQ(sm.state(), WalkingState::kTransfer) << "behind the pivot, too little energy: it waits";
+  EXPECT_FALSE(sm.Step({.orbital_energy = -0.02, .past_pivot = true, .stance_loaded = false}))
+      << "past the pivot, but the stance foot carries nothing";
+  EXPECT_TRUE(sm.Step({.orbital_energy = -0.02, .past_pivot = true}));
+  EXPECT_EQ(sm.state(), WalkingState::kSingleSupport);
+}
+
 }  // namespace
 
 TEST(WalkingStateMachine, SingleSupportWaitsForTheIcpAndAFallEndsTheWalk) {

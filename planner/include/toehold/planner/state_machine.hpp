@@ -1,6 +1,7 @@
 // The paper's Fig. 4 state machine, as logic only: halt <-> transfer by the
 // operator's start / stop; transfer -> single support once the orbital
-// energy of the height trajectory's polynomial part exceeds a limit;
+// energy of the height trajectory's polynomial part exceeds a limit (or
+// the CoM is already past the pivot, moving on);
 // single support -> transfer when the swing trajectory has finished or the
 // swing foot touched down early. After the last planned step the robot
 // goes back to halt from transfer. A detected fall ends the walk from any
@@ -20,6 +21,10 @@ struct TickInput {
   // CoM needs the orbital energy to get there; a step that ends the walk
   // beside the stance foot (a climb's closing step) does not.
   bool passes_stance_toe = true;
+  // The CoM is already ahead of the pivot and not moving back: it has passed
+  // it, whatever (31) says (a CoM at rest ahead of the pivot has negative
+  // orbital energy, yet an inverted pendulum there falls forward).
+  bool past_pivot = false;
   double swing_elapsed = 0;      // s since lift-off
   bool swing_touchdown = false;  // swing foot contact detected
   bool stance_loaded = true;     // the foot that will stand alone is in contact
