@@ -29,6 +29,7 @@ struct WalkLog {
   double max_icp_jump = 0, max_z_jump = 0, max_touchdown_error = 0;
   int touchdowns = 0;
   double max_stance_leg = 0;            // m, hip-ankle distance of a stance foot (a pelvis following the CoM)
+  int toe_line_ticks = 0;               // ticks with a foot on its toe line
   double min_transfer = 1e9;            // s, the shortest transfer that ended in single support
   double min_transfer_past_move = 1e9;  // s, the least a transfer outlasted its nominal ICP move
   // The torso lean (spine pitch reference): its largest value, its value at
@@ -143,6 +144,7 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
     const auto& hl = model.humanoid();
     for (int f = 0; f < 2; ++f) {
       if (r.feet[f].constraint == FootConstraint::kFree) continue;
+      if (r.feet[f].constraint == FootConstraint::kToeLine) ++run.toe_line_ticks;
       const Vector3d hip = in.com - Vector3d(0, 0, kPelvisBelowCom) +
                            model.bodies()[model.joints()[hl.leg_joints[f][0]].body].X_parent_joint.p;
       const Transform X_bs = model.frames()[hl.sole_frame[f]].X_body_frame;
@@ -181,6 +183,27 @@ TEST(Planner, WalksFourStepsThroughTheFig4StatesAndHalts) {
   // No jumps in the ICP (beyond 1 ms of its fastest motion) or the height.
   EXPECT_LT(run.max_icp_jump, 2e-3);
   EXPECT_LT(run.max_z_jump, 1e-3);
+}
+
+TEST(Planner, ALongFlatStrideRaisesTheTrailingHeelOnlyWhenItsLegRunsOutOfReach) {
+  // 0.6 m steps on flat ground stretch the trailing leg, held flat, past the
+  // knee's stance_knee_min before the transfer ends; with toe_off_at_reach
+  // its foot turns onto its toe line then, and only then.
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg;
+  cfg.walking.steps = 4;
+  cfg.walking.step_length = 0.6;
+  cfg.walking.stance_knee_min = 0.2;
+  const WalkLog flat = Walk(model, cfg, -1, true);
+  EXPECT_EQ(flat.toe_line_ticks, 0) << "without the rule a flat-ground foot stays flat";
+  cfg.walking.toe_off_at_reach = true;
+  const WalkLog toes = Walk(model, cfg, -1, true);
+  EXPECT_EQ(toes.completed.back(), 4u);
+  EXPECT_GT(toes.toe_line_ticks, 0);
+  EXPECT_LE(toes.max_icp_jump, flat.max_icp_jump + 1e-9) << "the rule moves no ICP";
+  // 0.25 m steps stay within reach: the rule leaves them flat.
+  cfg.walking.step_length = 0.25;
+  EXPECT_EQ(Walk(model, cfg, -1, true).toe_line_ticks, 0);
 }
 
 TEST(Planner, ClimbsTheStairsReferenceWithContinuousHeight) {

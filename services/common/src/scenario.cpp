@@ -497,6 +497,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.icp_gate_across = w.Number("icp_gate_across", wc.icp_gate_across, 1e-4, 1.0);
       wc.icp_gate_wait = w.Number("icp_gate_wait", wc.icp_gate_wait, 0.0, 5.0);
       wc.toe_off_fraction = w.Number("toe_off_fraction", wc.toe_off_fraction, 0.0, 1.0);
+      wc.toe_off_at_reach = w.Bool("toe_off_at_reach", wc.toe_off_at_reach);
       wc.stance_knee_min = w.Number("stance_knee_min", wc.stance_knee_min, 0.0, 1.4);
       wc.toe_pitch_max = w.Number("toe_pitch_max", wc.toe_pitch_max, 0.1, 1.4);
       wc.fall_height_error = w.Number("fall_height_error", wc.fall_height_error, 0.05, 2.0);
@@ -516,7 +517,8 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
           "swing_pitch, "
           "trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs, close_at_top, height_profile, "
           "icp_gate_along, "
-          "icp_gate_across, icp_gate_wait, toe_off_fraction, stance_knee_min, toe_pitch_max, fall_height_error, "
+          "icp_gate_across, icp_gate_wait, toe_off_fraction, toe_off_at_reach, stance_knee_min, toe_pitch_max, "
+          "fall_height_error, "
           "fall_pelvis_tilt, "
           "torso_lean_fraction, "
           "step_adjustment, step_adjust_cop_fraction, step_adjust_max_along, step_adjust_max_outward, "

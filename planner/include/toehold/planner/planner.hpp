@@ -119,6 +119,11 @@ struct WalkingConfig {
   double icp_gate_along = 1.0, icp_gate_across = 1.0;
   double icp_gate_wait = 0.1;     // s past the transfer's nominal ICP move that the gate holds at most
   double toe_off_fraction = 0.5;  // of the CoM's way to the leading toe before a flat trailing foot's heel lifts
+  // Off a step up too (flat ground, a step down), a flat trailing foot rises
+  // onto its toes in transfer once its leg would stretch past stance_knee_min.
+  // Off by default: it mends 0.35 m flat steps (touchdown 14.1 -> 4.4 mm) but
+  // puts 0.30 m ones 7.5 mm off sideways (README).
+  bool toe_off_at_reach = false;
   // rad: a stance foot's knee keeps at least this bend: a flat trailing foot
   // rises onto its toes, and a toes-only foot pitches further than its blend
   // (up to toe_pitch_max), before the hip's distance to the ankle needs more.
