@@ -7,7 +7,11 @@ for the varied key, metrics from the recording (deploy/analyze).
 
 Flat: step lengths 0.15-0.35 m and swing times 0.35-0.6 s (the corners and
 the middle) walk ten steps with walk_flat's bounds; up to 0.30 m the
-touchdown error stays within the paper's 3 mm. Stairs: the staircases of
+touchdown error stays within the paper's 3 mm. The swing time given is a
+lower bound: the planner stretches a swing to stride / swing_speed_max
+(1.12 m/s, Planner.LongStridesSwingLongerAtTheSwingFootsSpeedLimit), so
+the 0.35 s corner swings 0.446 s at 0.25 m, 0.536 s at 0.30 m and 0.625 s
+at 0.35 m, where it is the same run as the 0.6 s corner. Stairs: the staircases of
 the rise x tread map that climb today (README, deploy/sweep), every link
 colliding: ten steps, no fall, no non-foot contact, on the toes.
 """
