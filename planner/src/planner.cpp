@@ -551,12 +551,7 @@ void Planner::EnterTransfer(const PlannerInput& in) {
                        ToeCentre(stance, stance_[stance]).z() > in.feet[swing].Apply(toe_in_sole_[swing]).z() + kStepUp;
   // The heel lifts once the CoM has covered toe_off_fraction of the way from
   // where it is to the leading toe: until then the flat foot's heel widens
-  // the double-support polygon backwards.
-  // Elsewhere (flat ground, a step down) the trailing flat foot rises onto
-  // its toes only when its leg would otherwise stretch past stance_knee_min:
-  // held flat, a 0.35 m step's trailing knee straightened at 17 rad/s near
-  // its singularity late in transfer, and the heel slammed down at lift-off.
-  // The leading foot never does.
+  // the double-support polygon backwards. The leading foot never rises.
   toe_off_at_[stance] = kNever;
   toe_off_at_[swing] = kNever;
   if (step_up && !toes_only_[swing]) {
@@ -564,7 +559,11 @@ void Planner::EnterTransfer(const PlannerInput& in) {
     const double s_now = (in.com - toe).dot(forward), s_lead = (ToeCentre(stance, stance_[stance]) - toe).dot(forward);
     toe_off_at_[swing] = s_now + cfg_.walking.toe_off_fraction * (s_lead - s_now);
   } else if (!toes_only_[swing] && cfg_.walking.toe_off_at_reach) {
-    toe_off_at_[swing] = kFar;  // the reach test in StancePitch alone
+    // Elsewhere (flat ground, a step down) only once the leg would stretch
+    // past stance_knee_min (the reach test in StancePitch alone): held flat,
+    // a 0.35 m step's trailing knee straightened at 17 rad/s near its
+    // singularity late in transfer, and the heel slammed down at lift-off.
+    toe_off_at_[swing] = kFar;
   }
   StancePitch(in);
   icp_from_ = ref_.icp_d;

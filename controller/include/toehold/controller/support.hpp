@@ -8,10 +8,8 @@
 namespace toehold::controller {
 
 using model::ClipLine;
-using model::ClosestOnSegment;
 using model::Contains;
 using model::ConvexHull;
-using model::Cross;
 using model::DepthInside;
 using model::Polygon;
 using model::Project;

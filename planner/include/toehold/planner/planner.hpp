@@ -121,8 +121,10 @@ struct WalkingConfig {
   double toe_off_fraction = 0.5;  // of the CoM's way to the leading toe before a flat trailing foot's heel lifts
   // Off a step up too (flat ground, a step down), a flat trailing foot rises
   // onto its toes in transfer once its leg would stretch past stance_knee_min.
-  // Off by default: it mends 0.35 m flat steps (touchdown 14.1 -> 4.4 mm) but
-  // puts 0.30 m ones 7.5 mm off sideways (README).
+  // Off by default: alone it mends 0.35 m flat steps (touchdown 14.1 -> 4.4 mm)
+  // but puts 0.30 m ones 6.5 mm off, the stance foot yawing about its toe
+  // after a toe lift-off (README: with the friction limit and the estimator
+  // options every flat step length holds 3 mm).
   bool toe_off_at_reach = false;
   // rad: a stance foot's knee keeps at least this bend: a flat trailing foot
   // rises onto its toes, and a toes-only foot pitches further than its blend
