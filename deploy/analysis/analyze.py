@@ -33,9 +33,10 @@ KEYS = ["scenario", "fell", "fall_time_s", "fall_step", "fall_state", "steps_pla
         "seconds_per_10_steps", "com_height_error_max_m",
         "com_height_error_rms_m", "touchdown_error_mm_mean", "touchdown_error_mm_max",
         "touchdown_error_mm_by_step",
-        "icp_error_at_single_support_mm_mean", "icp_error_at_single_support_mm_max", "toe_only_stance_fraction",
-        "non_foot_contacts", "non_foot_penetration_max_mm", "non_foot_penetration_seconds", "non_foot_penetration_links",
-        "sim_seconds", "wall_seconds", "realtime_factor", "controller_tick_us_p50",
+        "icp_error_at_single_support_mm_mean", "icp_error_at_single_support_mm_max",
+        "icp_error_at_single_support_mm_by_step", "toe_only_stance_fraction", "non_foot_contacts",
+        "non_foot_penetration_max_mm", "non_foot_penetration_seconds", "non_foot_penetration_links",
+        "joint_limit_impacts", "joint_limit_impact_speed_max", "joint_limit_impact_joints", "sim_seconds", "wall_seconds", "realtime_factor", "controller_tick_us_p50",
         "controller_tick_us_p99", "ticks", "missed_ticks"]
 FELL_HEIGHT_ERROR = 0.25  # m: the true CoM this far from z_d counts as a fall
 FELL_TILT = 1.0           # rad: the true pelvis this far from upright counts as a fall
@@ -43,6 +44,8 @@ LANDED_TOLERANCE = 0.03   # m: a step counts when the true sole lands this close
 LANDED_CONTACT_WINDOW = 0.05  # s: ... and the foot touches the world within this time of the touchdown
 MAX_CMP_OFFSET = 0.05     # m: the controller's default limit on the CMP offset (controller::Gains)
 STATE_NAMES = ["halt", "transfer", "single support", "fallen"]
+LIMIT_ZONE = 2e-3          # rad: a joint this close to a URDF limit is at its stop
+LIMIT_IMPACT_SPEED = 1.0   # rad/s: ... and arriving faster than this counts as an impact
 
 
 class AnalysisError(Exception):
@@ -130,6 +133,30 @@ def body_names(urdf=None):
     return base + [j.find("child").get("link") for j in joints]
 
 
+def joint_limits(urdf=None):
+    """(name, lower, upper) of each moving joint, in the model's (file) order."""
+    import xml.etree.ElementTree as ET
+    root = ET.parse(urdf or os.path.join(ROOT, "model", "urdf", "toehold.urdf")).getroot()
+    return [(j.get("name"), float(j.find("limit").get("lower")), float(j.find("limit").get("upper")))
+            for j in root.findall("joint") if j.get("type") != "fixed"]
+
+
+def limit_impacts(rs, t_end):
+    """Joints arriving at a URDF limit (within LIMIT_ZONE) faster than LIMIT_IMPACT_SPEED before t_end,
+    from robot_state's encoders: [(time, joint, speed)]."""
+    t = rs["header.stamp_ns"] * 1e-9
+    out = []
+    for j, (name, lo, hi) in enumerate(joint_limits()):
+        if f"q[{j}]" not in rs:
+            break
+        q, qd = rs[f"q[{j}]"], rs[f"qd[{j}]"]
+        at = (q <= lo + LIMIT_ZONE) | (q >= hi - LIMIT_ZONE)
+        for i in np.nonzero(at[1:] & ~at[:-1])[0] + 1:
+            if t[i] < t_end and abs(qd[i - 1]) > LIMIT_IMPACT_SPEED:
+                out.append((float(t[i]), name, abs(float(qd[i - 1]))))
+    return sorted(out)
+
+
 def tilt_of(w, x, y, z):
     """Angle between the body's z axis and the world's, from a unit quaternion."""
     return np.arccos(np.clip(1 - 2 * (x * x + y * y), -1, 1))
@@ -138,6 +165,10 @@ def tilt_of(w, x, y, z):
 def analyze(recording, scenario):
     with tempfile.TemporaryDirectory(prefix="toehold-analyze-") as tmp:
         data = {t: by_tick(load_topic(recording, t, tmp)) for t in TOPICS}
+        try:  # the encoders (joint-limit impacts); a recording without them has none to count
+            robot_state = by_tick(load_topic(recording, "robot_state", tmp))
+        except AnalysisError:
+            robot_state = None
     gt, ref, diag, cmd = (data[t] for t in TOPICS)
     # Everything on the planner's ticks that ground truth and the controller's
     # diagnostics also have (ground truth of the same tick is the state the
@@ -223,6 +254,9 @@ def analyze(recording, scenario):
     names = body_names()
     nf_links = sorted(names[b] if b < len(names) else f"body {b}" for b in range(64) if mask >> b & 1)
 
+    # Joints arriving at their URDF limits at speed, before any fall (the plant's stops take the blow).
+    impacts = limit_impacts(robot_state, t[fall_k] if fell else math.inf) if robot_state is not None else None
+
     # Pace: from the start command to the tenth landed step; none unless ten landed.
     t_start = t[start] if start is not None else None
     per10 = (t[landed_ticks[9]] - t_start) if len(landed_ticks) >= 10 and t_start is not None else None
@@ -254,11 +288,17 @@ def analyze(recording, scenario):
         "touchdown_error_mm_by_step": [rounded(float(e)) for e in td_err],
         "icp_error_at_single_support_mm_mean": rounded(mean_or_none(icp_ss)),
         "icp_error_at_single_support_mm_max": rounded(max_or_none(icp_ss)),
+        # Every switch to single support, in order (one bad switch in the mean shows here).
+        "icp_error_at_single_support_mm_by_step": [rounded(float(e)) for e in icp_ss],
         "toe_only_stance_fraction": rounded(toe_fraction),
         "non_foot_contacts": non_foot,
         "non_foot_penetration_max_mm": rounded(1e3 * float(np.max(depth)) if len(depth) else 0.0),
         "non_foot_penetration_seconds": rounded(float(np.sum(nf)) * dt),
         "non_foot_penetration_links": nf_links,
+        "joint_limit_impacts": len(impacts) if impacts is not None else None,
+        "joint_limit_impact_speed_max":
+            rounded(max((i[2] for i in impacts), default=0.0)) if impacts is not None else None,
+        "joint_limit_impact_joints": sorted({i[1] for i in impacts}) if impacts is not None else None,
         "sim_seconds": rounded(sim_seconds),
         "wall_seconds": rounded(wall, 4),
         "realtime_factor": rounded(sim_seconds / wall if wall > 0 else None, 4),
@@ -425,6 +465,9 @@ def table(m):
         ("non-foot penetration max / time", f"{fmt(m['non_foot_penetration_max_mm'], ' mm')} / "
                                             f"{fmt(m['non_foot_penetration_seconds'], ' s')}"
                                             + (f" ({', '.join(m['non_foot_penetration_links'])})" if m["non_foot_penetration_links"] else "")),
+        ("joint-limit impacts / fastest", f"{fmt(m['joint_limit_impacts'])} / {fmt(m['joint_limit_impact_speed_max'], ' rad/s')}"
+                                          + (f" ({', '.join(m['joint_limit_impact_joints'])})"
+                                             if m["joint_limit_impact_joints"] else "")),
         ("sim / wall", f"{fmt(m['sim_seconds'], ' s')} / {fmt(m['wall_seconds'], ' s')} "
                        f"(realtime factor {fmt(m['realtime_factor'])})"),
         ("controller tick p50 / p99", f"{fmt(m['controller_tick_us_p50'], ' us')} / {fmt(m['controller_tick_us_p99'], ' us')}"),
