@@ -332,26 +332,29 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
   Vector6d hdot_d = diag_.W_gr;
   hdot_d(5) -= m * g;  // + W_g (5)
   const Vector6d b = hdot_d - d_.Agdot_v;
-  // Upper body PD (27).
+  // Upper body PD (27), each joint's acceleration within its limit bounds.
   const auto& upper = hl.upper_body_joints;
   for (size_t k = 0; k < upper.size(); ++k) {
     const int j = upper[k];
     const double qd_d = ref.v_u_d.size() ? ref.v_u_d(static_cast<int>(k)) : 0.0;
     const double q_d = ref.q_u_d.size() ? ref.q_u_d(static_cast<int>(k)) : 0.0;
-    v_u_(static_cast<int>(k)) =
-        G.k_u * (q_d - q(Model::PositionIndex(j))) + G.b_u * (qd_d - v(Model::VelocityIndex(j)));
+    const double qj = q(Model::PositionIndex(j)), vj = v(Model::VelocityIndex(j));
+    double lo, hi;
+    JointLimitAccelerationBounds(G, model_.joints()[static_cast<size_t>(j)].lower,
+                                 model_.joints()[static_cast<size_t>(j)].upper, qj, vj, lo, hi);
+    v_u_(static_cast<int>(k)) = std::clamp(G.k_u * (q_d - qj) + G.b_u * (qd_d - vj), lo, hi);
   }
   // Legs (29): vdot_l,i = J_i+ c_i - J_i+ vdot_p, c_i = Tdot_i - Jdot_i v_l,i.
-  Matrix6d J_pinv[2];
-  Vector6d c_leg[2];
+  // P[f] is the map from vdot_p (J_i+ until a swing joint is clamped at its limit bound).
+  Matrix6d J[2], P[2];
+  Vector6d c_task[2], c_leg[2];
   for (int f = 0; f < 2; ++f) {
-    Matrix6d J;
-    model::CalcLegJacobian(model_, d_, f, J);
+    model::CalcLegJacobian(model_, d_, f, J[f]);
     double sigma_min;
     Vector6d v_min;
-    DampedInverse(J, J_pinv[f], sigma_min, v_min);
-    const Vector6d c = FootAcceleration(f, ref.feet[f]) - model::CalcLegJacobianDotTimesV(model_, d_, f, v);
-    c_leg[f].noalias() = J_pinv[f] * c;
+    DampedInverse(J[f], P[f], sigma_min, v_min);
+    c_task[f] = FootAcceleration(f, ref.feet[f]) - model::CalcLegJacobianDotTimesV(model_, d_, f, v);
+    c_leg[f].noalias() = P[f] * c_task[f];
     // Singularity escape for a swing leg with a stretched knee: accelerate
     // along the right-singular vector of the smallest singular value, signed to bend the knee.
     const double knee = q(Model::PositionIndex(hl.leg_joints[f][model::HumanoidLayout::kKneeInLeg]));
@@ -359,26 +362,86 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
       c_leg[f] += G.escape_gain * (1.0 - sigma_min / G.dls_epsilon) * (v_min(3) >= 0 ? 1.0 : -1.0) * v_min;
     }
   }
-  // Pelvis (30): vdot_p = (A_p - A_l J)^-1 (b - A_u vdot_u - A_l c).
-  Matrix6d M6 = d_.Ag.leftCols<6>();
-  Vector6d rhs = b;
-  for (int f = 0; f < 2; ++f) {
-    for (int k = 0; k < 6; ++k) {
-      const int col = Model::VelocityIndex(hl.leg_joints[f][k]);
-      M6.noalias() -= d_.Ag.col(col) * J_pinv[f].row(k);
-      rhs.noalias() -= d_.Ag.col(col) * c_leg[f](k);
+  // Pelvis (30): vdot_p = (A_p - A_l J)^-1 (b - A_u vdot_u - A_l c); then
+  // a swing leg's joint past its limit bound is fixed there and (30) solved
+  // again, one joint more each pass.
+  for (int f = 0; f < 2; ++f) clamped_[f].fill(false);
+  Vector6d a_fixed[2] = {Vector6d::Zero(), Vector6d::Zero()};
+  Vector6d vdot_p;
+  for (int pass = 0;; ++pass) {
+    Matrix6d M6 = d_.Ag.leftCols<6>();
+    Vector6d rhs = b;
+    for (int f = 0; f < 2; ++f) {
+      for (int k = 0; k < 6; ++k) {
+        const int col = Model::VelocityIndex(hl.leg_joints[f][k]);
+        M6.noalias() -= d_.Ag.col(col) * P[f].row(k);
+        rhs.noalias() -= d_.Ag.col(col) * c_leg[f](k);
+      }
     }
+    for (size_t k = 0; k < upper.size(); ++k)
+      rhs.noalias() -= d_.Ag.col(Model::VelocityIndex(upper[k])) * v_u_(static_cast<int>(k));
+    const Eigen::PartialPivLU<Matrix6d> lu(M6);
+    vdot_p = lu.solve(rhs);
+    if (pass == kMaxClampPasses || !(G.limit_deceleration > 0)) break;
+    // The swing-leg joint farthest past its bound.
+    int worst_f = -1, worst_k = -1;
+    double worst = 0, worst_bound = 0;
+    for (int f = 0; f < 2; ++f) {
+      if (ref.feet[f].constraint != FootConstraint::kFree) continue;
+      const Vector6d vdot_l = c_leg[f] - P[f] * vdot_p;
+      for (int k = 0; k < 6; ++k) {
+        if (clamped_[f][static_cast<size_t>(k)]) continue;
+        const int j = hl.leg_joints[f][k];
+        double lo, hi;
+        JointLimitAccelerationBounds(G, model_.joints()[static_cast<size_t>(j)].lower,
+                                     model_.joints()[static_cast<size_t>(j)].upper, q(Model::PositionIndex(j)),
+                                     v(Model::VelocityIndex(j)), lo, hi);
+        const double over = std::max(vdot_l(k) - hi, lo - vdot_l(k));
+        if (over > worst) {
+          worst = over;
+          worst_f = f;
+          worst_k = k;
+          worst_bound = vdot_l(k) > hi ? hi : lo;
+        }
+      }
+    }
+    if (worst_f < 0) break;
+    const int f = worst_f;
+    clamped_[f][static_cast<size_t>(worst_k)] = true;
+    a_fixed[f](worst_k) = worst_bound;
+    // The free joints solve J_F vdot_F = c - J_S a_S - vdot_p in least squares.
+    Matrix6d Jz = J[f];
+    for (int k = 0; k < 6; ++k) {
+      if (clamped_[f][static_cast<size_t>(k)]) Jz.col(k).setZero();
+    }
+    Matrix6d A;
+    A.noalias() = Jz.transpose() * Jz;
+    A.diagonal().array() += kClampedRegularization;
+    P[f].noalias() = A.ldlt().solve(Jz.transpose());
+    c_leg[f].noalias() = P[f] * (c_task[f] - (J[f] - Jz) * a_fixed[f]);
+    c_leg[f] += a_fixed[f];
   }
-  for (size_t k = 0; k < upper.size(); ++k)
-    rhs.noalias() -= d_.Ag.col(Model::VelocityIndex(upper[k])) * v_u_(static_cast<int>(k));
-  const Eigen::PartialPivLU<Matrix6d> lu(M6);
-  const Vector6d vdot_p = lu.solve(rhs);
   vdot_.head<6>() = vdot_p;
   for (size_t k = 0; k < upper.size(); ++k) vdot_(Model::VelocityIndex(upper[k])) = v_u_(static_cast<int>(k));
   for (int f = 0; f < 2; ++f) {
-    const Vector6d vdot_l = c_leg[f] - J_pinv[f] * vdot_p;
+    const Vector6d vdot_l = c_leg[f] - P[f] * vdot_p;
     for (int k = 0; k < 6; ++k) vdot_(Model::VelocityIndex(hl.leg_joints[f][k])) = vdot_l(k);
   }
+}
+
+void JointLimitAccelerationBounds(const Gains& G, double lower, double upper, double q, double v, double& lo,
+                                  double& hi) {
+  lo = -INFINITY;
+  hi = INFINITY;
+  if (!(G.limit_deceleration > 0) || !(upper > lower)) return;
+  // The speed from which decelerating at limit_deceleration stops at the
+  // margin, toward each limit (within the margin: none, the joint holds).
+  const auto braking_speed = [&](double d) {
+    return std::sqrt(G.limit_touch_speed * G.limit_touch_speed + 2.0 * G.limit_deceleration * std::max(d, 0.0));
+  };
+  hi = (braking_speed(upper - G.limit_margin - q) - v) / G.limit_time_constant;
+  lo = (-braking_speed(q - lower - G.limit_margin) - v) / G.limit_time_constant;
+  if (lo > hi) lo = hi = 0.5 * (lo + hi);  // a range narrower than both margins
 }
 
 bool MomentumController::InverseDynamics(const Eigen::VectorXd& v) {

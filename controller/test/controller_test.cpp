@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "allocation_counter.hpp"
@@ -217,6 +219,81 @@ TEST(MomentumController, StanceFootAccelerationIsZeroAndSwingFootFollowsThePd) {
   // And the swing sole accelerates upwards (towards its raised target).
   const Vector6d a1 = d.A[m.humanoid().foot_body[1]];
   EXPECT_GT(a1(5), 1.0);
+}
+
+// Joint-limit avoidance: a joint braking at its bound from any speed stops
+// short of its limit (a 1 kHz double integrator, pushed toward the limit by
+// a large free acceleration), and far from the limit the bound is loose.
+// The limit bounds as the README's measured runs use them (off by default).
+Gains WithLimitBounds() {
+  Gains g;
+  g.limit_deceleration = 300.0;
+  return g;
+}
+
+TEST(JointLimits, BrakingAtTheBoundStopsShortOfTheLimit) {
+  const Gains G = WithLimitBounds();
+  for (double v0 : {0.5, 3.0, 10.0, 12.0}) {
+    double q = 0.0, v = v0, q_max = q;
+    for (int k = 0; k < 2000; ++k) {
+      double lo, hi;
+      JointLimitAccelerationBounds(G, -2.4, 0.6, q, v, lo, hi);
+      const double a = std::clamp(500.0, lo, hi);
+      v += a * 1e-3;
+      q += v * 1e-3;
+      q_max = std::max(q_max, q);
+    }
+    EXPECT_LT(q_max, 0.6) << "from " << v0 << " rad/s";
+    EXPECT_GT(q_max, 0.6 - G.limit_margin - 0.01) << "it gets there";
+  }
+  double lo, hi;
+  JointLimitAccelerationBounds(G, -2.4, 0.6, -1.0, 1.0, lo, hi);
+  EXPECT_GT(hi, 1000.0);
+  EXPECT_LT(lo, -1000.0);
+  JointLimitAccelerationBounds(Gains{}, -2.4, 0.6, 0.6, 5.0, lo, hi);  // off by default
+  EXPECT_TRUE(std::isinf(hi) && std::isinf(lo));
+}
+
+// A swing leg's hip extending fast near its stop while its foot task pulls
+// it on: the hip's acceleration is held at its bound, the other five joints
+// take the foot task, and the accelerations stay compatible with the
+// desired momentum rate (zero inverse-dynamics residual). Without the bound
+// the hip accelerates into its stop.
+TEST(MomentumController, ASwingLegJointNearItsLimitIsHeldAtItsBound) {
+  const Model& m = Robot();
+  const int hip = m.FindJoint("r_hip_pitch");
+  ASSERT_GE(hip, 0);
+  const double upper = m.joints()[static_cast<size_t>(hip)].upper;
+  Eigen::VectorXd q = Standing(0.5);
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+  q(Model::PositionIndex(hip)) = upper - 0.03;  // the right leg behind, as at a long step's lift-off
+  v(Model::VelocityIndex(hip)) = 4.0;
+  Reference ref = HaltReference(q);
+  ref.feet[1].constraint = FootConstraint::kFree;
+  ref.feet[1].X_d.p += Vector3d(-0.3, 0, 0.1);  // pulled back and up, at the sole's own speed: on into the stop
+  model::Data moving(m);
+  model::CalcForwardKinematics(m, moving, q, v);
+  ref.feet[1].V_d = model::FrameVelocity(m, moving, m.humanoid().sole_frame[1], model::ReferenceFrame::kWorldAligned);
+  ref.feet[0].constraint = FootConstraint::kFlat;
+  MomentumController free_leg(m);  // the default: no limit bounds
+  ASSERT_TRUE(free_leg.Compute(q, v, ref)) << free_leg.diagnostics().reason;
+  MomentumController c(m, WithLimitBounds());
+  ASSERT_TRUE(c.Compute(q, v, ref)) << c.diagnostics().reason;
+  double lo, hi;
+  JointLimitAccelerationBounds(c.gains(), m.joints()[static_cast<size_t>(hip)].lower, upper,
+                               q(Model::PositionIndex(hip)), v(Model::VelocityIndex(hip)), lo, hi);
+  ASSERT_LT(hi, 0.0) << "4 rad/s, 0.03 rad from the stop: braking";
+  EXPECT_GT(free_leg.vdot()(Model::VelocityIndex(hip)), hi) << "the foot task alone drives the hip on";
+  EXPECT_NEAR(c.vdot()(Model::VelocityIndex(hip)), hi, 1e-9);
+  const auto& leg = m.humanoid().leg_joints[1];
+  const int k = static_cast<int>(std::find(leg.begin(), leg.end(), hip) - leg.begin());
+  EXPECT_TRUE(c.limit_clamped()[1][static_cast<size_t>(k)]);
+  EXPECT_FALSE(free_leg.limit_clamped()[1][static_cast<size_t>(k)]);
+  ExpectConsistent(c, "a swing hip held at its limit bound");
+  // The stance sole still has zero spatial acceleration.
+  model::Data d(m);
+  model::CalcForwardKinematics(m, d, q, v, c.vdot());
+  EXPECT_LT(d.A[m.humanoid().foot_body[0]].norm(), 1e-9);
 }
 
 TEST(MomentumController, FallsBackToSafeModeOnBadInput) {

@@ -28,6 +28,9 @@ int main(int argc, char** argv) {
          "--friction-coefficient", gains.friction_coefficient,
          "the ground friction counted on: each foot's normal torque stays within the friction torque about its CoP")
       ->check(CLI::Range(0.0, 10.0));
+  app.add_option("--limit-deceleration", gains.limit_deceleration,
+                 "rad/s^2: swing-leg and upper-body joints brake at this rate to stop short of their limits (0: off)")
+      ->check(CLI::Range(0.0, 1e4));
   app.add_option("--max-reference-age", max_reference_age, "realtime: ticks a planner_reference stays usable");
   bool pipeline = false;
   app.add_flag(

@@ -55,6 +55,10 @@ constexpr auto kGainFields = std::to_array<GainField>({
     {"dls_lambda_max", &controller::Gains::dls_lambda_max},
     {"escape_gain", &controller::Gains::escape_gain},
     {"escape_knee_angle", &controller::Gains::escape_knee_angle},
+    {"limit_deceleration", &controller::Gains::limit_deceleration},
+    {"limit_margin", &controller::Gains::limit_margin},
+    {"limit_time_constant", &controller::Gains::limit_time_constant},
+    {"limit_touch_speed", &controller::Gains::limit_touch_speed},
     {"damping", &controller::Gains::damping},
     {"actuation_delay", &controller::Gains::actuation_delay},
 });

@@ -78,7 +78,31 @@ struct Gains {
   double kp_foot = 400.0, kd_foot = 40.0, kp_foot_rot = 300.0, kd_foot_rot = 35.0;  // SE(3) PD
   double dls_epsilon = 0.04, dls_lambda_max = 0.05;     // damped least squares (smallest singular value)
   double escape_gain = 20.0, escape_knee_angle = 0.25;  // singularity escape, rad/s^2 and rad
-  double damping = 8.0;                                 // safe mode joint damping, N m s/rad
+  // Joint-limit avoidance (the paper lists it as missing): a swing-leg or
+  // upper-body joint's acceleration is bounded so that, decelerating at
+  // limit_deceleration, it stops limit_margin short of its URDF limit:
+  // qdd <= (sqrt(v_t^2 + 2 a d) - qd) / limit_time_constant, d the distance
+  // left, v_t limit_touch_speed (and the mirror bound toward the lower
+  // limit; JointLimitAccelerationBounds). A swing leg whose joint meets its
+  // bound gives up that much of its foot task: the joint's acceleration is
+  // held at the bound and the other five solve the foot's acceleration in
+  // least squares (the pelvis solve (30) sees the clamped leg, so the
+  // accelerations stay compatible with the momentum rate).
+  // Measured (toehold-sim, walk_flat at 0.30 m / 0.35 s swing, with
+  // walking.toe_off_at_reach): without it the trailing hip reaches its
+  // 0.6 rad extension stop at 3.9 rad/s just after lift-off and the jolt
+  // slips the stance foot (touchdown 6.5 mm); with 300 rad/s^2 no joint
+  // reaches a limit and every flat step length of 0.15-0.35 m lands within
+  // 1.4 mm. 300 rad/s^2 is what a hip's 500 N m effort gives a swinging leg
+  // (about 1.6 kg m^2 about the hip); the margin keeps a discrete-time stop
+  // off the joint's end. Off (0) by default: on the stairs it holds the
+  // first swing's trailing ankle off its stop, and that alone moves
+  // stairs_steep to 3.2 mm touchdown / 2.7 mm ICP (README).
+  double limit_deceleration = 0.0;     // rad/s^2
+  double limit_margin = 0.005;         // rad
+  double limit_time_constant = 0.002;  // s
+  double limit_touch_speed = 0.0;      // rad/s a joint may still have at the margin
+  double damping = 8.0;                // safe mode joint damping, N m s/rad
   // s between the state a tick reads and the time its torques start to act
   // (toehold-plant --pipeline: one tick, 0.001). When > 0 the tick controls
   // the state predicted that far ahead, q and v carried forward by the last
@@ -94,6 +118,13 @@ struct Gains {
 };
 
 enum class Mode { kTorque, kSafeDamping };
+
+// Joint-limit bounds [lo, hi] on a joint's acceleration at position q and
+// velocity v within [lower, upper] (Gains::limit_deceleration): decelerating
+// at limit_deceleration from a speed within (hi, lo) it stops limit_margin
+// short of either end. Unbounded (+-inf) when the gain is 0 or the joint has no range.
+void JointLimitAccelerationBounds(const Gains& gains, double lower, double upper, double q, double v, double& lo,
+                                  double& hi);
 
 struct Diagnostics {
   Mode mode = Mode::kSafeDamping;
@@ -121,6 +152,8 @@ class MomentumController {
   const Eigen::VectorXd& vdot() const { return vdot_; }
   const Diagnostics& diagnostics() const { return diag_; }
   const Gains& gains() const { return gains_; }
+  // This tick's swing-leg joints held at their limit bounds (Gains::limit_deceleration), per leg in leg order.
+  const std::array<std::array<bool, 6>, 2>& limit_clamped() const { return clamped_; }
   const model::Model& model() const { return model_; }
   // CoM, its velocity and the centroidal momentum of the last tick.
   const model::Data& data() const { return d_; }
@@ -165,10 +198,13 @@ class MomentumController {
   model::Data d_;
   Diagnostics diag_;
   Eigen::VectorXd tau_, vdot_;
-  Eigen::VectorXd v_u_;                      // scratch
-  Eigen::VectorXd q_pred_, v_pred_, v_mid_;  // the state actuation_delay ahead
-  Reference ref_pred_;                       // the reference actuation_delay ahead
-  bool have_vdot_ = false;                   // vdot_ is the last tick's command
+  Eigen::VectorXd v_u_;                                   // scratch
+  Eigen::VectorXd q_pred_, v_pred_, v_mid_;               // the state actuation_delay ahead
+  Reference ref_pred_;                                    // the reference actuation_delay ahead
+  bool have_vdot_ = false;                                // vdot_ is the last tick's command
+  static constexpr int kMaxClampPasses = 3;               // swing-leg joints held at a limit bound, at most, per tick
+  static constexpr double kClampedRegularization = 1e-6;  // of a clamped leg's least squares
+  std::array<std::array<bool, 6>, 2> clamped_{};
   double z_pcop_prev_ = 0, omega_prev_ = 3.0;
   bool have_prev_ = false;
   std::array<model::ExternalWrench, 2> f_ext_{};
