@@ -3,7 +3,7 @@
 process: sim_matches_stack): the scenario's walking section unchanged but
 for the varied key, metrics from the recording (deploy/analyze).
 
-    test_gait_envelope.py Flat | Stairs
+    test_gait_envelope.py Flat | FlatLimits | Stairs | PaperGround
 
 Flat: step lengths 0.15-0.35 m and swing times 0.35-0.6 s (the corners and
 the middle) walk ten steps with walk_flat's bounds; up to 0.30 m the
@@ -11,7 +11,10 @@ touchdown error stays within the paper's 3 mm. The swing time given is a
 lower bound: the planner stretches a swing to stride / swing_speed_max
 (1.12 m/s, Planner.LongStridesSwingLongerAtTheSwingFootsSpeedLimit), so
 the 0.35 s corner swings 0.446 s at 0.25 m, 0.536 s at 0.30 m and 0.625 s
-at 0.35 m, where it is the same run as the 0.6 s corner. Stairs: the staircases of
+at 0.35 m, where it is the same run as the 0.6 s corner. FlatLimits: the
+defaults' 0.30 m / 0.35 s corner drives the trailing hip into its stop; with
+the controller's joint-limit bounds and walking.toe_off_at_reach every
+corner lands within 3 mm and no joint meets a limit. Stairs: the staircases of
 the rise x tread map that climb today (README, deploy/sweep), every link
 colliding: ten steps, no fall, no non-foot contact, on the toes.
 """
@@ -24,13 +27,15 @@ import testkit  # noqa: E402
 
 
 class GaitEnvelope(unittest.TestCase):
-    def check_runs(self, scenario, cases, check, steps, collide=True):
+    def check_runs(self, scenario, cases, check, steps, collide=True, args=()):
         """Each case a {key: value} of --set overrides; `check(metrics, case, what)` adds its bounds;
         `steps` the footsteps planned (a climb of ten stairs: ten and the two closing ones on the top);
-        `collide`: every link collides (no non-foot contact allowed), else the paper's ground model."""
+        `collide`: every link collides (no non-foot contact allowed), else the paper's ground model;
+        `args` more toehold-sim options for every case."""
         for case in cases:
             with self.subTest(**case):
-                m, _ = testkit.run_sim(self, scenario, [f"{k}={v}" for k, v in case.items()], keep_recording=False)
+                m, _ = testkit.run_sim(self, scenario, [f"{k}={v}" for k, v in case.items()], keep_recording=False,
+                                       args=args)
                 what = f"{case}: {m}"
                 self.assertFalse(m["fell"], what)
                 self.assertEqual(m["steps_completed"], m["steps_planned"], what)
@@ -47,6 +52,29 @@ class GaitEnvelope(unittest.TestCase):
                 self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, what)
         self.check_runs("walk_flat", [{"walking.step_length": length, "walking.swing_time": swing}
                                       for length in (0.15, 0.25, 0.30, 0.35) for swing in (0.35, 0.60)], check, 10)
+
+    def test_flat_limits(self):
+        # Issue 15 item 4, joint-limit avoidance: at 0.30 m steps with a
+        # 0.35 s swing the trailing hip reaches its extension stop at speed
+        # (10.6 rad/s just after lift-off). With the controller's limit
+        # bounds and the trailing heel rising when its leg runs out of reach
+        # (both off by default: they move stairs_steep past the paper's
+        # bounds, README) no joint reaches a limit at more than 1 rad/s, and
+        # every corner of the flat envelope, 0.35 m included, lands within
+        # the paper's 3 mm.
+        m, _ = testkit.run_sim(self, "walk_flat", ["walking.step_length=0.30", "walking.swing_time=0.35"],
+                               keep_recording=False)
+        self.assertGreaterEqual(m["joint_limit_impacts"], 1, m)
+        self.assertIn("l_hip_pitch", m["joint_limit_impact_joints"], m)
+        self.assertGreater(m["joint_limit_impact_speed_max"], 3.0, m)
+
+        def check(m, case, what):
+            self.assertEqual(m["joint_limit_impacts"], 0, what)
+            self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, what)
+        self.check_runs("walk_flat", [{"walking.step_length": length, "walking.swing_time": swing,
+                                       "walking.toe_off_at_reach": "true"}
+                                      for length in (0.15, 0.25, 0.30, 0.35) for swing in (0.35, 0.60)], check, 10,
+                        args=("--gain", "limit_deceleration=300"))
 
     def test_stairs(self):
         def check(m, case, what):
@@ -68,4 +96,5 @@ class GaitEnvelope(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    testkit.main(GaitEnvelope, {"Flat": "test_flat", "Stairs": "test_stairs", "PaperGround": "test_paper_ground"})
+    testkit.main(GaitEnvelope, {"Flat": "test_flat", "FlatLimits": "test_flat_limits", "Stairs": "test_stairs",
+                                "PaperGround": "test_paper_ground"})

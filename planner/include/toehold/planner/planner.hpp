@@ -121,10 +121,12 @@ struct WalkingConfig {
   double toe_off_fraction = 0.5;  // of the CoM's way to the leading toe before a flat trailing foot's heel lifts
   // Off a step up too (flat ground, a step down), a flat trailing foot rises
   // onto its toes in transfer once its leg would stretch past stance_knee_min.
-  // Off by default: alone it mends 0.35 m flat steps (touchdown 14.1 -> 4.4 mm)
-  // but puts 0.30 m ones 6.5 mm off, the stance foot yawing about its toe
-  // after a toe lift-off (README: with the friction limit and the estimator
-  // options every flat step length holds 3 mm).
+  // Alone it mends 0.35 m flat steps (touchdown 14.1 -> 4.4 mm) but puts
+  // 0.30 m ones 6.5 mm off: the trailing hip, swinging from its toes, reaches
+  // its extension stop at 3.9 rad/s and the jolt slips the stance foot. With
+  // the controller's joint-limit bounds (Gains::limit_deceleration = 300)
+  // every flat step length of 0.15-0.35 m lands within 1.4 mm. Off by
+  // default, as those bounds are (the README says why).
   bool toe_off_at_reach = false;
   // rad: a stance foot's knee keeps at least this bend: a flat trailing foot
   // rises onto its toes, and a toes-only foot pitches further than its blend
