@@ -221,18 +221,18 @@ TEST(MomentumController, StanceFootAccelerationIsZeroAndSwingFootFollowsThePd) {
   EXPECT_GT(a1(5), 1.0);
 }
 
-// Joint-limit avoidance: a joint braking at its bound from any speed stops
-// short of its limit (a 1 kHz double integrator, pushed toward the limit by
-// a large free acceleration), and far from the limit the bound is loose.
-// The limit bounds as the README's measured runs use them (off by default).
-Gains WithLimitBounds() {
+// The joint-limit bounds on (as by default, 300 rad/s^2) and off.
+Gains WithLimitBounds(bool on) {
   Gains g;
-  g.limit_deceleration = 300.0;
+  g.limit_deceleration = on ? 300.0 : 0.0;
   return g;
 }
 
+// Joint-limit avoidance: a joint braking at its bound from any speed stops
+// short of its limit (a 1 kHz double integrator, pushed toward the limit by
+// a large free acceleration), and far from the limit the bound is loose.
 TEST(JointLimits, BrakingAtTheBoundStopsShortOfTheLimit) {
-  const Gains G = WithLimitBounds();
+  const Gains G = WithLimitBounds(true);
   for (double v0 : {0.5, 3.0, 10.0, 12.0}) {
     double q = 0.0, v = v0, q_max = q;
     for (int k = 0; k < 2000; ++k) {
@@ -250,7 +250,7 @@ TEST(JointLimits, BrakingAtTheBoundStopsShortOfTheLimit) {
   JointLimitAccelerationBounds(G, -2.4, 0.6, -1.0, 1.0, lo, hi);
   EXPECT_GT(hi, 1000.0);
   EXPECT_LT(lo, -1000.0);
-  JointLimitAccelerationBounds(Gains{}, -2.4, 0.6, 0.6, 5.0, lo, hi);  // off by default
+  JointLimitAccelerationBounds(WithLimitBounds(false), -2.4, 0.6, 0.6, 5.0, lo, hi);
   EXPECT_TRUE(std::isinf(hi) && std::isinf(lo));
 }
 
@@ -275,9 +275,9 @@ TEST(MomentumController, ASwingLegJointNearItsLimitIsHeldAtItsBound) {
   model::CalcForwardKinematics(m, moving, q, v);
   ref.feet[1].V_d = model::FrameVelocity(m, moving, m.humanoid().sole_frame[1], model::ReferenceFrame::kWorldAligned);
   ref.feet[0].constraint = FootConstraint::kFlat;
-  MomentumController free_leg(m);  // the default: no limit bounds
+  MomentumController free_leg(m, WithLimitBounds(false));
   ASSERT_TRUE(free_leg.Compute(q, v, ref)) << free_leg.diagnostics().reason;
-  MomentumController c(m, WithLimitBounds());
+  MomentumController c(m, WithLimitBounds(true));
   ASSERT_TRUE(c.Compute(q, v, ref)) << c.diagnostics().reason;
   double lo, hi;
   JointLimitAccelerationBounds(c.gains(), m.joints()[static_cast<size_t>(hip)].lower, upper,

@@ -194,6 +194,7 @@ TEST(Planner, ALongFlatStrideRaisesTheTrailingHeelOnlyWhenItsLegRunsOutOfReach) 
   cfg.walking.steps = 4;
   cfg.walking.step_length = 0.6;
   cfg.walking.stance_knee_min = 0.2;
+  cfg.walking.toe_off_at_reach = false;
   const WalkLog flat = Walk(model, cfg, -1, true);
   EXPECT_EQ(flat.toe_line_ticks, 0) << "without the rule a flat-ground foot stays flat";
   cfg.walking.toe_off_at_reach = true;
