@@ -429,6 +429,8 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
   }
 }
 
+constexpr double kMinLimitTimeConstant = 1e-4;  // s: a limit_time_constant of 0 bounds as this (no 0 / 0)
+
 void JointLimitAccelerationBounds(const Gains& G, double lower, double upper, double q, double v, double& lo,
                                   double& hi) {
   lo = -INFINITY;
@@ -439,8 +441,9 @@ void JointLimitAccelerationBounds(const Gains& G, double lower, double upper, do
   const auto braking_speed = [&](double d) {
     return std::sqrt(G.limit_touch_speed * G.limit_touch_speed + 2.0 * G.limit_deceleration * std::max(d, 0.0));
   };
-  hi = (braking_speed(upper - G.limit_margin - q) - v) / G.limit_time_constant;
-  lo = (-braking_speed(q - lower - G.limit_margin) - v) / G.limit_time_constant;
+  const double tau = std::max(G.limit_time_constant, kMinLimitTimeConstant);
+  hi = (braking_speed(upper - G.limit_margin - q) - v) / tau;
+  lo = (-braking_speed(q - lower - G.limit_margin) - v) / tau;
   if (lo > hi) lo = hi = 0.5 * (lo + hi);  // a range narrower than both margins
 }
 

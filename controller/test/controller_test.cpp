@@ -294,6 +294,11 @@ TEST(MomentumController, ASwingLegJointNearItsLimitIsHeldAtItsBound) {
   model::Data d(m);
   model::CalcForwardKinematics(m, d, q, v, c.vdot());
   EXPECT_LT(d.A[m.humanoid().foot_body[0]].norm(), 1e-9);
+  // And a tick that clamps allocates nothing either.
+  const long before = testkit::HeapAllocationCount();
+  for (int i = 0; i < 100; ++i) c.Compute(q, v, ref);
+  EXPECT_EQ(testkit::HeapAllocationCount() - before, 0);
+  EXPECT_TRUE(c.limit_clamped()[1][static_cast<size_t>(k)]);
 }
 
 TEST(MomentumController, FallsBackToSafeModeOnBadInput) {
