@@ -332,6 +332,11 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
   Vector6d hdot_d = diag_.W_gr;
   hdot_d(5) -= m * g;  // + W_g (5)
   const Vector6d b = hdot_d - d_.Agdot_v;
+  // Joint j's limit bounds at (qj, vj), from its URDF range.
+  const auto LimitBounds = [&](int j, double qj, double vj, double& lo, double& hi) {
+    const model::JointInfo& info = model_.joints()[static_cast<size_t>(j)];
+    JointLimitAccelerationBounds(G, info.lower, info.upper, qj, vj, lo, hi);
+  };
   // Upper body PD (27), each joint's acceleration within its limit bounds.
   const auto& upper = hl.upper_body_joints;
   for (size_t k = 0; k < upper.size(); ++k) {
@@ -340,8 +345,7 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
     const double q_d = ref.q_u_d.size() ? ref.q_u_d(static_cast<int>(k)) : 0.0;
     const double qj = q(Model::PositionIndex(j)), vj = v(Model::VelocityIndex(j));
     double lo, hi;
-    JointLimitAccelerationBounds(G, model_.joints()[static_cast<size_t>(j)].lower,
-                                 model_.joints()[static_cast<size_t>(j)].upper, qj, vj, lo, hi);
+    LimitBounds(j, qj, vj, lo, hi);
     v_u_(static_cast<int>(k)) = std::clamp(G.k_u * (q_d - qj) + G.b_u * (qd_d - vj), lo, hi);
   }
   // Legs (29): vdot_l,i = J_i+ c_i - J_i+ vdot_p, c_i = Tdot_i - Jdot_i v_l,i.
@@ -393,9 +397,7 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
         if (clamped_[f][static_cast<size_t>(k)]) continue;
         const int j = hl.leg_joints[f][k];
         double lo, hi;
-        JointLimitAccelerationBounds(G, model_.joints()[static_cast<size_t>(j)].lower,
-                                     model_.joints()[static_cast<size_t>(j)].upper, q(Model::PositionIndex(j)),
-                                     v(Model::VelocityIndex(j)), lo, hi);
+        LimitBounds(j, q(Model::PositionIndex(j)), v(Model::VelocityIndex(j)), lo, hi);
         const double over = std::max(vdot_l(k) - hi, lo - vdot_l(k));
         if (over > worst) {
           worst = over;
@@ -409,7 +411,8 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
     const int f = worst_f;
     clamped_[f][static_cast<size_t>(worst_k)] = true;
     a_fixed[f](worst_k) = worst_bound;
-    // The free joints solve J_F vdot_F = c - J_S a_S - vdot_p in least squares.
+    // The free joints solve J_F vdot_F = c - J_S a_S - vdot_p in least squares
+    // (that leg's singularity escape, a joint-space term, is dropped).
     Matrix6d Jz = J[f];
     for (int k = 0; k < 6; ++k) {
       if (clamped_[f][static_cast<size_t>(k)]) Jz.col(k).setZero();

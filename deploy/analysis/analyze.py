@@ -36,7 +36,8 @@ KEYS = ["scenario", "fell", "fall_time_s", "fall_step", "fall_state", "steps_pla
         "icp_error_at_single_support_mm_mean", "icp_error_at_single_support_mm_max",
         "icp_error_at_single_support_mm_by_step", "toe_only_stance_fraction", "non_foot_contacts",
         "non_foot_penetration_max_mm", "non_foot_penetration_seconds", "non_foot_penetration_links",
-        "joint_limit_impacts", "joint_limit_impact_speed_max", "joint_limit_impact_joints", "sim_seconds", "wall_seconds", "realtime_factor", "controller_tick_us_p50",
+        "joint_limit_impacts", "joint_limit_impact_speed_max", "joint_limit_impact_joints",
+        "sim_seconds", "wall_seconds", "realtime_factor", "controller_tick_us_p50",
         "controller_tick_us_p99", "ticks", "missed_ticks"]
 FELL_HEIGHT_ERROR = 0.25  # m: the true CoM this far from z_d counts as a fall
 FELL_TILT = 1.0           # rad: the true pelvis this far from upright counts as a fall
@@ -123,11 +124,16 @@ def rounded(v, digits=6):
     return float(f"{v:.{digits}g}")
 
 
-def body_names(urdf=None):
-    """Model body names by index (body 0 = the root link, body b = the child of moving joint b - 1, in file order)."""
+def moving_joints(urdf=None):
+    """The URDF's root element and its moving joints, in file order (the model's joint order)."""
     import xml.etree.ElementTree as ET
     root = ET.parse(urdf or os.path.join(ROOT, "model", "urdf", "toehold.urdf")).getroot()
-    joints = [j for j in root.findall("joint") if j.get("type") != "fixed"]
+    return root, [j for j in root.findall("joint") if j.get("type") != "fixed"]
+
+
+def body_names(urdf=None):
+    """Model body names by index (body 0 = the root link, body b = the child of moving joint b - 1, in file order)."""
+    root, joints = moving_joints(urdf)
     children = {j.find("child").get("link") for j in root.findall("joint")}
     base = [l.get("name") for l in root.findall("link") if l.get("name") not in children]
     return base + [j.find("child").get("link") for j in joints]
@@ -135,10 +141,8 @@ def body_names(urdf=None):
 
 def joint_limits(urdf=None):
     """(name, lower, upper) of each moving joint, in the model's (file) order."""
-    import xml.etree.ElementTree as ET
-    root = ET.parse(urdf or os.path.join(ROOT, "model", "urdf", "toehold.urdf")).getroot()
     return [(j.get("name"), float(j.find("limit").get("lower")), float(j.find("limit").get("upper")))
-            for j in root.findall("joint") if j.get("type") != "fixed"]
+            for j in moving_joints(urdf)[1]]
 
 
 def limit_impacts(rs, t_end):
