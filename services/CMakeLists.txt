@@ -39,9 +39,11 @@ add_library(toehold_service_common STATIC common/src/service.cpp recorder/record
 target_link_libraries(toehold_service_common PUBLIC toehold_service_core CLI11::CLI11)
 toehold_warnings(toehold_service_common)
 
-# The robot side of the seam over DDS (toehold-plant, toehold-bridge-mock): links the ODE plant.
+# The robot side of the seam over DDS (toehold-plant, toehold-bridge-mock):
+# the robot behind plant::RobotInterface (and plant::SimulationInterface when
+# it is a simulation), so a bridge links no physics engine.
 add_library(toehold_robot_service STATIC common/src/robot_service.cpp)
-target_link_libraries(toehold_robot_service PUBLIC toehold_service_common toehold_plant)
+target_link_libraries(toehold_robot_service PUBLIC toehold_service_common)
 toehold_warnings(toehold_robot_service)
 
 function(toehold_service exe src)
@@ -51,13 +53,13 @@ function(toehold_service exe src)
   set_target_properties(${exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 endfunction()
 
-toehold_service(toehold-plant mains/plant_main.cpp toehold_robot_service)
+toehold_service(toehold-plant mains/plant_main.cpp toehold_robot_service toehold_plant)
 toehold_service(toehold-estimator mains/estimator_main.cpp)
 toehold_service(toehold-planner mains/planner_main.cpp)
 toehold_service(toehold-operator mains/operator_main.cpp)
 toehold_service(toehold-controller mains/controller_main.cpp)
 toehold_service(toehold-recorder mains/recorder_main.cpp)
-toehold_service(toehold-bridge-mock mains/bridge_mock_main.cpp toehold_robot_service)
+toehold_service(toehold-bridge-mock mains/bridge_mock_main.cpp toehold_robot_service toehold_mock_robot)
 toehold_service(toehold-bag mains/bag_main.cpp nlohmann_json::nlohmann_json)
 # `toehold-bag view`: the page is bundled by Node.js from deploy/tools (deploy/deps installs it there).
 # --live: Boost.Beast (HTTP and WebSocket; header-only) serves it.

@@ -129,6 +129,10 @@ endforeach()
 find_program(CLANG_FORMAT clang-format REQUIRED)
 add_test(NAME format_check COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/format_check.py ${CLANG_FORMAT}
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+# The robot seam: only the simulation links a physics engine (a real-robot bridge builds without ODE).
+find_program(READELF readelf REQUIRED)
+add_test(NAME link_check COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/link_check.py ${READELF}
+         ${CMAKE_BINARY_DIR}/bin)
 # deploy/bench --quick: every benchmark runs and writes every key (no budget asserted).
 toehold_mp_test(bench_quick ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_bench.py Quick)
 set_tests_properties(bench_quick PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)

@@ -15,6 +15,7 @@
 #include "../sim/sim.hpp"
 #include "cdr.hpp"
 #include "sample_fill.hpp"
+#include "toehold/plant/ode_plant.hpp"
 #include "toehold/services/recording.hpp"
 #include "toehold/services/stack_messages.hpp"
 

@@ -67,7 +67,7 @@ void AddSensorFaultOptions(CLI::App& app, SensorFaults& f) {
 }
 
 RobotService::RobotService(ServiceNode& node, plant::RobotInterface& robot, uint64_t joint_name_hash,
-                           RobotServiceOptions options, plant::OdePlant* sim, SensorFaults faults)
+                           RobotServiceOptions options, plant::SimulationInterface* sim, SensorFaults faults)
     : node_(node),
       robot_(robot),
       sim_(sim),

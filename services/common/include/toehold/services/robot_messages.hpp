@@ -7,7 +7,8 @@
 #include <string>
 
 #include "toehold.h"
-#include "toehold/plant/ode_plant.hpp"
+#include "toehold/plant/robot_interface.hpp"
+#include "toehold/plant/simulation.hpp"
 
 namespace toehold::services {
 

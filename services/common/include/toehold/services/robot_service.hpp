@@ -25,7 +25,8 @@
 #include <deque>
 #include <optional>
 
-#include "toehold/plant/ode_plant.hpp"
+#include "toehold/plant/robot_interface.hpp"
+#include "toehold/plant/simulation.hpp"
 #include "toehold/services/robot_messages.hpp"
 #include "toehold/services/service.hpp"
 #include "toehold/services/tick.hpp"
@@ -73,10 +74,10 @@ void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options);
 
 class RobotService {
  public:
-  // `sim` is the same object as `robot` when it is the ODE plant (ground
-  // truth and perturbations), else nullptr.
+  // `sim`: the same robot's simulation side when it is one (ground truth,
+  // perturbations), else nullptr (a real-robot bridge).
   RobotService(ServiceNode& node, plant::RobotInterface& robot, uint64_t joint_name_hash, RobotServiceOptions options,
-               plant::OdePlant* sim = nullptr, SensorFaults faults = {});
+               plant::SimulationInterface* sim = nullptr, SensorFaults faults = {});
   void Run();
   uint64_t tick() const { return tick_; }
   // The tick whose joint_command the lockstep plant waits for.
@@ -97,7 +98,7 @@ class RobotService {
 
   ServiceNode& node_;
   plant::RobotInterface& robot_;
-  plant::OdePlant* sim_;
+  plant::SimulationInterface* sim_;
   uint64_t hash_;
   RobotServiceOptions opt_;
   SensorFaults faults_;

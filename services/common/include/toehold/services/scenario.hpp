@@ -11,7 +11,7 @@
 
 #include "toehold/model/model.hpp"
 #include "toehold/planner/planner.hpp"
-#include "toehold/plant/ode_plant.hpp"
+#include "toehold/plant/simulation.hpp"
 
 namespace toehold::services {
 
