@@ -113,6 +113,15 @@ struct OdePlant::Impl {
     if (world) dWorldDestroy(world);
   }
 
+  // The constructor's steps, in this order (ODE's collision order follows the geoms').
+  void CreateWorld(const SolverConfig& sc, double gravity_z);
+  void AddBodiesAndHinges(const model::Model& m, const model::Data& d);
+  void AddGeom(dGeomID g, GeomTag tag, bool robot);
+  void AddRobotGeoms(const model::Model& m, double r, const std::array<Vector3d, 2>& contact_offset);
+  void AddEnvironment(const PlantConfig& pc);
+  void SetState(const model::Model& m, model::Data& d, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
+  void StartImu(const model::Model& m, const model::Data& d);
+
   static void NearCallback(void* self, dGeomID a, dGeomID b) { static_cast<Impl*>(self)->Collide(a, b); }
 
   void Collide(dGeomID a, dGeomID b) {
@@ -154,6 +163,158 @@ struct OdePlant::Impl {
   }
 };
 
+// The world: ODE's solver settings and two collision spaces, so that only
+// robot-vs-world pairs are ever tested.
+void OdePlant::Impl::CreateWorld(const SolverConfig& sc, double gravity_z) {
+  dRandSetSeed(sc.seed);  // QuickStep shuffles constraint rows with ODE's global generator
+  world = dWorldCreate();
+  dWorldSetGravity(world, 0, 0, gravity_z);
+  dWorldSetQuickStepNumIterations(world, sc.quickstep_iterations);
+  dWorldSetERP(world, sc.world_erp);
+  dWorldSetCFM(world, sc.world_cfm);
+  dWorldSetContactSurfaceLayer(world, 0.0);
+  dWorldSetAutoDisableFlag(world, 0);
+  space = dSimpleSpaceCreate(nullptr);
+  world_space = dSimpleSpaceCreate(nullptr);
+  dSpaceSetCleanup(space, 0);
+  dSpaceSetCleanup(world_space, 0);
+  contact_group = dJointGroupCreate(0);
+  tags.reserve(128);  // geom data points into this vector: never reallocate
+}
+
+// One ODE body per link at its CoM with the link's orientation, placed at
+// the configuration `d` holds (the neutral one: hinge angles are zero as
+// built), and a hinge with the URDF's limits as stops per joint.
+void OdePlant::Impl::AddBodiesAndHinges(const model::Model& m, const model::Data& d) {
+  bodies.resize(static_cast<size_t>(m.nb()));
+  for (int b = 0; b < m.nb(); ++b) {
+    const model::Body& body = m.bodies()[b];
+    dBodyID id = dBodyCreate(world);
+    dMass mass;
+    const auto& I = body.I_com_B;
+    dMassSetParameters(&mass, body.inertia.m, 0, 0, 0, I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2));
+    dBodySetMass(id, &mass);
+    const Vector3d c = d.X_WB[b].Apply(body.com_B);
+    dBodySetPosition(id, c.x(), c.y(), c.z());
+    dMatrix3 R;
+    ToOde(d.X_WB[b].R, R);
+    dBodySetRotation(id, R);
+    dBodySetGyroscopicMode(id, 1);
+    bodies[static_cast<size_t>(b)] = id;
+  }
+  hinges.resize(static_cast<size_t>(m.nj()));
+  for (int b = 1; b < m.nb(); ++b) {
+    const model::Body& body = m.bodies()[b];
+    if (body.joint_type != model::JointType::kRevolute) throw std::invalid_argument("plant: only revolute joints");
+    dJointID h = dJointCreateHinge(world, nullptr);
+    dJointAttach(h, bodies[static_cast<size_t>(body.parent)], bodies[static_cast<size_t>(b)]);
+    const Vector3d anchor = d.X_WB[b].p;
+    const Vector3d axis = d.X_WB[b].R * body.axis;
+    dJointSetHingeAnchor(h, anchor.x(), anchor.y(), anchor.z());
+    dJointSetHingeAxis(h, axis.x(), axis.y(), axis.z());
+    // ODE measures body1 relative to body2: its angle is -q, so the URDF's
+    // [lower, upper] becomes [-upper, -lower] (NOTES-ODE.md, the hinge sign trap).
+    const auto& info = m.joints()[body.joint];
+    dJointSetHingeParam(h, dParamLoStop, -info.upper);
+    dJointSetHingeParam(h, dParamHiStop, -info.lower);
+    hinges[static_cast<size_t>(body.joint)] = h;
+  }
+}
+
+void OdePlant::Impl::AddGeom(dGeomID g, GeomTag tag, bool robot) {
+  tags.push_back(tag);
+  dGeomSetData(g, &tags.back());
+  dGeomSetCategoryBits(g, robot ? kRobotCategory : kWorldCategory);
+  dGeomSetCollideBits(g, robot ? kWorldCategory : kRobotCategory);
+  geoms.push_back(g);
+}
+
+// The robot's collision geometry. Feet: only the paper's four contact
+// points, as spheres whose lowest point is the URDF contact point (moved by
+// `contact_offset`, model mismatch) when the sole is flat. Other links:
+// model::LinkCollisionShapes (boxes and capsules), which push back or are
+// only detected (ContactConfig::non_foot_collide).
+void OdePlant::Impl::AddRobotGeoms(const model::Model& m, double r, const std::array<Vector3d, 2>& contact_offset) {
+  if (m.has_humanoid_layout()) {
+    const auto& hl = m.humanoid();
+    for (int f = 0; f < 2; ++f) {
+      const int b = hl.foot_body[f];
+      const model::Frame& sole = m.frames()[hl.sole_frame[f]];
+      const Vector3d up_B = sole.X_body_frame.R.col(2);
+      for (int k = 0; k < 4; ++k) {
+        const model::Frame& cf = m.frames()[hl.contact_frame[f][k]];
+        const Vector3d center_B =
+            cf.X_body_frame.p + contact_offset[static_cast<size_t>(f)] + r * up_B - m.bodies()[b].com_B;
+        dGeomID g = dCreateSphere(space, r);
+        dGeomSetBody(g, bodies[static_cast<size_t>(b)]);
+        dGeomSetOffsetPosition(g, center_B.x(), center_B.y(), center_B.z());
+        AddGeom(g, {GeomTag::kFootSphere, 4 * f + k}, true);
+        spheres[static_cast<size_t>(4 * f + k)] = g;
+      }
+    }
+  }
+  for (const model::LinkShape& shape : model::LinkCollisionShapes(m)) {
+    const model::Body& body = m.bodies()[shape.body];
+    dGeomID g = shape.kind == model::LinkShape::Kind::kBox
+                    ? dCreateBox(space, shape.size.x(), shape.size.y(), shape.size.z())
+                    : dCreateCapsule(space, shape.size.x(), shape.size.y());
+    dGeomSetBody(g, bodies[static_cast<size_t>(shape.body)]);
+    const Vector3d off = shape.X_body_shape.p - body.com_B;
+    dGeomSetOffsetPosition(g, off.x(), off.y(), off.z());
+    dMatrix3 R;
+    ToOde(shape.X_body_shape.R, R);
+    dGeomSetOffsetRotation(g, R);
+    AddGeom(g, {GeomTag::kRobotPart, shape.body}, true);
+  }
+}
+
+// The environment: the ground plane and the staircase's blocks (static geoms).
+void OdePlant::Impl::AddEnvironment(const PlantConfig& pc) {
+  if (!pc.ground) return;
+  AddGeom(dCreatePlane(world_space, 0, 0, 1, 0), {GeomTag::kWorld, -1}, false);
+  if (!pc.stairs) return;
+  const auto& s = pc.stairs_config;
+  if (!(s.tread > 0) || !(s.rise > 0) || s.count < 0) throw std::invalid_argument("stairs: tread, rise > 0");
+  for (const StairBlock& block : StairBlocks(s)) {
+    dGeomID g = dCreateBox(world_space, block.size.x(), block.size.y(), block.size.z());
+    dGeomSetPosition(g, block.centre.x(), block.centre.y(), block.centre.z());
+    AddGeom(g, {GeomTag::kWorld, -1}, false);
+  }
+}
+
+// Every body moved to configuration q with velocity v (d: their kinematics
+// on return), and the IMU point's velocity for the first tick's acceleration.
+void OdePlant::Impl::SetState(const model::Model& m, model::Data& d, const Eigen::VectorXd& q,
+                              const Eigen::VectorXd& v) {
+  if (q.size() != m.nq() || v.size() != m.nv()) {
+    throw std::invalid_argument("initial state: expected q of " + std::to_string(m.nq()) + " and v of " +
+                                std::to_string(m.nv()) + ", got " + std::to_string(q.size()) + " and " +
+                                std::to_string(v.size()));
+  }
+  model::CalcForwardKinematics(m, d, q, v);
+  for (int b = 0; b < m.nb(); ++b) {
+    const dBodyID id = bodies[static_cast<size_t>(b)];
+    const Vector3d c = d.X_WB[b].Apply(m.bodies()[b].com_B);
+    dBodySetPosition(id, c.x(), c.y(), c.z());
+    dMatrix3 R;
+    ToOde(d.X_WB[b].R, R);
+    dBodySetRotation(id, R);
+    const Vector3d omega = d.V[b].head<3>();
+    const Vector3d vc = d.V[b].tail<3>() + omega.cross(c);
+    dBodySetAngularVel(id, omega.x(), omega.y(), omega.z());
+    dBodySetLinearVel(id, vc.x(), vc.y(), vc.z());
+  }
+}
+
+void OdePlant::Impl::StartImu(const model::Model& m, const model::Data& d) {
+  if (!m.has_humanoid_layout()) return;
+  const model::Transform X_WI = model::FramePose(m, d, m.humanoid().imu_frame);
+  const dReal* wv = dBodyGetAngularVel(bodies[0]);
+  const dReal* lv = dBodyGetLinearVel(bodies[0]);
+  const Vector3d pc = V3(dBodyGetPosition(bodies[0]));
+  imu_velocity_prev = V3(lv) + V3(wv).cross(X_WI.p - pc);
+}
+
 OdePlant::OdePlant(const model::Model& model, PlantConfig config)
     : model_(ApplyMassScale(model, config.mass_scale)), config_(std::move(config)), impl_(std::make_unique<Impl>()) {
   InitOdeOnce();
@@ -182,150 +343,18 @@ OdePlant::OdePlant(const model::Model& model, PlantConfig config)
   w.command.mode = CommandMode::kDamping;
   w.command.tau = Eigen::VectorXd::Zero(model_.nj());
 
-  dRandSetSeed(sc.seed);  // QuickStep shuffles constraint rows with ODE's global generator
-  w.world = dWorldCreate();
-  dWorldSetGravity(w.world, 0, 0, config_.gravity ? model_.gravity().z() : 0.0);
-  dWorldSetQuickStepNumIterations(w.world, sc.quickstep_iterations);
-  dWorldSetERP(w.world, sc.world_erp);
-  dWorldSetCFM(w.world, sc.world_cfm);
-  dWorldSetContactSurfaceLayer(w.world, 0.0);
-  dWorldSetAutoDisableFlag(w.world, 0);
-  // Two spaces so that only robot-vs-world pairs are ever tested.
-  w.space = dSimpleSpaceCreate(nullptr);
-  w.world_space = dSimpleSpaceCreate(nullptr);
-  dSpaceSetCleanup(w.space, 0);
-  dSpaceSetCleanup(w.world_space, 0);
-  w.contact_group = dJointGroupCreate(0);
-  w.tags.reserve(128);  // geom data points into this vector: never reallocate
-
-  // Bodies at the neutral configuration (hinge angles are zero as built).
+  w.CreateWorld(sc, config_.gravity ? model_.gravity().z() : 0.0);
   const Eigen::VectorXd q0 = model_.NeutralConfiguration();
   model::Data d(model_);
   model::CalcForwardKinematics(model_, d, q0);
-  w.bodies.resize(model_.nb());
-  for (int b = 0; b < model_.nb(); ++b) {
-    const model::Body& body = model_.bodies()[b];
-    dBodyID id = dBodyCreate(w.world);
-    dMass m;
-    const auto& I = body.I_com_B;
-    dMassSetParameters(&m, body.inertia.m, 0, 0, 0, I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2));
-    dBodySetMass(id, &m);
-    // ODE bodies sit at the link CoM with the link's orientation.
-    const Vector3d c = d.X_WB[b].Apply(body.com_B);
-    dBodySetPosition(id, c.x(), c.y(), c.z());
-    dMatrix3 R;
-    ToOde(d.X_WB[b].R, R);
-    dBodySetRotation(id, R);
-    dBodySetGyroscopicMode(id, 1);
-    w.bodies[b] = id;
-  }
-  w.hinges.resize(model_.nj());
-  for (int b = 1; b < model_.nb(); ++b) {
-    const model::Body& body = model_.bodies()[b];
-    if (body.joint_type != model::JointType::kRevolute) throw std::invalid_argument("plant: only revolute joints");
-    dJointID h = dJointCreateHinge(w.world, nullptr);
-    dJointAttach(h, w.bodies[body.parent], w.bodies[b]);
-    const Vector3d anchor = d.X_WB[b].p;
-    const Vector3d axis = d.X_WB[b].R * body.axis;
-    dJointSetHingeAnchor(h, anchor.x(), anchor.y(), anchor.z());
-    dJointSetHingeAxis(h, axis.x(), axis.y(), axis.z());
-    // ODE measures body1 relative to body2: its angle is -q, so the URDF's
-    // [lower, upper] becomes [-upper, -lower] (NOTES-ODE.md, the hinge sign trap).
-    const auto& info = model_.joints()[body.joint];
-    dJointSetHingeParam(h, dParamLoStop, -info.upper);
-    dJointSetHingeParam(h, dParamHiStop, -info.lower);
-    w.hinges[body.joint] = h;
-  }
-
-  // Collision geometry. Feet: only the paper's four contact points, as spheres
-  // whose lowest point is the URDF contact point when the sole is flat.
-  auto add_geom = [&](dGeomID g, GeomTag tag, bool robot) {
-    w.tags.push_back(tag);
-    dGeomSetData(g, &w.tags.back());
-    dGeomSetCategoryBits(g, robot ? kRobotCategory : kWorldCategory);
-    dGeomSetCollideBits(g, robot ? kWorldCategory : kRobotCategory);
-    w.geoms.push_back(g);
-  };
-  const double r = cc.sphere_radius;
-  if (model_.has_humanoid_layout()) {
-    const auto& hl = model_.humanoid();
-    for (int f = 0; f < 2; ++f) {
-      const int b = hl.foot_body[f];
-      const model::Frame& sole = model_.frames()[hl.sole_frame[f]];
-      const Vector3d up_B = sole.X_body_frame.R.col(2);
-      for (int k = 0; k < 4; ++k) {
-        const model::Frame& cf = model_.frames()[hl.contact_frame[f][k]];
-        const Vector3d center_B =
-            cf.X_body_frame.p + config_.contact_offset[static_cast<size_t>(f)] + r * up_B - model_.bodies()[b].com_B;
-        dGeomID g = dCreateSphere(w.space, r);
-        dGeomSetBody(g, w.bodies[b]);
-        dGeomSetOffsetPosition(g, center_B.x(), center_B.y(), center_B.z());
-        add_geom(g, {GeomTag::kFootSphere, 4 * f + k}, true);
-        w.spheres[4 * f + k] = g;
-      }
-    }
-  }
-  // Other links: model::LinkCollisionShapes (boxes and capsules). They only
-  // serve to detect non-foot contacts (a shin on a step, a fall).
-  for (const model::LinkShape& shape : model::LinkCollisionShapes(model_)) {
-    const model::Body& body = model_.bodies()[shape.body];
-    dGeomID g = shape.kind == model::LinkShape::Kind::kBox
-                    ? dCreateBox(w.space, shape.size.x(), shape.size.y(), shape.size.z())
-                    : dCreateCapsule(w.space, shape.size.x(), shape.size.y());
-    dGeomSetBody(g, w.bodies[shape.body]);
-    const Vector3d off = shape.X_body_shape.p - body.com_B;
-    dGeomSetOffsetPosition(g, off.x(), off.y(), off.z());
-    dMatrix3 R;
-    ToOde(shape.X_body_shape.R, R);
-    dGeomSetOffsetRotation(g, R);
-    add_geom(g, {GeomTag::kRobotPart, shape.body}, true);
-  }
-
-  // Environment.
-  if (config_.ground) {
-    add_geom(dCreatePlane(w.world_space, 0, 0, 1, 0), {GeomTag::kWorld, -1}, false);
-    if (config_.stairs) {
-      const auto& s = config_.stairs_config;
-      if (!(s.tread > 0) || !(s.rise > 0) || s.count < 0) throw std::invalid_argument("stairs: tread, rise > 0");
-      for (const StairBlock& block : StairBlocks(s)) {
-        dGeomID g = dCreateBox(w.world_space, block.size.x(), block.size.y(), block.size.z());
-        dGeomSetPosition(g, block.centre.x(), block.centre.y(), block.centre.z());
-        add_geom(g, {GeomTag::kWorld, -1}, false);
-      }
-    }
-  }
-
-  // Perturbations from the scenario.
+  w.AddBodiesAndHinges(model_, d);
+  w.AddRobotGeoms(model_, cc.sphere_radius, config_.contact_offset);
+  w.AddEnvironment(config_);
   for (const auto& p : config_.perturbations) AddPerturbation(p);
-
-  // Initial state.
-  Eigen::VectorXd q = config_.initial_q.size() ? config_.initial_q : q0;
-  Eigen::VectorXd v = config_.initial_v.size() ? config_.initial_v : Eigen::VectorXd::Zero(model_.nv());
-  if (q.size() != model_.nq() || v.size() != model_.nv()) {
-    throw std::invalid_argument("initial state: expected q of " + std::to_string(model_.nq()) + " and v of " +
-                                std::to_string(model_.nv()) + ", got " + std::to_string(q.size()) + " and " +
-                                std::to_string(v.size()));
-  }
-  model::CalcForwardKinematics(model_, d, q, v);
-  for (int b = 0; b < model_.nb(); ++b) {
-    const Vector3d c = d.X_WB[b].Apply(model_.bodies()[b].com_B);
-    dBodySetPosition(w.bodies[b], c.x(), c.y(), c.z());
-    dMatrix3 R;
-    ToOde(d.X_WB[b].R, R);
-    dBodySetRotation(w.bodies[b], R);
-    const Vector3d omega = d.V[b].head<3>();
-    const Vector3d vc = d.V[b].tail<3>() + omega.cross(c);
-    dBodySetAngularVel(w.bodies[b], omega.x(), omega.y(), omega.z());
-    dBodySetLinearVel(w.bodies[b], vc.x(), vc.y(), vc.z());
-  }
+  w.SetState(model_, d, config_.initial_q.size() ? config_.initial_q : q0,
+             config_.initial_v.size() ? config_.initial_v : Eigen::VectorXd::Zero(model_.nv()));
   UpdateTruth();
-  if (model_.has_humanoid_layout()) {
-    const model::Transform X_WI = model::FramePose(model_, d, model_.humanoid().imu_frame);
-    const dReal* wv = dBodyGetAngularVel(w.bodies[0]);
-    const dReal* lv = dBodyGetLinearVel(w.bodies[0]);
-    const Vector3d pc = V3(dBodyGetPosition(w.bodies[0]));
-    w.imu_velocity_prev = V3(lv) + V3(wv).cross(X_WI.p - pc);
-  }
+  w.StartImu(model_, d);
 }
 
 OdePlant::~OdePlant() = default;

@@ -122,7 +122,6 @@ struct GroundTruthState {
   double non_foot_penetration = 0;        // m: deepest non-foot geom inside the world this tick
 };
 
-
 // A simulation behind the robot seam: ground truth every tick (the
 // recording's reference for every metric) and pushes on its links.
 class SimulationInterface {
