@@ -66,7 +66,8 @@ toehold_mp_gtest(plant_service_test
   PlantService.RealtimeRefusesOldCommandsAndRearmsAfterAStreak
   PlantService.PerturbationTopicPushesTheRobot
   BridgeMock.EmitsEveryFaultItOffers
-  BridgeMock.LockstepWatchdogGoesSafeWhenCommandsStop)
+  BridgeMock.LockstepWatchdogGoesSafeWhenCommandsStop
+  BridgeMock.AWatchdogsSafeModeHoldsUntilTheOperatorResumes)
 
 add_executable(recorder_test integration/recorder_test.cpp)
 target_link_libraries(recorder_test PRIVATE toehold_service_common toehold_robot_service toehold_test_fixtures nlohmann_json::nlohmann_json GTest::gtest_main)

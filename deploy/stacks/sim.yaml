@@ -4,7 +4,7 @@
 # --pipeline: the plant steps tick k+1 with tick k-1's command, the
 # controller controls the state one tick ahead); without the recorder
 # (deploy/run --no-record): record=0, state_readers=1, truth_readers=0,
-# operator_readers=1.
+# operator_readers=2.
 sigint_timeout: 3.0
 sigterm_timeout: 2.0
 defaults:
@@ -16,7 +16,7 @@ defaults:
   chain_cpu: "-1"         # (-1: any; deploy/run --realtime: 1 and 0, so a plant step never holds the chain back)
   state_readers: "2"      # robot_state readers tick 0 waits for: estimator, recorder
   truth_readers: "1"      # ground_truth readers: the recorder
-  operator_readers: "2"   # operator_command readers: planner, recorder
+  operator_readers: "3"   # operator_command readers: planner, recorder, plant (OPERATOR_RESUME)
 services:
   - name: recorder
     when: "{record}"

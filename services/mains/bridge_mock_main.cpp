@@ -16,7 +16,8 @@ int main(int argc, char** argv) {
   AddCommonOptions(app, common);
   std::string urdf = TOEHOLD_URDF_PATH;
   RobotServiceOptions opt;
-  opt.lockstep_timeout_s = 0.1;  // a robot does not stop while the stack is silent
+  opt.lockstep_timeout_s = 0.1;      // a robot does not stop while the stack is silent
+  opt.resume_after_watchdog = true;  // and after it was, an operator looks before torque comes back
   SensorFaults faults;
   app.add_option("--urdf", urdf, "robot description");
   app.add_option("--duration", opt.duration_s, "seconds to run (0: until SIGINT)");

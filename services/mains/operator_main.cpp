@@ -1,4 +1,5 @@
-// toehold-operator: sends operator commands (footstep plan, start, stop) to the planner.
+// toehold-operator: sends operator commands (footstep plan, start, stop) to the planner,
+// and resume (--resume) to the robot seam after a watchdog latched its safe mode.
 // Each command carries the simulated time it takes effect at
 // (header.stamp_ns; 0 = at once), so lockstep runs stay deterministic: the
 // planner holds it until that tick. `--scenario` sends the scenario's
@@ -24,7 +25,7 @@ int main(int argc, char** argv) {
   std::string urdf = TOEHOLD_URDF_PATH, scenario_name, plan_path;
   double start_at = -1, stop_at = -1, wait_s = 20;
   uint32_t wait_readers = 1;
-  bool stay = false;
+  bool stay = false, resume = false;
   app.add_option("--urdf", urdf, "robot description (to read the scenario)");
   app.add_option("--scenario", scenario_name, "send the scenario's start command (walking.start_time)");
   app.add_option("--start-at", start_at, "start walking at this simulated time, s (0: now)")
@@ -36,6 +37,9 @@ int main(int argc, char** argv) {
                  "operator_command readers to wait for before sending (the planner, and a recorder if one runs)")
       ->check(CLI::Range(1, 64));
   app.add_option("--wait", wait_s, "s to wait for a planner to match")->check(CLI::Range(0.1, 600.0));
+  app.add_flag("--resume", resume,
+               "release the robot's latched safe mode (toehold-plant/-bridge after a watchdog); torque comes back "
+               "with the next valid joint_command (lockstep) or after the re-arming streak (realtime)");
   app.add_flag("--stay", stay, "keep running (serving the commands to late joiners) until a signal");
   CLI11_PARSE(app, argc, argv);
   SetUpLogging("operator", common.log_level);
@@ -54,9 +58,9 @@ int main(int argc, char** argv) {
       spdlog::info("footstep plan '{}': {} steps", plan_path, plan.steps.size());
     }
     const std::vector<toehold_msg_OperatorCommand> commands =
-        MakeOperatorCommands(plan_path.empty() ? nullptr : &plan, start_at, stop_at);
+        MakeOperatorCommands(plan_path.empty() ? nullptr : &plan, start_at, stop_at, resume);
     if (commands.empty())
-      spdlog::info("no command to send (give --start-at, --stop-at or a scenario with walking.start_time)");
+      spdlog::info("no command to send (give --start-at, --stop-at, --resume or a scenario with walking.start_time)");
     if (!commands.empty()) {
       // Every expected reader matched before the first write: a reader that
       // matches between two writes may miss the earlier one despite the
@@ -68,9 +72,10 @@ int main(int argc, char** argv) {
       }
       for (const auto& c : commands) {
         writer.Write(c);
-        const char* what = c.action == toehold_msg_OPERATOR_START  ? "start"
-                           : c.action == toehold_msg_OPERATOR_STOP ? "stop"
-                                                                   : "footstep plan";
+        const char* what = c.action == toehold_msg_OPERATOR_START    ? "start"
+                           : c.action == toehold_msg_OPERATOR_STOP   ? "stop"
+                           : c.action == toehold_msg_OPERATOR_RESUME ? "resume"
+                                                                     : "footstep plan";
         spdlog::info("sent {} effective at t = {:.3f} s", what, 1e-9 * static_cast<double>(c.header.stamp_ns));
       }
       if (!writer.WaitForAcks(std::chrono::seconds(5))) {

@@ -378,6 +378,26 @@ TEST(PlannerStep, AFullQueueKeepsTheCommandsDueSoonest) {
   EXPECT_EQ(first_walking_tick, 50);
 }
 
+// RESUME is the robot seam's: sent first and at once, and the planner
+// neither queues nor refuses it.
+TEST(PlannerStep, LeavesTheOperatorsResumeToTheRobot) {
+  const auto commands = MakeOperatorCommands(nullptr, 0.05, -1, true);
+  ASSERT_EQ(commands.size(), 2u);
+  EXPECT_EQ(commands[0].action, toehold_msg_OPERATOR_RESUME);
+  EXPECT_EQ(commands[0].header.stamp_ns, 0);
+  EXPECT_EQ(commands[1].action, toehold_msg_OPERATOR_START);
+  planner::PlannerConfig cfg;
+  PlannerStep step(Robot(), cfg);
+  for (int k = 0; k < 40; ++k) step.Offer(commands[0]);
+  EXPECT_EQ(step.rejected(), 0u) << "40 resumes: none queued (the queue holds 16), none refused";
+  toehold_msg_OperatorCommand far{};
+  far.action = toehold_msg_OPERATOR_STOP;
+  for (int k = 0; k < 16; ++k) step.Offer(far);
+  EXPECT_EQ(step.rejected(), 0u) << "the queue's 16 places were all still free";
+  step.Offer(far);
+  EXPECT_EQ(step.rejected(), 1u) << "and now they are taken";
+}
+
 TEST(PlannerStep, AppliesOperatorCommandsAtTheirStampAndRefusesBadOnes) {
   PlantSamples robot;
   EstimatorStep estimator(Robot(), estimator::EstimatorConfig{});

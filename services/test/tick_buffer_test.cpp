@@ -126,6 +126,27 @@ TEST(RealtimeCommandGate, RefusesOldCommandsAndRearmsOnlyAfterAStreak) {
   EXPECT_TRUE(gate.armed());
 }
 
+// A watchdog's safe mode latches only when a resume is required; the
+// operator's resume releases it once, and says whether it did.
+TEST(FaultLatch, HoldsAWatchdogTripUntilTheOperatorResumes) {
+  FaultLatch off;
+  off.Trip("no valid joint_command for 20 ms");
+  EXPECT_FALSE(off.latched()) << "not required: valid commands re-arm the robot as before";
+  EXPECT_FALSE(off.Resume());
+
+  FaultLatch latch(true);
+  EXPECT_FALSE(latch.latched()) << "nothing happened yet";
+  latch.Trip("lockstep: no valid joint_command for tick 301 within 100 ms");
+  latch.Trip("a second trip while latched");
+  EXPECT_TRUE(latch.latched());
+  EXPECT_EQ(latch.why(), "lockstep: no valid joint_command for tick 301 within 100 ms") << "the first cause is kept";
+  EXPECT_TRUE(latch.Resume());
+  EXPECT_FALSE(latch.latched());
+  EXPECT_FALSE(latch.Resume()) << "a second resume releases nothing";
+  latch.Trip("again");
+  EXPECT_TRUE(latch.latched()) << "it latches again on the next fault";
+}
+
 TEST(TickBuffer, KeepsTicksOrderedReplacesRepeatsAndDropsTheOldestWhenFull) {
   TickBuffer<Sample> b(3);
   b.Put(At(7, 1));

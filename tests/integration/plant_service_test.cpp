@@ -11,6 +11,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -261,8 +262,11 @@ TEST(BridgeMock, EmitsEveryFaultItOffers) {
   dds::Reader<toehold_msg_RobotState> reader(participant, topic);
   ChildProcess controller({BinaryPath("toehold-test-controller"), "--constant-torque", "0.5"}, {},
                           TempPath("mock-controller.log"));
+  // --auto-rearm: a dropped state holds its tick for the lockstep watchdog's
+  // 100 ms, and the joints are to move on after it (this test is about what
+  // the bridge emits, not the latch: AWatchdogsSafeModeHoldsUntilTheOperatorResumes).
   ChildProcess bridge({BinaryPath("toehold-bridge-mock"), "--duration", "0.3", "--drop-every", "7", "--duplicate-every",
-                       "5", "--nan-every", "11", "--wrong-hash", "--freeze-after", "200"},
+                       "5", "--nan-every", "11", "--wrong-hash", "--freeze-after", "200", "--auto-rearm"},
                       {}, TempPath("mock-bridge.log"));
   const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
   std::map<uint64_t, int> copies;
@@ -299,3 +303,66 @@ TEST(BridgeMock, EmitsEveryFaultItOffers) {
 }
 
 }  // namespace
+
+// The same watchdog latches on a robot (the mock bridge's default,
+// --resume-after-watchdog): a controller that comes back finds the robot
+// still in joint damping, its ticks answered but not applied, until an
+// operator resumes (toehold-operator --resume); then the next valid command
+// drives it again.
+TEST(BridgeMock, AWatchdogsSafeModeHoldsUntilTheOperatorResumes) {
+  StatusWatcher watcher;
+  auto first =
+      std::make_unique<ChildProcess>(std::vector<std::string>{BinaryPath("toehold-test-controller"),
+                                                              "--constant-torque", "0.5", "--stop-after", "300"},
+                                     std::map<std::string, std::string>{}, TempPath("latch-controller-1.log"));
+  ChildProcess bridge({BinaryPath("toehold-bridge-mock"), "--duration", "60"}, {}, TempPath("latch-bridge.log"));
+  auto wait_for = [&](const std::string& text, int seconds) {
+    std::string log;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+    while ((log = bridge.ReadLog()).find(text) == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+      watcher.Poll();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return log;
+  };
+  std::string log = wait_for("safe mode latched", 30);
+  ASSERT_NE(log.find("safe mode latched: joint damping until an operator resume"), std::string::npos) << log;
+  // The silent controller goes (the bridge takes one controller's stream at a time), another comes.
+  first->Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(first->Wait(std::chrono::seconds(10))));
+  first.reset();
+  ChildProcess second({BinaryPath("toehold-test-controller"), "--constant-torque", "0.5"}, {},
+                      TempPath("latch-controller-2.log"));
+  // Its commands are valid and answer every tick, yet the robot stays in damping.
+  std::optional<toehold_msg_ServiceStatus> st;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline && !((st = watcher.Last("bridge-mock")) && st->last_tick >= 800)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(st && st->last_tick >= 800) << "the ticks go on in damping: " << bridge.ReadLog();
+  EXPECT_EQ(st->state, toehold_msg_SERVICE_SAFE) << st->detail;
+  EXPECT_NE(std::string(st->detail).find("latched after 'lockstep: no valid joint_command for tick 301"),
+            std::string::npos)
+      << st->detail;
+  const std::string held = bridge.ReadLog();
+  EXPECT_EQ(held.find("leaving safe mode", held.find("safe mode latched")), std::string::npos)
+      << "no torque before the resume: " << held;
+  ChildProcess resume({BinaryPath("toehold-operator"), "--resume", "--wait-readers", "1"}, {},
+                      TempPath("latch-operator.log"));
+  EXPECT_TRUE(ExitedCleanly(resume.Wait(std::chrono::seconds(30)))) << resume.ReadLog();
+  log = wait_for("operator resume at tick", 30);
+  const auto released = log.find("operator resume at tick");
+  ASSERT_NE(released, std::string::npos) << log;
+  const auto deadline_leave = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while ((log = bridge.ReadLog()).find("leaving safe mode", released) == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline_leave) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const auto leave = log.find("leaving safe mode", released);
+  EXPECT_NE(log.find("the latched safe mode (lockstep: no valid joint_command for tick 301"), std::string::npos) << log;
+  EXPECT_NE(leave, std::string::npos) << "torque again after the resume: " << log;
+  bridge.Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(bridge.Wait(std::chrono::seconds(5)))) << bridge.ReadLog();
+  second.Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(second.Wait(std::chrono::seconds(5))));
+}

@@ -113,7 +113,7 @@ class Fuzz(unittest.TestCase):
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         # --stay: the command stays on offer (transient-local) to a reader that matches late.
         operator = subprocess.Popen([os.path.join(testkit.BIN, "toehold-operator"), "--stop-at", str(OPERATOR_STOP_AT),
-                                     "--wait-readers", "2", "--stay"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     "--wait-readers", "3", "--stay"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                     text=True)
         self.addCleanup(lambda: operator.poll() is not None or (operator.kill(), operator.wait()))
         out, err = fuzz.communicate(timeout=150)

@@ -10,7 +10,7 @@
 namespace toehold::services {
 
 namespace {
-constexpr dds_attach_t kCommandToken = 1, kPerturbationToken = 2;
+constexpr dds_attach_t kCommandToken = 1, kPerturbationToken = 2, kOperatorToken = 3;
 constexpr auto kPeriod = std::chrono::milliseconds(1);
 // A push from the wire is held to what a scenario file may ask for (scenario.cpp):
 constexpr double kMaxPushForce = 1e5;    // N, |f|
@@ -49,6 +49,10 @@ void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options) {
                  "lockstep: seconds without a valid joint_command for the pending tick before joint damping (0: off)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3600.0));
+  app.add_flag("--resume-after-watchdog,!--auto-rearm", options.resume_after_watchdog,
+               "after a watchdog's safe mode, hold joint damping until an operator resume (toehold-operator --resume); "
+               "--auto-rearm: valid commands alone re-arm the robot")
+      ->capture_default_str();
   app.add_flag("--pipeline", options.pipeline,
                "lockstep: step tick k -> k+1 with the joint_command of tick k-1 while the chain computes tick k "
                "(one tick of actuation delay; deterministic)");
@@ -78,17 +82,21 @@ RobotService::RobotService(ServiceNode& node, plant::RobotInterface& robot, uint
       truth_topic_(MakeTopic<toehold_msg_GroundTruth>(node.participant(), node.mode())),
       command_topic_(MakeTopic<toehold_msg_JointCommand>(node.participant(), node.mode())),
       perturbation_topic_(MakeTopic<toehold_msg_Perturbation>(node.participant(), node.mode())),
+      operator_topic_(MakeTopic<toehold_msg_OperatorCommand>(node.participant(), node.mode())),
       state_writer_(node.participant(), state_topic_),
       truth_writer_(node.participant(), truth_topic_),
       command_reader_(node.participant(), command_topic_),
       perturbation_reader_(node.participant(), perturbation_topic_),
-      gate_(options.max_command_age, options.rearm_commands) {
+      operator_reader_(node.participant(), operator_topic_),
+      gate_(options.max_command_age, options.rearm_commands),
+      latch_(options.resume_after_watchdog) {
   if (robot.num_joints() != kNumJoints) {
     throw std::invalid_argument("robot: expected " + std::to_string(kNumJoints) + " joints (the wire contract), got " +
                                 std::to_string(robot.num_joints()));
   }
   node_.Attach(command_reader_.reader(), kCommandToken);
   node_.Attach(perturbation_reader_, kPerturbationToken);
+  node_.Attach(operator_reader_, kOperatorToken);
 }
 
 void RobotService::PublishState() {
@@ -206,6 +214,16 @@ void RobotService::OnCommands() {
     }
     have_command_ = true;
     last_valid_command_ = std::chrono::steady_clock::now();
+    if (latch_.latched()) {
+      // A valid command, but the stack went silent before: damping until the
+      // operator resumes (lockstep: the tick still advances, in damping).
+      EnterSafe(LatchedReason());
+      if (lockstep) {
+        StepIntoPipeline(cmd.header.tick);
+        if (!finished_) Advance();
+      }
+      continue;
+    }
     if (!lockstep && !gate_.Admit(cmd.header.tick)) {
       // Re-arming after safe mode: the robot stays in damping until the
       // commands have been admissible rearm_commands times in a row.
@@ -271,6 +289,27 @@ void RobotService::OnPerturbations() {
   }
 }
 
+// The operator's resume releases a latched safe mode; torque comes back
+// with the next valid command (lockstep) or after the re-arming streak
+// (realtime). Every other operator action is the planner's.
+void RobotService::OnOperator() {
+  toehold_msg_OperatorCommand op;
+  while (operator_reader_.Take(op)) {
+    if (op.action != toehold_msg_OPERATOR_RESUME) continue;
+    if (latch_.Resume()) {
+      spdlog::info("operator resume at tick {}: the latched safe mode ({}) is released", tick_, latch_.why());
+      node_.SetState(toehold_msg_SERVICE_SAFE, "resumed by the operator: waiting for valid joint_command");
+    } else {
+      spdlog::info("operator resume at tick {}: nothing latched{}", tick_,
+                   latch_.required() ? "" : " (--auto-rearm: valid commands re-arm the robot by themselves)");
+    }
+  }
+}
+
+std::string RobotService::LatchedReason() const {
+  return "latched after '" + latch_.why() + "': joint damping until an operator resume (toehold-operator --resume)";
+}
+
 // One watchdog, its timeout by mode: on the wall clock safe_timeout_s; in
 // lockstep lockstep_timeout_s, 0 there meaning none (a simulation's time
 // stands still while it waits).
@@ -284,13 +323,19 @@ std::optional<std::chrono::steady_clock::time_point> RobotService::WatchdogDue(b
 void RobotService::CheckWatchdog(bool lockstep) {
   const auto due = WatchdogDue(lockstep);
   if (!due || std::chrono::steady_clock::now() <= *due) return;
-  if (lockstep) {
-    EnterSafe("lockstep: no valid joint_command for tick " + std::to_string(pending_command_tick()) + " within " +
-              std::to_string(static_cast<int>(opt_.lockstep_timeout_s * 1e3)) +
-              " ms (the hardware does not wait: it would keep the last torque)");
-  } else {
-    EnterSafe(have_command_ ? "no valid joint_command for " + std::to_string(opt_.safe_timeout_s * 1e3) + " ms"
-                            : "no joint_command yet");
+  const std::string why =
+      lockstep ? "lockstep: no valid joint_command for tick " + std::to_string(pending_command_tick()) + " within " +
+                     std::to_string(static_cast<int>(opt_.lockstep_timeout_s * 1e3)) +
+                     " ms (the hardware does not wait: it would keep the last torque)"
+      : have_command_ ? "no valid joint_command for " + std::to_string(opt_.safe_timeout_s * 1e3) + " ms"
+                      : "no joint_command yet";
+  EnterSafe(why);
+  // The stack went silent after it had been driving the robot: with
+  // resume_after_watchdog only an operator brings torque back.
+  if (have_command_ && latch_.required()) {
+    latch_.Trip(why);
+    spdlog::warn("safe mode latched: joint damping until an operator resume (toehold-operator --resume)");
+    node_.SetState(toehold_msg_SERVICE_SAFE, LatchedReason());
   }
 }
 
@@ -323,6 +368,7 @@ void RobotService::Run() {
       [&](dds_attach_t token) {
         if (token == kCommandToken) OnCommands();
         if (token == kPerturbationToken) OnPerturbations();
+        if (token == kOperatorToken) OnOperator();
       },
       [&] {
         Flush(false);

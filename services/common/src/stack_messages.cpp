@@ -182,7 +182,8 @@ std::string CheckFinite(const toehold_msg_PlannerReference& s) {
   }
   const double v[] = {s.com_height, s.com_height_slope, s.com_height_curvature};
   if (!Finite(v, std::size(v)) || !Finite(&s.icp.x, 3) || !Finite(&s.icp_velocity.x, 3) ||
-      !Finite(&s.pcmp_nominal.x, 3) || !Finite(s.upper_body_q, 14) || !Finite(s.upper_body_qd, 14)) {
+      !Finite(&s.pcmp_nominal.x, 3) || !Finite(s.upper_body_q, kNumUpperBodyJoints) ||
+      !Finite(s.upper_body_qd, kNumUpperBodyJoints)) {
     return "non-finite reference";
   }
   return {};

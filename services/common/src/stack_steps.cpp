@@ -92,8 +92,8 @@ StepOutcome EstimatorStep::Process(const toehold_msg_RobotState& s) {
 
 // ---------------------------------------------------------------- planner
 
-std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan* plan, double start_at,
-                                                              double stop_at) {
+std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan* plan, double start_at, double stop_at,
+                                                              bool resume) {
   std::vector<toehold_msg_OperatorCommand> commands;
   auto add = [&](toehold_msg_OperatorAction action, double at) {
     toehold_msg_OperatorCommand c{};
@@ -102,6 +102,7 @@ std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan
     c.header.seq = commands.size() + 1;
     commands.push_back(c);
   };
+  if (resume) add(toehold_msg_OPERATOR_RESUME, 0);
   if (plan) {
     if (plan->steps.size() > kMaxFootsteps) {
       throw std::invalid_argument("footstep plan: expected <= " + std::to_string(kMaxFootsteps) + " steps, got " +
@@ -174,7 +175,8 @@ PlannerStep::PlannerStep(const model::Model& model, const planner::PlannerConfig
 void PlannerStep::Offer(const toehold_msg_OperatorCommand& op) {
   // No de-duplication by seq: DDS delivers each sample once per reader, and a
   // late joiner may get the writer's history after a live sample.
-  if (op.action == toehold_msg_OPERATOR_NONE) return;
+  // A resume is the robot seam's (RobotService), not the planner's.
+  if (op.action == toehold_msg_OPERATOR_NONE || op.action == toehold_msg_OPERATOR_RESUME) return;
   std::string why;
   if (op.header.stamp_ns < 0) {
     why = "stamp_ns: expected >= 0 (0 = now), got " + std::to_string(op.header.stamp_ns);

@@ -18,6 +18,11 @@
 //
 // Realtime: wall clock at 1 kHz, zero-order hold on the newest valid
 // command; after `safe_timeout` without one, joint damping and state SAFE.
+//
+// A watchdog's safe mode (either mode's: the stack went silent while it
+// drove the robot) latches with `resume_after_watchdog`: valid commands keep
+// the robot in damping until an operator resume (OPERATOR_RESUME on
+// operator_command, `toehold-operator --resume`).
 #pragma once
 
 #include <array>
@@ -48,6 +53,12 @@ struct RobotServiceOptions {
   // this many admissible commands in a row before torque resumes after safe mode.
   uint64_t max_command_age = RealtimeCommandGate::kDefaultMaxAge;
   int rearm_commands = RealtimeCommandGate::kDefaultRearm;
+  // After a watchdog's safe mode (the stack went silent while driving the
+  // robot) hold joint damping until an operator resume (OPERATOR_RESUME),
+  // whatever commands come; then re-arm as after any safe mode. Off: valid
+  // commands alone re-arm the robot (the simulated plant's default; a
+  // bridge's is on).
+  bool resume_after_watchdog = false;
   double safe_damping = 8.0;  // N m s/rad in safe mode
   double republish_s = 0.1;   // lockstep: re-send the pending state
   // Before the first state: wait (up to wait_timeout_s) for this many
@@ -69,7 +80,8 @@ struct SensorFaults {
   }
 };
 void AddSensorFaultOptions(CLI::App& app, SensorFaults& faults);
-// --max-command-age, --rearm-commands (realtime command admission), --lockstep-timeout (the lockstep watchdog).
+// --max-command-age, --rearm-commands (realtime command admission), --lockstep-timeout (the lockstep watchdog),
+// --resume-after-watchdog / --auto-rearm (whether a watchdog's safe mode waits for an operator resume).
 void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options);
 
 class RobotService {
@@ -92,6 +104,8 @@ class RobotService {
   void StepIntoPipeline(uint64_t command_tick);
   void OnCommands();
   void OnPerturbations();
+  void OnOperator();
+  std::string LatchedReason() const;
   std::optional<std::chrono::steady_clock::time_point> WatchdogDue(bool lockstep) const;
   void CheckWatchdog(bool lockstep);
   void EnterSafe(const std::string& why);
@@ -102,11 +116,12 @@ class RobotService {
   uint64_t hash_;
   RobotServiceOptions opt_;
   SensorFaults faults_;
-  dds::Topic state_topic_, truth_topic_, command_topic_, perturbation_topic_;
+  dds::Topic state_topic_, truth_topic_, command_topic_, perturbation_topic_, operator_topic_;
   dds::Writer<toehold_msg_RobotState> state_writer_;
   dds::Writer<toehold_msg_GroundTruth> truth_writer_;
   SourceReader<toehold_msg_JointCommand> command_reader_;  // the controller's commands only
   dds::Reader<toehold_msg_Perturbation> perturbation_reader_;
+  dds::Reader<toehold_msg_OperatorCommand> operator_reader_;  // OPERATOR_RESUME only
 
   plant::SensorReading reading_;
   plant::JointCommandIn command_in_{plant::CommandMode::kDamping, Eigen::VectorXd::Zero(kNumJoints), 0};
@@ -124,6 +139,7 @@ class RobotService {
   bool safe_ = false;
   bool finished_ = false;
   RealtimeCommandGate gate_;
+  FaultLatch latch_;
   // Timing, logged at exit ("timing: {json}", deploy/bench reads it): when
   // each recent tick's state went out, the latency from there to the
   // receipt of that tick's command, and (realtime) the ticks stepped

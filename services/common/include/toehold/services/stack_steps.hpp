@@ -93,11 +93,12 @@ class PlannerStep {
   RateLimitedWarning refused_{"planner input refused"};
 };
 
-// The operator's commands, in the order sent: the footstep plan (if any, at
-// once), START at `start_at` and STOP at `stop_at` (s of simulated time; < 0:
-// not sent). toehold-operator sends them; toehold-sim offers them itself.
-std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan* plan, double start_at,
-                                                              double stop_at);
+// The operator's commands, in the order sent: RESUME (at once, for the robot
+// seam, when `resume`), the footstep plan (if any, at once), START at
+// `start_at` and STOP at `stop_at` (s of simulated time; < 0: not sent).
+// toehold-operator sends them; toehold-sim offers them itself.
+std::vector<toehold_msg_OperatorCommand> MakeOperatorCommands(const FootstepPlan* plan, double start_at, double stop_at,
+                                                              bool resume = false);
 
 // A footstep plan from the wire; empty string when it is usable. Each
 // footstep must be within a step's reach of the sole standing while it swings

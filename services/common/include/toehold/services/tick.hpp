@@ -211,6 +211,35 @@ class RealtimeCommandGate {
   int streak_ = 0;
 };
 
+// A fault that latches safe mode at the robot seam: once the stack has gone
+// silent (a watchdog, in either mode), valid commands alone do not bring
+// torque back, an operator's resume must come first (OPERATOR_RESUME:
+// someone has looked at the robot). Not required: every trip is forgotten
+// at once and commands re-arm the robot as before.
+class FaultLatch {
+ public:
+  explicit FaultLatch(bool required = false) : required_(required) {}
+  void Trip(const std::string& why) {
+    if (!required_ || latched_) return;
+    latched_ = true;
+    why_ = why;
+  }
+  // The operator's resume: true when it released a latch.
+  bool Resume() {
+    const bool was = latched_;
+    latched_ = false;
+    return was;
+  }
+  bool latched() const { return latched_; }
+  bool required() const { return required_; }
+  const std::string& why() const { return why_; }
+
+ private:
+  bool required_;
+  bool latched_ = false;
+  std::string why_;
+};
+
 // Latencies on the hot path (state publish -> command receipt): a fixed
 // histogram of 1 us bins up to kMaxUs (the last bin takes everything above),
 // so adding one never allocates; percentiles to the bin, the maximum exact.
