@@ -217,7 +217,7 @@ void RobotService::OnCommands() {
     if (latch_.latched()) {
       // A valid command, but the stack went silent before: damping until the
       // operator resumes (lockstep: the tick still advances, in damping).
-      EnterSafe(LatchedReason());
+      EnterSafe(latched_reason_);
       if (lockstep) {
         StepIntoPipeline(cmd.header.tick);
         if (!finished_) Advance();
@@ -334,8 +334,9 @@ void RobotService::CheckWatchdog(bool lockstep) {
   // resume_after_watchdog only an operator brings torque back.
   if (have_command_ && latch_.required()) {
     latch_.Trip(why);
+    latched_reason_ = LatchedReason();  // once: the latched ticks that follow allocate nothing for it
     spdlog::warn("safe mode latched: joint damping until an operator resume (toehold-operator --resume)");
-    node_.SetState(toehold_msg_SERVICE_SAFE, LatchedReason());
+    node_.SetState(toehold_msg_SERVICE_SAFE, latched_reason_);
   }
 }
 

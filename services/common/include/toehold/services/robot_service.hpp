@@ -140,6 +140,7 @@ class RobotService {
   bool finished_ = false;
   RealtimeCommandGate gate_;
   FaultLatch latch_;
+  std::string latched_reason_;  // the SAFE detail while latched
   // Timing, logged at exit ("timing: {json}", deploy/bench reads it): when
   // each recent tick's state went out, the latency from there to the
   // receipt of that tick's command, and (realtime) the ticks stepped
