@@ -4,7 +4,7 @@
 # --pipeline: the plant steps tick k+1 with tick k-1's command, the
 # controller controls the state one tick ahead); without the recorder
 # (deploy/run --no-record): record=0, state_readers=1, truth_readers=0,
-# operator_readers=2.
+# operator_readers=2, estimator_readers=2, reference_readers=1.
 sigint_timeout: 3.0
 sigterm_timeout: 2.0
 defaults:
@@ -17,6 +17,8 @@ defaults:
   state_readers: "2"      # robot_state readers tick 0 waits for: estimator, recorder
   truth_readers: "1"      # ground_truth readers: the recorder
   operator_readers: "3"   # operator_command readers: planner, recorder, plant (OPERATOR_RESUME)
+  estimator_readers: "3"  # estimator_state readers its first sample waits for: planner, controller, recorder
+  reference_readers: "2"  # planner_reference readers: controller, recorder
 services:
   - name: recorder
     when: "{record}"
@@ -31,9 +33,12 @@ services:
               "--rt-priority={rt_priority}", "--cpu={plant_cpu}"]
     ends_launch: true
   - name: estimator
-    command: [toehold-estimator, "{mode}", "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]
+    # The first sample of each waits for the chain's readers (a reader matched late misses it for good).
+    command: [toehold-estimator, --wait-readers, "{estimator_readers}", "{mode}", "--rt-priority={rt_priority}",
+              "--cpu={chain_cpu}"]
   - name: planner
-    command: [toehold-planner, --scenario, "{scenario}", "{mode}", "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]
+    command: [toehold-planner, --scenario, "{scenario}", --wait-readers, "{reference_readers}", "{mode}",
+              "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]
   - name: operator
     # Sends once the planner and the recorder both listen.
     command: [toehold-operator, --scenario, "{scenario}", --stay, --wait-readers, "{operator_readers}", "{mode}"]

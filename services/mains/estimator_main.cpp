@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   std::string urdf = TOEHOLD_URDF_PATH;
   estimator::EstimatorConfig cfg;
   int frozen_limit = 50;
+  uint32_t wait_readers = 0;
   app.add_option("--urdf", urdf, "robot description");
   app.add_option("--frozen-ticks", frozen_limit, "identical sensor values for this many ticks = frozen sensor");
   app.add_option("--sole-stiffness", cfg.sole_stiffness,
@@ -28,6 +29,9 @@ int main(int argc, char** argv) {
   app.add_option("--settle-dead-reckoning", cfg.settle_dead_reckoning,
                  "s a landing foot keeps settling on the IMU when the stance foot bounces off (0: off)")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--wait-readers", wait_readers,
+                 "before the first estimator_state, wait for this many readers (planner, controller, recorder)")
+      ->check(CLI::Range(0, 64));
   CLI11_PARSE(app, argc, argv);
   SetUpLogging("estimator", common.log_level);
   return GuardedMain("estimator", [&] {
@@ -40,11 +44,13 @@ int main(int argc, char** argv) {
     dds::Writer<toehold_msg_EstimatorState> writer(node.participant(), out_topic);
     node.Attach(reader.reader(), 1);
     toehold_msg_RobotState s;
+    bool waited = false;
     node.SetState(toehold_msg_SERVICE_RUNNING, "");
     node.Run([&](dds_attach_t) {
       while (reader.Take(s)) {
         const StepOutcome outcome = step.Process(s);
         if (outcome == StepOutcome::kNone) continue;
+        WaitForReadersOnce(writer, wait_readers, waited, "estimator_state");
         writer.Write(step.output());
         node.NoteTick(s.header.tick);
       }

@@ -23,6 +23,10 @@ int main(int argc, char** argv) {
   app.add_option("--urdf", urdf, "robot description");
   app.add_option("--scenario", scenario_name, "scenario (name or path) whose `walking` section and stairs to use");
   app.add_option("--com-height", cfg.com_height, "CoM height above the soles in halt, m")->check(CLI::Range(0.5, 1.5));
+  uint32_t wait_readers = 0;
+  app.add_option("--wait-readers", wait_readers,
+                 "before the first planner_reference, wait for this many readers (controller, recorder)")
+      ->check(CLI::Range(0, 64));
   CLI11_PARSE(app, argc, argv);
   SetUpLogging("planner", common.log_level);
   return GuardedMain("planner", [&] {
@@ -45,6 +49,7 @@ int main(int argc, char** argv) {
     node.Attach(op_reader, 2);
     toehold_msg_EstimatorState s;
     toehold_msg_OperatorCommand op;
+    bool waited = false;
     node.SetState(toehold_msg_SERVICE_RUNNING, "halt");
     node.Run([&](dds_attach_t token) {
       if (token == 2) {
@@ -53,6 +58,7 @@ int main(int argc, char** argv) {
         while (est_reader.Take(s)) {
           const StepOutcome outcome = step.Process(s);
           if (outcome == StepOutcome::kNone) continue;
+          WaitForReadersOnce(writer, wait_readers, waited, "planner_reference");
           writer.Write(step.output());
           if (outcome == StepOutcome::kRepeat) continue;
           if (step.state_changed()) {

@@ -4,6 +4,8 @@
 // and hands a handler to Run().
 #pragma once
 
+#include <spdlog/spdlog.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -128,6 +130,25 @@ class SourceReader {
   StreamSource source_;
   RateLimitedWarning refused_;
 };
+
+// Before a service's first sample on its per-tick topic: wait (at most
+// `timeout_s`) until `readers` readers have matched its writer, once. The
+// lockstep QoS is volatile, so a reader the writer has not matched yet never
+// gets what went before; at start-up the chain's endpoints match in any
+// order (seen: a pipelined stack stalled for good when the first
+// planner_reference went out before the controller's reader had matched).
+// 0 readers: no wait. A timeout is logged and the service goes on.
+template <class T>
+void WaitForReadersOnce(const dds::Writer<T>& writer, uint32_t readers, bool& waited, const std::string& topic,
+                        double timeout_s = 10) {
+  if (waited) return;
+  waited = true;
+  if (readers == 0) return;
+  if (!writer.WaitForSubscribers(readers, std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1e3)))) {
+    spdlog::warn("{}: expected {} readers within {:.0f} s before the first sample, got {}; sending anyway", topic,
+                 readers, timeout_s, writer.MatchedSubscriptions());
+  }
+}
 
 // Copies a string into a fixed IDL char array, truncating and terminating.
 template <size_t N>
