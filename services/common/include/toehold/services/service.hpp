@@ -137,9 +137,11 @@ class SourceReader {
 // gets what went before; at start-up the chain's endpoints match in any
 // order (seen: a pipelined stack stalled for good when the first
 // planner_reference went out before the controller's reader had matched).
-// 0 readers: no wait. A timeout is logged and the service goes on.
+// 0 readers: no wait. A timeout is logged and the service goes on. Called
+// before every sample, it allocates nothing once it has waited (`topic`
+// stays a C string: a std::string of a longer name would be built per tick).
 template <class T>
-void WaitForReadersOnce(const dds::Writer<T>& writer, uint32_t readers, bool& waited, const std::string& topic,
+void WaitForReadersOnce(const dds::Writer<T>& writer, uint32_t readers, bool& waited, const char* topic,
                         double timeout_s = 10) {
   if (waited) return;
   waited = true;
