@@ -126,6 +126,9 @@ foreach(case Flat FlatLimits Stairs PaperGround)
   toehold_mp_test(gait_envelope_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_gait_envelope.py ${case})
   set_tests_properties(gait_envelope_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
+# deploy/analysis/leg_clearance.py (the legs' margin to the stairs from a recording) against the plant's collisions.
+toehold_mp_test(leg_clearance ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_leg_clearance.py Plant)
+set_tests_properties(leg_clearance PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300)
 # The tree is formatted as .clang-format says (STYLE.md): every tracked C++ file, Debian's clang-format.
 find_program(CLANG_FORMAT clang-format REQUIRED)
 add_test(NAME format_check COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/format_check.py ${CLANG_FORMAT}
