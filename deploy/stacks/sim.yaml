@@ -43,4 +43,10 @@ services:
     # Sends once the planner and the recorder both listen.
     command: [toehold-operator, --scenario, "{scenario}", --stay, --wait-readers, "{operator_readers}", "{mode}"]
   - name: controller
+    # A crashed controller is started again and the chain resumes: it keeps no state the robot needs
+    # (its tick gates start fresh and take the next tick; lockstep, the plant waits for it). Its commands
+    # are refused as a second writer's until the dead one's DDS lease runs out (Cyclone's default, 10 s).
+    # The others are not restarted: a plant starts again at tick 0 behind every tick gate, an estimator
+    # with a new world frame, a planner replaying the start command (issue 13: restarts).
+    restart: 3
     command: [toehold-controller, "{mode}", "{pipeline}", "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]

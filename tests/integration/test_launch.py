@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """deploy/launch against real service processes: a crashing service ends the
-launch non-zero and is named, an optional one is named and the others run on;
+launch non-zero and is named, an optional one is named and the others run on,
+one with restarts left is started again;
 SIGINT to the launcher ends every child, including one that ignores SIGINT
 (escalation) and grandchildren."""
 import os
@@ -157,6 +158,47 @@ services:
         out, _ = p.communicate(timeout=10)
         self.assertEqual(p.returncode, 2, out)
         self.assertIn("cannot be both 'optional' and 'ends_launch'", out)
+
+    def test_a_service_with_restarts_left_is_started_again(self):
+        # The controller's case (deploy/stacks/sim.yaml): it crashes once, is started again with the same
+        # command and runs on; the launch still ends as the service that ends it says, and exits 1 (a crash).
+        marker = tempfile.mktemp()
+        self.addCleanup(lambda: os.path.exists(marker) and os.unlink(marker))
+        p = self.launch(f"""
+services:
+  - name: plant
+    command: [/bin/sh, -c, "sleep 3; echo plant ran to its end"]
+    ends_launch: true
+  - name: controller
+    restart: 2
+    command: [/bin/sh, -c, "if [ -e {marker} ]; then echo second life; sleep 30; else touch {marker}; sleep 0.5; kill -KILL $$; fi"]
+""")
+        out, _ = p.communicate(timeout=30)
+        self.assertEqual(p.returncode, 1, out)
+        self.assertIn("ERROR: service 'controller' exited unexpectedly (killed by SIGKILL); restarting it (1 of 2)", out)
+        self.assertEqual(len(re.findall(r"\[launch\] started controller \(pid \d+\)", out)), 2, out)
+        self.assertIn("second life", out)
+        self.assertIn("plant ran to its end", out)
+        self.assertIn("service 'controller' was restarted after it died (killed by SIGKILL): exit status 1", out)
+        self.assertNotIn("did not stop cleanly", out)
+        # Out of restarts: the next death ends the launch as any crash does.
+        p = self.launch("""
+services:
+  - name: plant
+    command: [/bin/sh, -c, "sleep 30"]
+  - name: controller
+    restart: 1
+    command: [/bin/sh, -c, "sleep 0.3; exit 3"]
+""")
+        out, _ = p.communicate(timeout=30)
+        self.assertEqual(p.returncode, 1, out)
+        self.assertIn("restarting it (1 of 1)", out)
+        self.assertIn("ERROR: service 'controller' exited unexpectedly (exit code 3)", out)
+        self.assertNotIn("restarting it (2 of", out)
+        p = self.launch("services:\n  - name: x\n    command: [true]\n    restart: -1\n")
+        out, _ = p.communicate(timeout=10)
+        self.assertEqual(p.returncode, 2, out)
+        self.assertIn("'restart' expected a count of restarts >= 0, got -1", out)
 
     def test_malformed_launch_file_is_refused(self):
         p = self.launch("services:\n  - name: x\n    comand: [true]\n")
