@@ -27,4 +27,7 @@ services:
   - name: planner
     command: [toehold-planner, --scenario, "{scenario}", --realtime, "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]
   - name: controller
+    # Started again when it crashes (as in sim.yaml); the bridge meanwhile holds the robot in joint damping
+    # (its watchdog) and keeps it there until the operator resumes (toehold-operator --resume).
+    restart: 3
     command: [toehold-controller, --realtime, "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]
