@@ -126,9 +126,11 @@ foreach(case Flat FlatLimits Stairs PaperGround)
   toehold_mp_test(gait_envelope_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_gait_envelope.py ${case})
   set_tests_properties(gait_envelope_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
-# A controller killed mid-run and started again by deploy/launch: the lockstep chain resumes (issue 13).
-toehold_mp_test(restart_Controller ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_restart.py Controller)
-set_tests_properties(restart_Controller PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300)
+# A controller, or a plant, killed mid-run and started again by deploy/launch: the chain resumes or follows (issue 13).
+foreach(case Controller Plant)
+  toehold_mp_test(restart_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_restart.py ${case})
+  set_tests_properties(restart_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300)
+endforeach()
 # deploy/analysis/leg_clearance.py (the legs' margin to the stairs from a recording) against the plant's collisions.
 toehold_mp_test(leg_clearance ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_leg_clearance.py Plant)
 set_tests_properties(leg_clearance PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300)

@@ -46,7 +46,8 @@ services:
     # A crashed controller is started again and the chain resumes: it keeps no state the robot needs
     # (its tick gates start fresh and take the next tick; lockstep, the plant waits for it). Its commands
     # are refused as a second writer's until the dead one's DDS lease runs out (Cyclone's default, 10 s).
-    # The others are not restarted: a plant starts again at tick 0 behind every tick gate, an estimator
-    # with a new world frame, a planner replaying the start command (issue 13: restarts).
+    # The others are not restarted: a plant would start its scenario over (the chain follows a new plant,
+    # ctest -R restart_Plant, but the recording would hold two runs), an estimator with a new world frame
+    # under the planner's footsteps, a planner replaying the start command (issue 13: restarts).
     restart: 3
     command: [toehold-controller, "{mode}", "{pipeline}", "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]

@@ -42,7 +42,12 @@ int main(int argc, char** argv) {
   return GuardedMain("controller", [&] {
     const model::Model model = model::Model::FromUrdfFile(urdf);
     ServiceNode node("controller", common);
-    ControllerStep step(model, gains, node.mode() == TimeMode::kLockstep, max_reference_age);
+    // A new source of estimator_state or planner_reference (started again
+    // after the robot or plant restarted): the joins start again, and
+    // joint_command goes out on a new writer (the robot's seam takes it).
+    std::optional<ControllerStep> step;
+    step.emplace(model, gains, node.mode() == TimeMode::kLockstep, max_reference_age);
+    uint64_t rejected_before = 0;
     auto est_topic = MakeTopic<toehold_msg_EstimatorState>(node.participant(), node.mode());
     auto ref_topic = MakeTopic<toehold_msg_PlannerReference>(node.participant(), node.mode());
     auto cmd_topic = MakeTopic<toehold_msg_JointCommand>(node.participant(), node.mode());
@@ -57,22 +62,34 @@ int main(int argc, char** argv) {
     toehold_msg_PlannerReference r;
     bool was_safe = true;
     node.Run([&](dds_attach_t token) {
+      auto new_session = [&] {
+        rejected_before += step->rejected();
+        step.emplace(model, gains, node.mode() == TimeMode::kLockstep, max_reference_age);
+        cmd_writer = dds::Writer<toehold_msg_JointCommand>(node.participant(), cmd_topic);
+        diag_writer = dds::Writer<toehold_msg_ControllerDiagnostics>(node.participant(), diag_topic);
+      };
       if (token == 1) {
-        while (est_reader.Take(s)) step.OfferState(s);
+        while (est_reader.Take(s)) {
+          if (est_reader.NewSource()) new_session();
+          step->OfferState(s);
+        }
       } else {
-        while (ref_reader.Take(r)) step.OfferReference(r);
+        while (ref_reader.Take(r)) {
+          if (ref_reader.NewSource()) new_session();
+          step->OfferReference(r);
+        }
       }
-      step.Process([&](const ControllerStep::Output& out) {
+      step->Process([&](const ControllerStep::Output& out) {
         cmd_writer.Write(*out.command);
         if (!out.diagnostics) return;  // a re-sent answer
         diag_writer.Write(*out.diagnostics);
-        if (step.safe() != was_safe) {
-          node.SetState(step.safe() ? toehold_msg_SERVICE_SAFE : toehold_msg_SERVICE_RUNNING, step.safe_reason());
-          was_safe = step.safe();
+        if (step->safe() != was_safe) {
+          node.SetState(step->safe() ? toehold_msg_SERVICE_SAFE : toehold_msg_SERVICE_RUNNING, step->safe_reason());
+          was_safe = step->safe();
         }
         node.NoteTick(out.command->header.tick);
       });
-      node.SetRejected(step.rejected() + est_reader.refused() + ref_reader.refused());
+      node.SetRejected(rejected_before + step->rejected() + est_reader.refused() + ref_reader.refused());
     });
     return 0;
   });

@@ -3,7 +3,11 @@
 // every tick. A robot_state that cannot be trusted (NaN, wrong joint-name
 // hash, frozen, stale or out of order) is refused and counted; for its
 // tick an estimator_state with valid = false goes out so the controller
-// falls back to its safe mode instead of the chain stalling.
+// falls back to its safe mode instead of the chain stalling. A new source of
+// robot_state (the robot's bridge or the plant restarted, its ticks from 0)
+// starts the estimate again as at start-up (a new world frame) and
+// estimator_state goes out on a new writer: the planner and the controller
+// then start again too.
 #include "toehold/services/service.hpp"
 #include "toehold/services/stack_steps.hpp"
 
@@ -36,7 +40,9 @@ int main(int argc, char** argv) {
   SetUpLogging("estimator", common.log_level);
   return GuardedMain("estimator", [&] {
     const model::Model model = model::Model::FromUrdfFile(urdf);
-    EstimatorStep step(model, cfg, frozen_limit, /*lockstep=*/!common.realtime);
+    std::optional<EstimatorStep> step;
+    step.emplace(model, cfg, frozen_limit, /*lockstep=*/!common.realtime);
+    uint64_t rejected_before = 0;  // by the steps before a new source
     ServiceNode node("estimator", common);
     auto in_topic = MakeTopic<toehold_msg_RobotState>(node.participant(), node.mode());
     auto out_topic = MakeTopic<toehold_msg_EstimatorState>(node.participant(), node.mode());
@@ -48,13 +54,19 @@ int main(int argc, char** argv) {
     node.SetState(toehold_msg_SERVICE_RUNNING, "");
     node.Run([&](dds_attach_t) {
       while (reader.Take(s)) {
-        const StepOutcome outcome = step.Process(s);
+        if (reader.NewSource()) {
+          rejected_before += step->rejected();
+          step.emplace(model, cfg, frozen_limit, /*lockstep=*/!common.realtime);
+          writer = dds::Writer<toehold_msg_EstimatorState>(node.participant(), out_topic);
+          waited = false;
+        }
+        const StepOutcome outcome = step->Process(s);
         if (outcome == StepOutcome::kNone) continue;
         WaitForReadersOnce(writer, wait_readers, waited, "estimator_state");
-        writer.Write(step.output());
+        writer.Write(step->output());
         node.NoteTick(s.header.tick);
       }
-      node.SetRejected(step.rejected() + reader.refused());
+      node.SetRejected(rejected_before + step->rejected() + reader.refused());
     });
     return 0;
   });

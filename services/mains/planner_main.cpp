@@ -37,7 +37,11 @@ int main(int argc, char** argv) {
       spdlog::info("scenario '{}': {} steps on {}, swing {:.2f} s, transfer {:.2f} s", sc.name, cfg.walking.steps,
                    cfg.walking.stairs ? "stairs" : "flat ground", cfg.walking.swing_time, cfg.walking.transfer_time);
     }
-    PlannerStep step(model, cfg, /*lockstep=*/!common.realtime);
+    // A new source of estimator_state (the estimator started again after the
+    // robot or plant restarted): the planner too, halted where the robot stands.
+    std::optional<PlannerStep> step;
+    step.emplace(model, cfg, /*lockstep=*/!common.realtime);
+    uint64_t rejected_before = 0;
     ServiceNode node("planner", common);
     auto est_topic = MakeTopic<toehold_msg_EstimatorState>(node.participant(), node.mode());
     auto op_topic = MakeTopic<toehold_msg_OperatorCommand>(node.participant(), node.mode());
@@ -53,23 +57,29 @@ int main(int argc, char** argv) {
     node.SetState(toehold_msg_SERVICE_RUNNING, "halt");
     node.Run([&](dds_attach_t token) {
       if (token == 2) {
-        while (op_reader.Take(op)) step.Offer(op);
+        while (op_reader.Take(op)) step->Offer(op);
       } else {
         while (est_reader.Take(s)) {
-          const StepOutcome outcome = step.Process(s);
+          if (est_reader.NewSource()) {
+            rejected_before += step->rejected();
+            step.emplace(model, cfg, /*lockstep=*/!common.realtime);
+            writer = dds::Writer<toehold_msg_PlannerReference>(node.participant(), out_topic);
+            waited = false;
+          }
+          const StepOutcome outcome = step->Process(s);
           if (outcome == StepOutcome::kNone) continue;
           WaitForReadersOnce(writer, wait_readers, waited, "planner_reference");
-          writer.Write(step.output());
+          writer.Write(step->output());
           if (outcome == StepOutcome::kRepeat) continue;
-          if (step.state_changed()) {
-            const bool fault = step.planner().fallen();
+          if (step->state_changed()) {
+            const bool fault = step->planner().fallen();
             node.SetState(fault ? toehold_msg_SERVICE_FAULT : toehold_msg_SERVICE_RUNNING,
-                          (fault ? "fall detected (" + step.planner().fall_reason() + "): " : "") + step.progress());
+                          (fault ? "fall detected (" + step->planner().fall_reason() + "): " : "") + step->progress());
           }
           node.NoteTick(s.header.tick);
         }
       }
-      node.SetRejected(step.rejected() + est_reader.refused());
+      node.SetRejected(rejected_before + step->rejected() + est_reader.refused());
     });
     return 0;
   });

@@ -89,15 +89,19 @@ TEST(StreamSource, TakesTheFirstWriterAndAnotherOnlyOnceTheSourceIsGone) {
   auto still_matched = [&](uint64_t) { return matched; };
   EXPECT_TRUE(source.Admit(11, still_matched));
   EXPECT_TRUE(source.Admit(11, still_matched));
+  EXPECT_EQ(source.changes(), 0u);  // the first source is no change
   EXPECT_FALSE(source.Admit(22, still_matched));
+  EXPECT_EQ(source.changes(), 0u);  // a refused writer is none either
   EXPECT_EQ(source.Reason(22),
             "writer: expected the stream's source 11, got 22 (a second writer on the topic: a replay, "
             "another stack or a forged sample)");
   matched = false;  // the source went away (a restarted plant): the next writer heard takes its place
   EXPECT_TRUE(source.Admit(22, still_matched));
+  EXPECT_EQ(source.changes(), 1u);  // the caller starts its stream again
   matched = true;
   EXPECT_FALSE(source.Admit(11, still_matched));
   EXPECT_TRUE(source.Admit(22, still_matched));
+  EXPECT_EQ(source.changes(), 1u);
 }
 
 TEST(RealtimeCommandGate, RefusesOldCommandsAndRearmsOnlyAfterAStreak) {

@@ -1,13 +1,22 @@
 #!/usr/bin/python3
-"""A controller killed mid-run (SIGKILL) and started again by deploy/launch
-(deploy/stacks/sim.yaml: restart): the lockstep chain resumes where it
+"""Services killed mid-run (SIGKILL) and started again by deploy/launch
+(`restart`), the stack launched from deploy/stacks/sim.yaml:
+
+Controller (restart: 3 in sim.yaml): the lockstep chain resumes where it
 stopped and the robot stands the scenario to its end, every tick stepped
 with its own command (the plant waits meanwhile: a simulation's time stands
 still), the recording whole. The new controller's commands are refused as a
-second writer's until the dead one's DDS lease runs out; the launch exits 1
-(a service crashed) and says which.
+second writer's until the dead one's DDS lease runs out.
 
-    test_restart.py Controller
+Plant (restart: 1 added to a copy of sim.yaml): the new plant starts the
+scenario again at tick 0; once the dead plant's lease runs out the estimator
+takes the new source, starts again as at start-up (a new world frame) on a
+new writer, and the planner and the controller follow in turn, so the new
+run goes to its last tick with the estimate on the true CoM.
+
+Either way the launch exits 1 (a service crashed) and says which.
+
+    test_restart.py Controller | Plant
 """
 import json
 import os
@@ -26,32 +35,76 @@ import testkit  # noqa: E402
 ROOT, BIN = testkit.ROOT, testkit.BIN
 
 
+def analysis():
+    """deploy/analysis/analyze.py, reading recordings with this build's toehold-bag."""
+    sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
+    import analyze
+    os.environ["TOEHOLD_BAG"] = os.path.join(BIN, "toehold-bag")
+    return analyze
+
+
 class Restart(unittest.TestCase):
-    def test_a_killed_controller_is_started_again_and_the_chain_resumes(self):
+    def run_and_kill(self, service, stack=None):
+        """Launches `stand`, SIGKILLs `service` 1.5 s (simulated) into it; (launch output, run dir)."""
         run = tempfile.mkdtemp(prefix="toehold-restart-")
         self.addCleanup(shutil.rmtree, run, True)
         recording = os.path.join(run, "recording.mcap")
-        p = subprocess.Popen([os.path.join(ROOT, "deploy", "launch"), os.path.join(ROOT, "deploy", "stacks", "sim.yaml"),
+        p = subprocess.Popen([os.path.join(ROOT, "deploy", "launch"),
+                              stack or os.path.join(ROOT, "deploy", "stacks", "sim.yaml"),
                               "--bin-dir", BIN, "--log", os.path.join(run, "launch.log"), "--set", "scenario=stand",
                               "--set", "mode=", "--set", f"recording={recording}"],
                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        out, killed = [], None
+        out, pid, killed = [], None, None
         deadline = time.monotonic() + 240
         for line in p.stdout:
             out.append(line)
-            m = re.search(r"\[launch\] started controller \(pid (\d+)\)", line)
+            m = re.search(rf"\[launch\] started {service} \(pid (\d+)\)", line)
             if m and killed is None:
-                controller = int(m.group(1))
-            # Once the chain has run 1.5 s of the stand's 5 s (the planner's progress line), kill the controller.
+                pid = int(m.group(1))
+            # Once the chain has run 1.5 s of the stand's 5 s (the planner's progress line), kill it.
             t = re.search(r"\[planner\].*progress t = ([0-9.]+) s", line)
             if killed is None and t and float(t.group(1)) >= 1.5:
-                os.kill(controller, signal.SIGKILL)
-                killed = controller
+                os.kill(pid, signal.SIGKILL)
+                killed = pid
             self.assertLess(time.monotonic(), deadline, "".join(out[-40:]))
         p.wait(timeout=30)
         text = "".join(out)
         self.assertIsNotNone(killed, text[-4000:])
         self.assertEqual(p.returncode, 1, text[-4000:])
+        return text, run
+
+    def test_a_killed_plant_is_started_again_and_the_chain_follows_it(self):
+        with open(os.path.join(ROOT, "deploy", "stacks", "sim.yaml")) as f:
+            text = f.read()
+        old = "    ends_launch: true\n  - name: estimator"
+        self.assertIn(old, text)
+        stack = tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False)
+        self.addCleanup(os.unlink, stack.name)
+        stack.write(text.replace(old, "    ends_launch: true\n    restart: 1\n  - name: estimator"))
+        stack.close()
+        text, run = self.run_and_kill("plant", stack.name)
+        self.assertIn("ERROR: service 'plant' exited unexpectedly (killed by SIGKILL); restarting it (1 of 1)", text)
+        for service, topic in (("estimator", "robot_state"), ("planner", "estimator_state"),
+                               ("controller", "estimator_state")):
+            self.assertRegex(text, rf"\[{service}\] .*{topic}: a new source \(the one before it is gone", service)
+        self.assertIn("stopped at tick 5000 (t = 5.000 s)", text)
+        # The new run's last tick (the first plant was killed at 1.5 s): the estimate on the true CoM, the
+        # robot standing.
+        recording = os.path.join(run, "recording.mcap")
+        with tempfile.TemporaryDirectory() as tmp:
+            A = analysis()
+            gt, est = A.load_topic(recording, "ground_truth", tmp), A.load_topic(recording, "estimator_state", tmp)
+        g = [i for i in range(len(gt["header.tick"])) if gt["header.tick"][i] == 5000]
+        e = [i for i in range(len(est["header.tick"])) if est["header.tick"][i] == 5000]
+        self.assertTrue(g and e, "no tick 5000 recorded")
+        for axis in "xyz":
+            self.assertLess(abs(gt[f"com.{axis}"][g[-1]] - est[f"com.{axis}"][e[-1]]), 0.01, axis)
+        self.assertGreater(gt["com.z"][g[-1]], 0.9)
+        self.assertEqual(est["valid"][e[-1]], 1)
+
+    def test_a_killed_controller_is_started_again_and_the_chain_resumes(self):
+        text, run = self.run_and_kill("controller")
+        recording = os.path.join(run, "recording.mcap")
         self.assertIn("ERROR: service 'controller' exited unexpectedly (killed by SIGKILL); restarting it (1 of 3)",
                       text)
         self.assertIn("service 'controller' was restarted after it died (killed by SIGKILL): exit status 1", text)
@@ -63,9 +116,7 @@ class Restart(unittest.TestCase):
         self.assertEqual(m["missed_ticks"], 0, m)
         self.assertEqual(m["ticks"], 5001, m)
         # Standing at the end as at the kill: the true CoM within 1 cm of its height then.
-        sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
-        import analyze as A
-        os.environ["TOEHOLD_BAG"] = os.path.join(BIN, "toehold-bag")
+        A = analysis()
         with tempfile.TemporaryDirectory() as tmp:
             gt = A.by_tick(A.load_topic(recording, "ground_truth", tmp))
         t, z = gt["header.stamp_ns"] * 1e-9, gt["com.z"]
@@ -74,4 +125,5 @@ class Restart(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    testkit.main(Restart, {"Controller": "test_a_killed_controller_is_started_again_and_the_chain_resumes"})
+    testkit.main(Restart, {"Controller": "test_a_killed_controller_is_started_again_and_the_chain_resumes",
+                           "Plant": "test_a_killed_plant_is_started_again_and_the_chain_follows_it"})

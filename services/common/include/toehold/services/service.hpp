@@ -124,10 +124,24 @@ class SourceReader {
   }
   const dds::Reader<T>& reader() const { return reader_; }
   uint64_t refused() const { return refused_.total(); }
+  // True once after Take gave the first sample of a new source (the one
+  // before it gone: restarted upstream). The caller starts its step again
+  // as at start-up and writes its output on a new writer, so the services
+  // downstream see a new source in turn and do the same.
+  bool NewSource() {
+    if (source_.changes() == seen_changes_) return false;
+    seen_changes_ = source_.changes();
+    spdlog::warn(
+        "{}: a new source (the one before it is gone: it restarted): starting again as at start-up, the "
+        "output on a new writer",
+        reader_.topic_name());
+    return true;
+  }
 
  private:
   dds::Reader<T> reader_;
   StreamSource source_;
+  uint64_t seen_changes_ = 0;
   RateLimitedWarning refused_;
 };
 

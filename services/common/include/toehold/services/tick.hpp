@@ -97,7 +97,9 @@ class TickGate {
 // becomes the source; another writer's samples are refused while the source
 // is still matched; once it is gone the next writer heard takes its place.
 // Not authentication: a writer there before the source, or one forging its
-// identity, is not stopped (that is DDS Security's).
+// identity, is not stopped (that is DDS Security's). changes() counts the
+// sources that took a gone one's place: the robot, the plant or the
+// service upstream restarted, and its stream starts again (a plant's at tick 0).
 class StreamSource {
  public:
   // `writer`: the sample's publication handle; `matched(source)`: whether
@@ -105,10 +107,12 @@ class StreamSource {
   template <class Matched>
   bool Admit(uint64_t writer, Matched&& matched) {
     if (have_ && writer != source_ && matched(source_)) return false;
+    if (have_ && writer != source_) ++changes_;
     have_ = true;
     source_ = writer;
     return true;
   }
+  uint64_t changes() const { return changes_; }
   std::string Reason(uint64_t writer) const {
     return "writer: expected the stream's source " + std::to_string(source_) + ", got " + std::to_string(writer) +
            " (a second writer on the topic: a replay, another stack or a forged sample)";
@@ -117,6 +121,7 @@ class StreamSource {
  private:
   bool have_ = false;
   uint64_t source_ = 0;
+  uint64_t changes_ = 0;
 };
 
 // Samples kept by tick (header.tick), oldest first, in storage reserved once:
