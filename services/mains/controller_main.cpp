@@ -45,9 +45,9 @@ int main(int argc, char** argv) {
     // A new source of estimator_state or planner_reference (started again
     // after the robot or plant restarted): the joins start again, and
     // joint_command goes out on a new writer (the robot's seam takes it).
-    std::optional<ControllerStep> step;
-    step.emplace(model, gains, node.mode() == TimeMode::kLockstep, max_reference_age);
-    uint64_t rejected_before = 0;
+    RestartableStep<ControllerStep> step([&](std::optional<ControllerStep>& s) {
+      s.emplace(model, gains, node.mode() == TimeMode::kLockstep, max_reference_age);
+    });
     auto est_topic = MakeTopic<toehold_msg_EstimatorState>(node.participant(), node.mode());
     auto ref_topic = MakeTopic<toehold_msg_PlannerReference>(node.participant(), node.mode());
     auto cmd_topic = MakeTopic<toehold_msg_JointCommand>(node.participant(), node.mode());
@@ -61,13 +61,12 @@ int main(int argc, char** argv) {
     toehold_msg_EstimatorState s;
     toehold_msg_PlannerReference r;
     bool was_safe = true;
+    auto new_session = [&] {
+      step.Restart();
+      cmd_writer = dds::Writer<toehold_msg_JointCommand>(node.participant(), cmd_topic);
+      diag_writer = dds::Writer<toehold_msg_ControllerDiagnostics>(node.participant(), diag_topic);
+    };
     node.Run([&](dds_attach_t token) {
-      auto new_session = [&] {
-        rejected_before += step->rejected();
-        step.emplace(model, gains, node.mode() == TimeMode::kLockstep, max_reference_age);
-        cmd_writer = dds::Writer<toehold_msg_JointCommand>(node.participant(), cmd_topic);
-        diag_writer = dds::Writer<toehold_msg_ControllerDiagnostics>(node.participant(), diag_topic);
-      };
       if (token == 1) {
         while (est_reader.Take(s)) {
           if (est_reader.NewSource()) new_session();
@@ -89,7 +88,7 @@ int main(int argc, char** argv) {
         }
         node.NoteTick(out.command->header.tick);
       });
-      node.SetRejected(rejected_before + step->rejected() + est_reader.refused() + ref_reader.refused());
+      node.SetRejected(step.rejected() + est_reader.refused() + ref_reader.refused());
     });
     return 0;
   });

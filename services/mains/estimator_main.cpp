@@ -40,9 +40,8 @@ int main(int argc, char** argv) {
   SetUpLogging("estimator", common.log_level);
   return GuardedMain("estimator", [&] {
     const model::Model model = model::Model::FromUrdfFile(urdf);
-    std::optional<EstimatorStep> step;
-    step.emplace(model, cfg, frozen_limit, /*lockstep=*/!common.realtime);
-    uint64_t rejected_before = 0;  // by the steps before a new source
+    RestartableStep<EstimatorStep> step(
+        [&](std::optional<EstimatorStep>& s) { s.emplace(model, cfg, frozen_limit, /*lockstep=*/!common.realtime); });
     ServiceNode node("estimator", common);
     auto in_topic = MakeTopic<toehold_msg_RobotState>(node.participant(), node.mode());
     auto out_topic = MakeTopic<toehold_msg_EstimatorState>(node.participant(), node.mode());
@@ -55,8 +54,7 @@ int main(int argc, char** argv) {
     node.Run([&](dds_attach_t) {
       while (reader.Take(s)) {
         if (reader.NewSource()) {
-          rejected_before += step->rejected();
-          step.emplace(model, cfg, frozen_limit, /*lockstep=*/!common.realtime);
+          step.Restart();
           writer = dds::Writer<toehold_msg_EstimatorState>(node.participant(), out_topic);
           waited = false;
         }
@@ -66,7 +64,7 @@ int main(int argc, char** argv) {
         writer.Write(step->output());
         node.NoteTick(s.header.tick);
       }
-      node.SetRejected(rejected_before + step->rejected() + reader.refused());
+      node.SetRejected(step.rejected() + reader.refused());
     });
     return 0;
   });

@@ -39,9 +39,8 @@ int main(int argc, char** argv) {
     }
     // A new source of estimator_state (the estimator started again after the
     // robot or plant restarted): the planner too, halted where the robot stands.
-    std::optional<PlannerStep> step;
-    step.emplace(model, cfg, /*lockstep=*/!common.realtime);
-    uint64_t rejected_before = 0;
+    RestartableStep<PlannerStep> step(
+        [&](std::optional<PlannerStep>& s) { s.emplace(model, cfg, /*lockstep=*/!common.realtime); });
     ServiceNode node("planner", common);
     auto est_topic = MakeTopic<toehold_msg_EstimatorState>(node.participant(), node.mode());
     auto op_topic = MakeTopic<toehold_msg_OperatorCommand>(node.participant(), node.mode());
@@ -61,8 +60,7 @@ int main(int argc, char** argv) {
       } else {
         while (est_reader.Take(s)) {
           if (est_reader.NewSource()) {
-            rejected_before += step->rejected();
-            step.emplace(model, cfg, /*lockstep=*/!common.realtime);
+            step.Restart();
             writer = dds::Writer<toehold_msg_PlannerReference>(node.participant(), out_topic);
             waited = false;
           }
@@ -79,7 +77,7 @@ int main(int argc, char** argv) {
           node.NoteTick(s.header.tick);
         }
       }
-      node.SetRejected(rejected_before + step->rejected() + est_reader.refused());
+      node.SetRejected(step.rejected() + est_reader.refused());
     });
     return 0;
   });

@@ -145,6 +145,27 @@ class SourceReader {
   RateLimitedWarning refused_;
 };
 
+// A service's step that starts again as at start-up when its input's source
+// changes (SourceReader::NewSource): `make` builds it (at construction and on
+// each Restart), and the refusals of the steps before it stay counted.
+template <class Step>
+class RestartableStep {
+ public:
+  explicit RestartableStep(std::function<void(std::optional<Step>&)> make) : make_(std::move(make)) { make_(step_); }
+  Step* operator->() { return &*step_; }
+  const Step* operator->() const { return &*step_; }
+  void Restart() {
+    rejected_before_ += step_->rejected();
+    make_(step_);
+  }
+  uint64_t rejected() const { return rejected_before_ + step_->rejected(); }
+
+ private:
+  std::function<void(std::optional<Step>&)> make_;
+  std::optional<Step> step_;
+  uint64_t rejected_before_ = 0;
+};
+
 // Before a service's first sample on its per-tick topic: wait (at most
 // `timeout_s`) until `readers` readers have matched its writer, once. The
 // lockstep QoS is volatile, so a reader the writer has not matched yet never
