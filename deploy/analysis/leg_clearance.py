@@ -30,9 +30,6 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import analyze as A  # noqa: E402
 
-SHIN_RADIUS = 0.045      # m, model/src/collision.cpp kShinRadius
-THIGH_RADIUS = 0.06      # m, kThighRadius
-JOINT_CLEARANCE = 0.03   # m a capsule is shorter than its link (kJointClearance)
 SEARCH_STEPS = 40         # ternary-search steps along each capsule axis (exact to 1e-7 of its length)
 
 
@@ -45,6 +42,22 @@ def leg_geometry(urdf=None):
         origin[j.get("name")] = np.array([float(v) for v in o.get("xyz").split()]) if o is not None else np.zeros(3)
     sole = next(v for k, v in origin.items() if k.startswith("l_sole"))
     return abs(origin["l_knee"][2]), abs(origin["l_ankle_pitch"][2]), -sole[2]
+
+
+def link_capsule(link, urdf=None):
+    """(radius, cylinder length, centre below the link's joint) of the link's <collision> capsule in the URDF:
+    its <cylinder> along the link (the two <sphere> caps on its ends make it a capsule)."""
+    root, _ = A.moving_joints(urdf)
+    for el in root.findall("link"):
+        if el.get("name") != link:
+            continue
+        for c in el.findall("collision"):
+            cyl = c.find("geometry/cylinder")
+            if cyl is not None:
+                o = c.find("origin")
+                centre = [float(v) for v in o.get("xyz").split()] if o is not None else [0.0, 0.0, 0.0]
+                return float(cyl.get("radius")), float(cyl.get("length")), -centre[2]
+    raise A.AnalysisError(f"the URDF has no collision capsule on link '{link}'")
 
 
 def quat_to_matrix(w, x, y, z):
@@ -74,13 +87,15 @@ def quadrant_distance(x, z, x0, z_top):
     return np.hypot(np.maximum(x0 - x, 0.0), np.maximum(z - z_top, 0.0))
 
 
-def capsule_clearance(a, b, radius, stairs):
-    """(N,) clearance of the capsules on segments a -> b ((N, 3) each), shortened as the plant's: the
-    distance to each convex piece is convex along the axis, so a ternary search finds its minimum."""
+def capsule_clearance(a, b, capsule, stairs):
+    """(N,) clearance of the capsules on segments a -> b ((N, 3) each) from the link's joint a, capsule =
+    link_capsule(): the distance to each convex piece is convex along the axis, so a ternary search finds
+    its minimum."""
+    radius, cylinder, centre = capsule
     length = np.linalg.norm(b - a, axis=1)
     u = (b - a) / length[:, None]
-    half = np.maximum(0.5 * (length - JOINT_CLEARANCE) - radius, 0.0)
-    mid = 0.5 * (a + b)
+    half = np.full(len(a), 0.5 * cylinder)
+    mid = a + u * centre
 
     def at(s, piece):
         p = mid + u * (s * half)[:, None]
@@ -102,6 +117,7 @@ def capsule_clearance(a, b, radius, stairs):
 def clearances(gt, rs, stairs, urdf=None):
     """{link: (N,) clearance} for the ground_truth ticks (robot_state aligned to them)."""
     thigh, shin, ankle_height = leg_geometry(urdf)
+    capsules = {link: link_capsule(f"l_{link}", urdf) for link in ("shin", "thigh")}  # the legs mirror
     names = [n for n, _, _ in A.joint_limits(urdf)]
     ri, ok = A.align(gt["header.tick"], rs)
     if not np.all(ok):
@@ -117,8 +133,8 @@ def clearances(gt, rs, stairs, urdf=None):
         knee = ankle + R_shin @ np.array([0.0, 0.0, shin])
         R_thigh = R_shin @ np.swapaxes(rot("y", q["knee"]), 1, 2)
         hip = knee + R_thigh @ np.array([0.0, 0.0, thigh])
-        out[f"{side}_shin"] = capsule_clearance(knee, ankle, SHIN_RADIUS, stairs)
-        out[f"{side}_thigh"] = capsule_clearance(hip, knee, THIGH_RADIUS, stairs)
+        out[f"{side}_shin"] = capsule_clearance(knee, ankle, capsules["shin"], stairs)
+        out[f"{side}_thigh"] = capsule_clearance(hip, knee, capsules["thigh"], stairs)
     return out
 
 

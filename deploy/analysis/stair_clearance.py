@@ -2,8 +2,9 @@
 """Sagittal-plane clearance of the legs on stairs, for the end of a transfer
 state (both feet on their toes just past the nosings, the leading foot one
 step up): which hip positions let both legs reach their feet with the knees
-forward AND keep the shin and thigh collision capsules (the plant's: shin
-radius 0.045 m, thigh 0.06 m, shortened at the joints) off the stairs.
+forward AND keep the shin and thigh collision capsules (the plant's, the
+URDF's <collision> capsules: shin radius 0.045 m, thigh 0.06 m, shortened
+at the joints) off the stairs.
 
     deploy/analysis/stair_clearance.py [--tread 0.15] [--rise 0.35] [--margin 0.02]
 
@@ -37,6 +38,22 @@ def urdf_geometry(path):
     return thigh, shin, toe[0] - sole[0], -sole[2]
 
 
+def urdf_capsules(path):
+    """{"shin": (radius, cylinder length), "thigh": ...}: each left leg link's <collision> capsule (its <cylinder>;
+    two <sphere> caps on its ends make it one), centred on the link as the URDF's are."""
+    root = ET.parse(path).getroot()
+    out = {}
+    for link in root.findall("link"):
+        for part in ("shin", "thigh"):
+            cyl = link.find("collision/geometry/cylinder") if link.get("name") == f"l_{part}" else None
+            if cyl is not None:
+                out[part] = (float(cyl.get("radius")), float(cyl.get("length")))
+    missing = {"shin", "thigh"} - set(out)
+    if missing:
+        raise SystemExit(f"{path}: no collision capsule on " + ", ".join(f"l_{m}" for m in sorted(missing)))
+    return out
+
+
 def stair_distance(p, tread, rise):
     """Distance from p = (x, z) to the staircase (leading step: x >= 0, z <= 0; step j: x >= j tread, z <= j rise)."""
     best = np.inf
@@ -47,9 +64,10 @@ def stair_distance(p, tread, rise):
     return best
 
 
-def capsule_clear(a, b, radius, tread, rise):
+def capsule_clear(a, b, capsule, tread, rise):
+    radius, cylinder = capsule
     length = np.linalg.norm(b - a)
-    inset = radius + 0.015  # the plant shortens each capsule so it ends clear of the joints
+    inset = 0.5 * (length - cylinder)  # the capsule's cylinder, centred on the link, ends clear of the joints
     if length <= 2 * inset:
         return True
     u = (b - a) / length
@@ -77,7 +95,7 @@ def ankle_of(toe, pitch, toe_ahead, ankle_height):
                            toe_ahead * np.sin(pitch) + ankle_height * np.cos(pitch)])
 
 
-def scan(thigh, shin, toe_ahead, ankle_height, tread, rise, margin, hip_x, hip_z, pitch_l, pitch_t):
+def scan(thigh, shin, toe_ahead, ankle_height, tread, rise, margin, hip_x, hip_z, pitch_l, pitch_t, capsules):
     counts = {"out_of_reach": 0, "leading_shin": 0, "leading_thigh": 0, "trailing_shin": 0, "trailing_thigh": 0, "clear": 0}
     clear = []
     toe_l = np.array([margin, 0.0])
@@ -92,13 +110,13 @@ def scan(thigh, shin, toe_ahead, ankle_height, tread, rise, margin, hip_x, hip_z
                     kl, kt = knee(hip, ank_l, thigh, shin), knee(hip, ank_t, thigh, shin)
                     if kl is None or kt is None:
                         counts["out_of_reach"] += 1
-                    elif not capsule_clear(ank_l, kl, 0.045, tread, rise):
+                    elif not capsule_clear(ank_l, kl, capsules["shin"], tread, rise):
                         counts["leading_shin"] += 1
-                    elif not capsule_clear(kl, hip, 0.06, tread, rise):
+                    elif not capsule_clear(kl, hip, capsules["thigh"], tread, rise):
                         counts["leading_thigh"] += 1
-                    elif not capsule_clear(ank_t, kt, 0.045, tread, rise):
+                    elif not capsule_clear(ank_t, kt, capsules["shin"], tread, rise):
                         counts["trailing_shin"] += 1
-                    elif not capsule_clear(kt, hip, 0.06, tread, rise):
+                    elif not capsule_clear(kt, hip, capsules["thigh"], tread, rise):
                         counts["trailing_thigh"] += 1
                     else:
                         counts["clear"] += 1
@@ -120,7 +138,8 @@ def main():
            "tread": a.tread, "rise": a.rise, "margin": a.margin}
     for label, hip_x in (("hip_within_0.15m_of_the_leading_toe", np.linspace(-0.15, 0.05, 9)),
                          ("hip_0.2_to_0.45m_behind_the_leading_toe", np.linspace(-0.45, -0.2, 11))):
-        counts, clear = scan(thigh, shin, toe_ahead, ankle_height, a.tread, a.rise, a.margin, hip_x, hip_z, pitch, pitch)
+        counts, clear = scan(thigh, shin, toe_ahead, ankle_height, a.tread, a.rise, a.margin, hip_x, hip_z, pitch, pitch,
+                             urdf_capsules(a.urdf))
         entry = dict(counts)
         if clear:
             c = np.array(clear)

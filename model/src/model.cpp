@@ -3,6 +3,7 @@
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -145,6 +146,86 @@ SpatialInertia LinkInertia(const urdf::Link& link, const std::string& source) {
   return SpatialInertia::FromMassCom(in.mass, X_link_inertial.p, X_link_inertial.R * I * X_link_inertial.R.transpose());
 }
 
+// A link's <collision> elements as shapes in the frame of the moving body it
+// belongs to. URDF has no capsule: a <cylinder> with a <sphere> of its radius
+// centred on each end (the shapes a capsule is the union of) is read as one.
+void ReadCollisions(const urdf::Link& link, int body, const Transform& X_body_link, const std::string& source,
+                    std::vector<LinkShape>* out) {
+  constexpr double kEndTolerance = 1e-6;  // m: a URDF written with 6 significant digits
+  std::vector<urdf::CollisionSharedPtr> elements = link.collision_array;
+  if (elements.empty() && link.collision) elements.push_back(link.collision);
+  const std::string where = source + ": link '" + link.name + "': ";
+  struct Cap {
+    Vector3d centre;
+    double radius;
+    bool used;
+  };
+  std::vector<Cap> caps;
+  for (const auto& c : elements) {
+    if (c && c->geometry && c->geometry->type == urdf::Geometry::SPHERE) {
+      const double r = static_cast<const urdf::Sphere&>(*c->geometry).radius;
+      caps.push_back({FromUrdfPose(c->origin).p, r, false});
+    }
+  }
+  auto positive = [&](double v, const char* what) {
+    if (!(v > 0) || !std::isfinite(v))
+      throw ModelError(where + "<collision> " + what + " must be positive, got " + std::to_string(v));
+  };
+  for (const auto& c : elements) {
+    if (!c || !c->geometry) throw ModelError(where + "<collision> without <geometry>");
+    const Transform X_link_shape = FromUrdfPose(c->origin);
+    LinkShape shape;
+    shape.body = body;
+    shape.X_body_shape = X_body_link * X_link_shape;
+    switch (c->geometry->type) {
+      case urdf::Geometry::BOX: {
+        const urdf::Vector3& d = static_cast<const urdf::Box&>(*c->geometry).dim;
+        positive(d.x, "box size x");
+        positive(d.y, "box size y");
+        positive(d.z, "box size z");
+        shape.kind = LinkShape::Kind::kBox;
+        shape.size = Vector3d(d.x, d.y, d.z);
+        break;
+      }
+      case urdf::Geometry::CYLINDER: {
+        const auto& cyl = static_cast<const urdf::Cylinder&>(*c->geometry);
+        positive(cyl.radius, "cylinder radius");
+        positive(cyl.length, "cylinder length");
+        for (int end : {1, -1}) {
+          const Vector3d p = X_link_shape.p + end * 0.5 * cyl.length * X_link_shape.R.col(2);
+          auto cap = std::find_if(caps.begin(), caps.end(), [&](const Cap& k) {
+            return !k.used && std::abs(k.radius - cyl.radius) <= kEndTolerance &&
+                   (k.centre - p).norm() <= kEndTolerance;
+          });
+          if (cap == caps.end()) {
+            throw ModelError(where + "a <cylinder> collision (radius " + std::to_string(cyl.radius) + ", length " +
+                             std::to_string(cyl.length) +
+                             ") needs a <sphere> of its radius centred on each end: URDF has no capsule, and a "
+                             "cylinder with its two caps is read as one (a bare cylinder is not supported)");
+          }
+          cap->used = true;
+        }
+        shape.kind = LinkShape::Kind::kCapsule;
+        shape.size = Vector3d(cyl.radius, cyl.length, 0);
+        break;
+      }
+      case urdf::Geometry::SPHERE:
+        continue;  // a capsule's cap, checked below
+      default:
+        throw ModelError(where +
+                         "unsupported <collision> geometry (expected <box>, or a <cylinder> with a <sphere> "
+                         "cap at each end as a capsule; got a mesh)");
+    }
+    out->push_back(shape);
+  }
+  for (const Cap& k : caps) {
+    if (!k.used) {
+      throw ModelError(where + "a <sphere> collision (radius " + std::to_string(k.radius) +
+                       ") that is no capsule's cap (expected a <cylinder> of its radius ending at its centre)");
+    }
+  }
+}
+
 }  // namespace
 
 uint64_t JointNameHash(const std::vector<std::string>& names) {
@@ -202,6 +283,7 @@ Model Model::FromUrdfString(const std::string& text, const std::string& source) 
   model.bodies_[0].name = root->name;
   model.bodies_[0].inertia = LinkInertia(*root, source);
   model.frames_.push_back({root->name, 0, Transform::Identity()});
+  ReadCollisions(*root, 0, Transform::Identity(), source, &model.collision_shapes_);
 
   // Depth-first from the root; fixed-joint links merge into the moving body
   // they hang from (mass, CoM, inertia) and stay as frames by name.
@@ -216,6 +298,7 @@ Model Model::FromUrdfString(const std::string& text, const std::string& source) 
           model.bodies_[body].inertia += LinkInertia(*child, source).Transformed(X_body_child);
         }
         model.frames_.push_back({child->name, body, X_body_child});
+        ReadCollisions(*child, body, X_body_child, source, &model.collision_shapes_);
         visit(*child, body, X_body_child);
         continue;
       }
@@ -250,6 +333,7 @@ Model Model::FromUrdfString(const std::string& text, const std::string& source) 
                          " is above upper " + std::to_string(info.upper));
       }
       model.frames_.push_back({child->name, b, Transform::Identity()});
+      ReadCollisions(*child, b, Transform::Identity(), source, &model.collision_shapes_);
       model.order_.push_back(b);
       visit(*child, b, Transform::Identity());
     }
@@ -259,6 +343,9 @@ Model Model::FromUrdfString(const std::string& text, const std::string& source) 
   for (const auto& jinfo : model.joints_) {
     if (jinfo.body < 0) throw ModelError(source + ": joint '" + jinfo.name + "' is not connected to the root link");
   }
+
+  std::stable_sort(model.collision_shapes_.begin(), model.collision_shapes_.end(),
+                   [](const LinkShape& a, const LinkShape& b) { return a.body < b.body; });
 
   model.total_mass_ = 0;
   for (auto& b : model.bodies_) {

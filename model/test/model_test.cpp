@@ -82,10 +82,10 @@ const char* kTwoLinkHeader = R"(<?xml version="1.0"?><robot name="t">
   <link name="base"><inertial><mass value="2"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>)";
 
 // The collision shapes beside the foot spheres (the plant's and the
-// viewer's): boxes on pelvis, torso and head at their CoMs, and each leg
-// capsule spans its link (cylinder + two caps + the joint clearance = the
-// hip-knee or knee-ankle distance), pointing at the child joint; none on
-// the feet.
+// viewer's), as the URDF's <collision> elements give them: boxes on pelvis,
+// torso and head at their CoMs, and each leg capsule spans its link
+// (cylinder + two caps + the joint clearance = the hip-knee or knee-ankle
+// distance), along the line to the child joint; none on the feet.
 TEST(RobotModel, LinkCollisionShapesSpanTheLinks) {
   const Model& m = Robot();
   const std::vector<LinkShape> shapes = LinkCollisionShapes(m);
@@ -108,8 +108,64 @@ TEST(RobotModel, LinkCollisionShapesSpanTheLinks) {
     EXPECT_EQ(s.kind, LinkShape::Kind::kCapsule);
     EXPECT_DOUBLE_EQ(s.size.x(), radius);
     EXPECT_NEAR(s.size.y() + 2 * radius + 0.03, end.norm(), 1e-12) << link;
-    EXPECT_NEAR((s.X_body_shape.R.col(2) - end.normalized()).norm(), 0, 1e-12) << link;
+    EXPECT_NEAR(std::abs(s.X_body_shape.R.col(2).dot(end.normalized())), 1, 1e-12) << link;
     EXPECT_NEAR((s.X_body_shape.p - 0.5 * end).norm(), 0, 1e-12) << link;
+  }
+}
+
+// URDF has no capsule: a <cylinder> with a <sphere> of its radius on each
+// end is read as one capsule, in the moving body's frame (here through a
+// fixed joint); a bare cylinder, a lone sphere or a mesh is refused by name.
+TEST(UrdfLoading, ReadsACylinderWithTwoCapsAsACapsule) {
+  const std::string inertial =
+      R"(<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>)";
+  auto urdf = [&](const std::string& geometry) {
+    return std::string(kTwoLinkHeader) + R"(
+  <link name="arm">)" +
+           inertial + R"(</link>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <link name="sleeve">)" +
+           geometry + R"(</link>
+  <joint name="sleeve_fixed" type="fixed"><parent link="arm"/><child link="sleeve"/>
+    <origin xyz="0 0 -0.5" rpy="0 0 0"/></joint></robot>)";
+  };
+  const std::string capsule = R"(
+    <collision><origin xyz="0.1 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.05" length="0.2"/></geometry></collision>
+    <collision><origin xyz="0.2 0 0"/><geometry><sphere radius="0.05"/></geometry></collision>
+    <collision><origin xyz="0 0 0"/><geometry><sphere radius="0.05"/></geometry></collision>
+    <collision><origin xyz="0 0 0.3"/><geometry><box size="0.1 0.2 0.3"/></geometry></collision>)";
+  const Model m = Model::FromUrdfString(urdf(capsule), "capsule.urdf");
+  ASSERT_EQ(m.collision_shapes().size(), 2u);
+  const LinkShape& c = m.collision_shapes()[0];
+  EXPECT_EQ(c.body, m.FindBody("arm"));
+  EXPECT_EQ(c.kind, LinkShape::Kind::kCapsule);
+  EXPECT_DOUBLE_EQ(c.size.x(), 0.05);
+  EXPECT_DOUBLE_EQ(c.size.y(), 0.2);
+  EXPECT_NEAR((c.X_body_shape.p - Vector3d(0.1, 0, -0.5)).norm(), 0, 1e-12);
+  EXPECT_NEAR(std::abs(c.X_body_shape.R.col(2).x()), 1, 1e-12);  // the cylinder's axis turned onto x
+  const LinkShape& b = m.collision_shapes()[1];
+  EXPECT_EQ(b.kind, LinkShape::Kind::kBox);
+  EXPECT_NEAR((b.size - Vector3d(0.1, 0.2, 0.3)).norm(), 0, 1e-12);
+  EXPECT_NEAR((b.X_body_shape.p - Vector3d(0, 0, -0.2)).norm(), 0, 1e-12);
+
+  const std::pair<std::string, std::string> refused[] = {
+      {R"(<collision><geometry><cylinder radius="0.05" length="0.2"/></geometry></collision>)",
+       "link 'sleeve': a <cylinder> collision (radius 0.050000, length 0.200000) needs a <sphere> of its radius"},
+      {R"(<collision><geometry><sphere radius="0.05"/></geometry></collision>)",
+       "link 'sleeve': a <sphere> collision (radius 0.050000) that is no capsule's cap"},
+      {R"(<collision><geometry><mesh filename="sleeve.stl"/></geometry></collision>)",
+       "link 'sleeve': unsupported <collision> geometry"},
+      {R"(<collision><geometry><box size="0.1 0 0.3"/></geometry></collision>)",
+       "link 'sleeve': <collision> box size y must be positive, got 0.000000"},
+  };
+  for (const auto& [geometry, message] : refused) {
+    try {
+      Model::FromUrdfString(urdf(geometry), "bad_collision.urdf");
+      ADD_FAILURE() << "accepted " << geometry;
+    } catch (const ModelError& e) {
+      EXPECT_NE(std::string(e.what()).find("bad_collision.urdf: " + message), std::string::npos) << e.what();
+    }
   }
 }
 

@@ -33,6 +33,16 @@ that is 300 N m static, and the paper's 0.45 s swing adds about as much again,
 hence 500 N m at hip pitch and knee. On the toes the whole weight acts 0.15 m
 ahead of the ankle (148 N m static), hence 300 N m at ankle pitch. Velocity
 limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
+
+Collision geometry (<collision>, what the ODE plant collides and
+`toehold-bag view` draws; the feet touch the world only at their four
+contact points): boxes on pelvis, torso and head at their CoMs; a capsule
+along each thigh, shin and upper arm from its joint to the next, 3 cm
+shorter than that span with its caps so that neighbouring capsules do not
+overlap at a bent joint (thighs 6 cm radius, shins 4.5 cm, arms 4 cm), and
+one on each forearm. URDF has no capsule: each is written as the shapes it
+is the union of, a <cylinder> and a <sphere> of its radius at each end,
+and read back as one capsule (model/src/collision.cpp).
 -->
 <robot name="toehold">
   <link name="pelvis">
@@ -41,6 +51,10 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
       <mass value="14"/>
       <inertia ixx="0.1428" ixy="0" ixz="0" iyy="0.0844666667" iyz="0" izz="0.151666667"/>
     </inertial>
+    <collision name="pelvis_box">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.2 0.3 0.18"/></geometry>
+    </collision>
   </link>
   <link name="l_hip_yaw_link">
     <inertial>
@@ -62,6 +76,18 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
       <mass value="8"/>
       <inertia ixx="0.1448" ixy="0" ixz="0" iyy="0.1448" iyz="0" izz="0.0196"/>
     </inertial>
+    <collision name="l_thigh_capsule">
+      <origin xyz="0 0 -0.225" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.3"/></geometry>
+    </collision>
+    <collision name="l_thigh_capsule">
+      <origin xyz="0 0 -0.075" rpy="0 0 0"/>
+      <geometry><sphere radius="0.06"/></geometry>
+    </collision>
+    <collision name="l_thigh_capsule">
+      <origin xyz="0 0 -0.375" rpy="0 0 0"/>
+      <geometry><sphere radius="0.06"/></geometry>
+    </collision>
   </link>
   <link name="l_shin">
     <inertial>
@@ -69,6 +95,18 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
       <mass value="4.5"/>
       <inertia ixx="0.07875" ixy="0" ixz="0" iyy="0.07875" iyz="0" izz="0.005625"/>
     </inertial>
+    <collision name="l_shin_capsule">
+      <origin xyz="0 0 -0.225" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.33"/></geometry>
+    </collision>
+    <collision name="l_shin_capsule">
+      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <geometry><sphere radius="0.045"/></geometry>
+    </collision>
+    <collision name="l_shin_capsule">
+      <origin xyz="0 0 -0.39" rpy="0 0 0"/>
+      <geometry><sphere radius="0.045"/></geometry>
+    </collision>
   </link>
   <link name="l_ankle_link">
     <inertial>
@@ -104,6 +142,18 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
       <mass value="8"/>
       <inertia ixx="0.1448" ixy="0" ixz="0" iyy="0.1448" iyz="0" izz="0.0196"/>
     </inertial>
+    <collision name="r_thigh_capsule">
+      <origin xyz="0 0 -0.225" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.3"/></geometry>
+    </collision>
+    <collision name="r_thigh_capsule">
+      <origin xyz="0 0 -0.075" rpy="0 0 0"/>
+      <geometry><sphere radius="0.06"/></geometry>
+    </collision>
+    <collision name="r_thigh_capsule">
+      <origin xyz="0 0 -0.375" rpy="0 0 0"/>
+      <geometry><sphere radius="0.06"/></geometry>
+    </collision>
   </link>
   <link name="r_shin">
     <inertial>
@@ -111,6 +161,18 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
       <mass value="4.5"/>
       <inertia ixx="0.07875" ixy="0" ixz="0" iyy="0.07875" iyz="0" izz="0.005625"/>
     </inertial>
+    <collision name="r_shin_capsule">
+      <origin xyz="0 0 -0.225" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.33"/></geometry>
+    </collision>
+    <collision name="r_shin_capsule">
+      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <geometry><sphere radius="0.045"/></geometry>
+    </collision>
+    <collision name="r_shin_capsule">
+      <origin xyz="0 0 -0.39" rpy="0 0 0"/>
+      <geometry><sphere radius="0.045"/></geometry>
+    </collision>
   </link>
   <link name="r_ankle_link">
     <inertial>
@@ -146,6 +208,10 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
       <mass value="29.01"/>
       <inertia ixx="0.83863075" ixy="0" ixz="0" iyy="0.6406375" iyz="0" izz="0.50018075"/>
     </inertial>
+    <collision name="torso_box">
+      <origin xyz="0 0 0.22" rpy="0 0 0"/>
+      <geometry><box size="0.25 0.38 0.45"/></geometry>
+    </collision>
   </link>
   <link name="neck_yaw_link">
     <inertial>
@@ -167,6 +233,10 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
       <mass value="5.5"/>
       <inertia ixx="0.0339166667" ixy="0" ixz="0" iyy="0.0405166667" iyz="0" izz="0.0300666667"/>
     </inertial>
+    <collision name="head_box">
+      <origin xyz="0.01 0 0.11" rpy="0 0 0"/>
+      <geometry><box size="0.2 0.16 0.22"/></geometry>
+    </collision>
   </link>
   <link name="l_shoulder_pitch_link">
     <inertial>
@@ -188,6 +258,18 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
       <mass value="2.5"/>
       <inertia ixx="0.0153489583" ixy="0" ixz="0" iyy="0.0153489583" iyz="0" izz="0.00253125"/>
     </inertial>
+    <collision name="l_upper_arm_capsule">
+      <origin xyz="0 0 -0.13" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.15"/></geometry>
+    </collision>
+    <collision name="l_upper_arm_capsule">
+      <origin xyz="0 0 -0.055" rpy="0 0 0"/>
+      <geometry><sphere radius="0.04"/></geometry>
+    </collision>
+    <collision name="l_upper_arm_capsule">
+      <origin xyz="0 0 -0.205" rpy="0 0 0"/>
+      <geometry><sphere radius="0.04"/></geometry>
+    </collision>
   </link>
   <link name="l_forearm">
     <inertial>
@@ -195,6 +277,18 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
       <mass value="2.5"/>
       <inertia ixx="0.0223333333" ixy="0" ixz="0" iyy="0.0223333333" iyz="0" izz="0.002"/>
     </inertial>
+    <collision name="l_forearm_capsule">
+      <origin xyz="0 0 -0.16" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.22"/></geometry>
+    </collision>
+    <collision name="l_forearm_capsule">
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><sphere radius="0.04"/></geometry>
+    </collision>
+    <collision name="l_forearm_capsule">
+      <origin xyz="0 0 -0.27" rpy="0 0 0"/>
+      <geometry><sphere radius="0.04"/></geometry>
+    </collision>
   </link>
   <link name="r_shoulder_pitch_link">
     <inertial>
@@ -216,6 +310,18 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
       <mass value="2.5"/>
       <inertia ixx="0.0153489583" ixy="0" ixz="0" iyy="0.0153489583" iyz="0" izz="0.00253125"/>
     </inertial>
+    <collision name="r_upper_arm_capsule">
+      <origin xyz="0 0 -0.13" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.15"/></geometry>
+    </collision>
+    <collision name="r_upper_arm_capsule">
+      <origin xyz="0 0 -0.055" rpy="0 0 0"/>
+      <geometry><sphere radius="0.04"/></geometry>
+    </collision>
+    <collision name="r_upper_arm_capsule">
+      <origin xyz="0 0 -0.205" rpy="0 0 0"/>
+      <geometry><sphere radius="0.04"/></geometry>
+    </collision>
   </link>
   <link name="r_forearm">
     <inertial>
@@ -223,6 +329,18 @@ limits (12 rad/s legs) cover a 0.45 s swing of 1.5 rad with margin.
       <mass value="2.5"/>
       <inertia ixx="0.0223333333" ixy="0" ixz="0" iyy="0.0223333333" iyz="0" izz="0.002"/>
     </inertial>
+    <collision name="r_forearm_capsule">
+      <origin xyz="0 0 -0.16" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.22"/></geometry>
+    </collision>
+    <collision name="r_forearm_capsule">
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><sphere radius="0.04"/></geometry>
+    </collision>
+    <collision name="r_forearm_capsule">
+      <origin xyz="0 0 -0.27" rpy="0 0 0"/>
+      <geometry><sphere radius="0.04"/></geometry>
+    </collision>
   </link>
   <!-- Actuated joints, in wire order (RobotState.q, JointCommand.tau). -->
   <joint name="l_hip_yaw" type="revolute">

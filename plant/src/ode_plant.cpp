@@ -232,7 +232,7 @@ void OdePlant::Impl::AddGeom(dGeomID g, GeomTag tag, bool robot) {
 // The robot's collision geometry. Feet: only the paper's four contact
 // points, as spheres whose lowest point is the URDF contact point (moved by
 // `contact_offset`, model mismatch) when the sole is flat. Other links:
-// model::LinkCollisionShapes (boxes and capsules), which push back or are
+// model::LinkCollisionShapes (the URDF's <collision> boxes and capsules), which push back or are
 // only detected (ContactConfig::non_foot_collide).
 void OdePlant::Impl::AddRobotGeoms(const model::Model& m, double r, const std::array<Vector3d, 2>& contact_offset) {
   if (m.has_humanoid_layout()) {

@@ -73,10 +73,10 @@ struct Shape {
   std::string part;  // "left", "right", "center": the page's colour
 };
 
-// The URDF has inertias and frames but no visual or collision geometry, so
-// the robot is drawn with the shapes the plant collides with: for each foot
-// its four contact spheres with a thin sole plate spanning them, and
-// model::LinkCollisionShapes (the rule the ODE plant builds its geoms by).
+// The URDF has no visual geometry, so the robot is drawn with the shapes the
+// plant collides with: for each foot its four contact spheres with a thin
+// sole plate spanning them, and model::LinkCollisionShapes (the URDF's
+// <collision> boxes and capsules, the ODE plant's geoms).
 std::vector<Shape> RobotShapes(const model::Model& m) {
   std::vector<Shape> shapes;
   auto part = [](const std::string& n) {

@@ -57,6 +57,17 @@ struct Frame {
   Transform X_body_frame;
 };
 
+// A collision shape of a link (the URDF's <collision> elements), in the
+// frame of the moving body it belongs to (fixed-joint links merged).
+struct LinkShape {
+  enum class Kind { kBox, kCapsule };
+  int body = 0;
+  Kind kind = Kind::kBox;
+  // Box: edge lengths; capsule: (radius, length of the cylinder between the caps, 0).
+  Vector3d size = Vector3d::Zero();
+  Transform X_body_shape;  // the shape's centre and axes (a capsule along z) in the body frame
+};
+
 // The paper's humanoid layout, resolved from conventional frame and joint
 // names ("l_"/"r_" prefixes; "sole", "toe_left", "toe_right", "heel_left",
 // "heel_right"; "imu"). Feet: 0 = left, 1 = right.
@@ -98,6 +109,9 @@ class Model {
   const std::vector<Body>& bodies() const { return bodies_; }
   const std::vector<JointInfo>& joints() const { return joints_; }
   const std::vector<Frame>& frames() const { return frames_; }
+  // Every link's collision shapes, in body order (toehold/model/collision.hpp
+  // leaves out the feet's).
+  const std::vector<LinkShape>& collision_shapes() const { return collision_shapes_; }
   // Bodies in an order where every parent precedes its children (0 = base).
   const std::vector<int>& topological_order() const { return order_; }
 
@@ -127,6 +141,7 @@ class Model {
   std::vector<Body> bodies_;
   std::vector<JointInfo> joints_;
   std::vector<Frame> frames_;
+  std::vector<LinkShape> collision_shapes_;
   std::vector<int> order_;
   double total_mass_ = 0;
   Vector3d gravity_{0, 0, -9.81};
