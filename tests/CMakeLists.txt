@@ -67,7 +67,8 @@ toehold_mp_gtest(plant_service_test
   PlantService.PerturbationTopicPushesTheRobot
   BridgeMock.EmitsEveryFaultItOffers
   BridgeMock.LockstepWatchdogGoesSafeWhenCommandsStop
-  BridgeMock.AWatchdogsSafeModeHoldsUntilTheOperatorResumes)
+  BridgeMock.AWatchdogsSafeModeHoldsUntilTheOperatorResumes
+  BridgeMock.ARestartedBridgeHoldsDampingUntilTheOperatorResumes)
 
 add_executable(recorder_test integration/recorder_test.cpp)
 target_link_libraries(recorder_test PRIVATE toehold_service_common toehold_robot_service toehold_test_fixtures nlohmann_json::nlohmann_json GTest::gtest_main)

@@ -366,3 +366,44 @@ TEST(BridgeMock, AWatchdogsSafeModeHoldsUntilTheOperatorResumes) {
   second.Signal(SIGINT);
   EXPECT_TRUE(ExitedCleanly(second.Wait(std::chrono::seconds(5))));
 }
+
+// A bridge started again after it died (deploy/launch sets TOEHOLD_RESTART)
+// does not know what the robot did meanwhile: it starts with the watchdog's
+// latch tripped, answers valid commands in joint damping, and drives the
+// robot only after an operator resume.
+TEST(BridgeMock, ARestartedBridgeHoldsDampingUntilTheOperatorResumes) {
+  StatusWatcher watcher;
+  ChildProcess bridge({BinaryPath("toehold-bridge-mock"), "--duration", "60"}, {{"TOEHOLD_RESTART", "1"}},
+                      TempPath("restarted-bridge.log"));
+  ChildProcess controller({BinaryPath("toehold-test-controller"), "--constant-torque", "0.5"}, {},
+                          TempPath("restarted-bridge-controller.log"));
+  std::optional<toehold_msg_ServiceStatus> st;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline && !((st = watcher.Last("bridge-mock")) && st->last_tick >= 500)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(st && st->last_tick >= 500) << "the ticks go on in damping: " << bridge.ReadLog();
+  EXPECT_EQ(st->state, toehold_msg_SERVICE_SAFE) << st->detail;
+  EXPECT_NE(std::string(st->detail).find("latched after 'started again after it died (deploy/launch restart 1)'"),
+            std::string::npos)
+      << st->detail;
+  std::string log = bridge.ReadLog();
+  EXPECT_NE(log.find("start latched (started again after it died (deploy/launch restart 1))"), std::string::npos)
+      << log;
+  EXPECT_EQ(log.find("leaving safe mode"), std::string::npos) << "no torque before the resume: " << log;
+  ChildProcess resume({BinaryPath("toehold-operator"), "--resume", "--wait-readers", "1"}, {},
+                      TempPath("restarted-bridge-operator.log"));
+  EXPECT_TRUE(ExitedCleanly(resume.Wait(std::chrono::seconds(30)))) << resume.ReadLog();
+  const auto leave_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while ((log = bridge.ReadLog()).find("leaving safe mode") == std::string::npos &&
+         std::chrono::steady_clock::now() < leave_deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const auto released = log.find("operator resume at tick");
+  ASSERT_NE(released, std::string::npos) << log;
+  EXPECT_NE(log.find("leaving safe mode", released), std::string::npos) << "torque again after the resume: " << log;
+  bridge.Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(bridge.Wait(std::chrono::seconds(5)))) << bridge.ReadLog();
+  controller.Signal(SIGINT);
+  EXPECT_TRUE(ExitedCleanly(controller.Wait(std::chrono::seconds(5))));
+}

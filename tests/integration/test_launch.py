@@ -171,13 +171,15 @@ services:
     ends_launch: true
   - name: controller
     restart: 2
-    command: [/bin/sh, -c, "if [ -e {marker} ]; then echo second life; sleep 30; else touch {marker}; sleep 0.5; kill -KILL $$; fi"]
+    command: [/bin/sh, -c, "if [ -e {marker} ]; then echo second life TOEHOLD_RESTART=[$TOEHOLD_RESTART]; sleep 30; else echo first life TOEHOLD_RESTART=[$TOEHOLD_RESTART]; touch {marker}; sleep 0.5; kill -KILL $$; fi"]
 """)
         out, _ = p.communicate(timeout=30)
         self.assertEqual(p.returncode, 1, out)
         self.assertIn("ERROR: service 'controller' exited unexpectedly (killed by SIGKILL); restarting it (1 of 2)", out)
         self.assertEqual(len(re.findall(r"\[launch\] started controller \(pid \d+\)", out)), 2, out)
-        self.assertIn("second life", out)
+        # The restarted one is told so (a robot bridge then holds damping until an operator resume).
+        self.assertIn("first life TOEHOLD_RESTART=[]", out)
+        self.assertIn("second life TOEHOLD_RESTART=[1]", out)
         self.assertIn("plant ran to its end", out)
         self.assertIn("service 'controller' was restarted after it died (killed by SIGKILL): exit status 1", out)
         self.assertNotIn("did not stop cleanly", out)

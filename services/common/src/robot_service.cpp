@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 #include "toehold/services/robot_messages.hpp"
@@ -52,6 +53,13 @@ void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options) {
   app.add_flag("--resume-after-watchdog,!--auto-rearm", options.resume_after_watchdog,
                "after a watchdog's safe mode, hold joint damping until an operator resume (toehold-operator --resume); "
                "--auto-rearm: valid commands alone re-arm the robot")
+      ->capture_default_str();
+  // deploy/launch marks a restarted service: TOEHOLD_RESTART=<n> (its n-th start after a death).
+  const char* restart = std::getenv("TOEHOLD_RESTART");
+  options.start_latched = restart != nullptr && *restart != '\0';
+  app.add_flag("--start-latched", options.start_latched,
+               "start in joint damping held until an operator resume, as after a watchdog's safe mode (with "
+               "--resume-after-watchdog; on by itself when deploy/launch restarts the service: TOEHOLD_RESTART)")
       ->capture_default_str();
   app.add_flag("--pipeline", options.pipeline,
                "lockstep: step tick k -> k+1 with the joint_command of tick k-1 while the chain computes tick k "
@@ -356,6 +364,21 @@ void RobotService::Run() {
   // Until a controller speaks, the robot is held in damping.
   EnterSafe("waiting for the first joint_command");
   safe_ = true;
+  if (opt_.start_latched) {
+    // Started again after a death: what the robot did meanwhile is unknown.
+    const char* restart = std::getenv("TOEHOLD_RESTART");
+    latch_.Trip(restart ? std::string("started again after it died (deploy/launch restart ") + restart + ")"
+                        : std::string("started with --start-latched"));
+    if (latch_.latched()) {
+      latched_reason_ = LatchedReason();
+      spdlog::warn("start latched ({}): joint damping until an operator resume (toehold-operator --resume)",
+                   latch_.why());
+      node_.SetState(toehold_msg_SERVICE_SAFE, latched_reason_);
+    } else {
+      spdlog::info("no start latch with --auto-rearm ({}): valid commands re-arm the robot by themselves",
+                   latch_.required() ? "" : "a simulation's default");
+    }
+  }
   last_valid_command_ = std::chrono::steady_clock::now();
   PublishState();
   if (!lockstep && opt_.pipeline) spdlog::warn("--pipeline is a lockstep mode: ignored with --realtime");

@@ -22,7 +22,8 @@
 // A watchdog's safe mode (either mode's: the stack went silent while it
 // drove the robot) latches with `resume_after_watchdog`: valid commands keep
 // the robot in damping until an operator resume (OPERATOR_RESUME on
-// operator_command, `toehold-operator --resume`).
+// operator_command, `toehold-operator --resume`). So does a start after a
+// crash (`start_latched`).
 #pragma once
 
 #include <array>
@@ -59,6 +60,11 @@ struct RobotServiceOptions {
   // commands alone re-arm the robot (the simulated plant's default; a
   // bridge's is on).
   bool resume_after_watchdog = false;
+  // Start with that latch tripped (with resume_after_watchdog): a robot
+  // service started again after it died (deploy/launch sets TOEHOLD_RESTART
+  // in a restarted service's environment) does not know what the robot did
+  // meanwhile, so it holds joint damping until an operator resume.
+  bool start_latched = false;
   double safe_damping = 8.0;  // N m s/rad in safe mode
   double republish_s = 0.1;   // lockstep: re-send the pending state
   // Before the first state: wait (up to wait_timeout_s) for this many
