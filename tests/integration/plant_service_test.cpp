@@ -326,7 +326,7 @@ TEST(BridgeMock, AWatchdogsSafeModeHoldsUntilTheOperatorResumes) {
     return log;
   };
   std::string log = wait_for("safe mode latched", 30);
-  ASSERT_NE(log.find("safe mode latched: joint damping until an operator resume"), std::string::npos) << log;
+  ASSERT_NE(log.find("safe mode latched (lockstep: no valid joint_command for tick 301"), std::string::npos) << log;
   // The silent controller goes (the bridge takes one controller's stream at a time), another comes.
   first->Signal(SIGINT);
   EXPECT_TRUE(ExitedCleanly(first->Wait(std::chrono::seconds(10))));
@@ -388,7 +388,7 @@ TEST(BridgeMock, ARestartedBridgeHoldsDampingUntilTheOperatorResumes) {
             std::string::npos)
       << st->detail;
   std::string log = bridge.ReadLog();
-  EXPECT_NE(log.find("start latched (started again after it died (deploy/launch restart 1))"), std::string::npos)
+  EXPECT_NE(log.find("safe mode latched (started again after it died (deploy/launch restart 1))"), std::string::npos)
       << log;
   EXPECT_EQ(log.find("leaving safe mode"), std::string::npos) << "no torque before the resume: " << log;
   ChildProcess resume({BinaryPath("toehold-operator"), "--resume", "--wait-readers", "1"}, {},

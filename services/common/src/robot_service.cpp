@@ -225,7 +225,7 @@ void RobotService::OnCommands() {
     if (latch_.latched()) {
       // A valid command, but the stack went silent before: damping until the
       // operator resumes (lockstep: the tick still advances, in damping).
-      EnterSafe(latched_reason_);
+      EnterSafe(latch_.detail());
       if (lockstep) {
         StepIntoPipeline(cmd.header.tick);
         if (!finished_) Advance();
@@ -314,8 +314,11 @@ void RobotService::OnOperator() {
   }
 }
 
-std::string RobotService::LatchedReason() const {
-  return "latched after '" + latch_.why() + "': joint damping until an operator resume (toehold-operator --resume)";
+void RobotService::Latch(const std::string& why) {
+  latch_.Trip(why);
+  if (!latch_.latched()) return;
+  spdlog::warn("safe mode latched ({}): joint damping until an operator resume (toehold-operator --resume)", why);
+  node_.SetState(toehold_msg_SERVICE_SAFE, latch_.detail());
 }
 
 // One watchdog, its timeout by mode: on the wall clock safe_timeout_s; in
@@ -340,12 +343,7 @@ void RobotService::CheckWatchdog(bool lockstep) {
   EnterSafe(why);
   // The stack went silent after it had been driving the robot: with
   // resume_after_watchdog only an operator brings torque back.
-  if (have_command_ && latch_.required()) {
-    latch_.Trip(why);
-    latched_reason_ = LatchedReason();  // once: the latched ticks that follow allocate nothing for it
-    spdlog::warn("safe mode latched: joint damping until an operator resume (toehold-operator --resume)");
-    node_.SetState(toehold_msg_SERVICE_SAFE, latched_reason_);
-  }
+  if (have_command_) Latch(why);
 }
 
 void RobotService::Run() {
@@ -367,16 +365,10 @@ void RobotService::Run() {
   if (opt_.start_latched) {
     // Started again after a death: what the robot did meanwhile is unknown.
     const char* restart = std::getenv("TOEHOLD_RESTART");
-    latch_.Trip(restart ? std::string("started again after it died (deploy/launch restart ") + restart + ")"
-                        : std::string("started with --start-latched"));
-    if (latch_.latched()) {
-      latched_reason_ = LatchedReason();
-      spdlog::warn("start latched ({}): joint damping until an operator resume (toehold-operator --resume)",
-                   latch_.why());
-      node_.SetState(toehold_msg_SERVICE_SAFE, latched_reason_);
-    } else {
-      spdlog::info("no start latch with --auto-rearm ({}): valid commands re-arm the robot by themselves",
-                   latch_.required() ? "" : "a simulation's default");
+    Latch(restart ? std::string("started again after it died (deploy/launch restart ") + restart + ")"
+                  : std::string("started with --start-latched"));
+    if (!latch_.latched()) {
+      spdlog::info("no start latch with --auto-rearm (a simulation's default): valid commands re-arm the robot");
     }
   }
   last_valid_command_ = std::chrono::steady_clock::now();

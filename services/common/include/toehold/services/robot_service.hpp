@@ -111,7 +111,8 @@ class RobotService {
   void OnCommands();
   void OnPerturbations();
   void OnOperator();
-  std::string LatchedReason() const;
+  // Trips the latch (with resume_after_watchdog) and says so: log, SAFE status.
+  void Latch(const std::string& why);
   std::optional<std::chrono::steady_clock::time_point> WatchdogDue(bool lockstep) const;
   void CheckWatchdog(bool lockstep);
   void EnterSafe(const std::string& why);
@@ -146,7 +147,6 @@ class RobotService {
   bool finished_ = false;
   RealtimeCommandGate gate_;
   FaultLatch latch_;
-  std::string latched_reason_;  // the SAFE detail while latched
   // Timing, logged at exit ("timing: {json}", deploy/bench reads it): when
   // each recent tick's state went out, the latency from there to the
   // receipt of that tick's command, and (realtime) the ticks stepped

@@ -228,6 +228,8 @@ class FaultLatch {
     if (!required_ || latched_) return;
     latched_ = true;
     why_ = why;
+    // Built once: the latched ticks that follow report it without allocating.
+    detail_ = "latched after '" + why + "': joint damping until an operator resume (toehold-operator --resume)";
   }
   // The operator's resume: true when it released a latch.
   bool Resume() {
@@ -238,11 +240,13 @@ class FaultLatch {
   bool latched() const { return latched_; }
   bool required() const { return required_; }
   const std::string& why() const { return why_; }
+  // The SAFE detail while latched: what tripped it and what releases it.
+  const std::string& detail() const { return detail_; }
 
  private:
   bool required_;
   bool latched_ = false;
-  std::string why_;
+  std::string why_, detail_;
 };
 
 // Latencies on the hot path (state publish -> command receipt): a fixed
