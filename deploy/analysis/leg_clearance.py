@@ -29,6 +29,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import analyze as A  # noqa: E402
+import stair_clearance  # noqa: E402
 
 SEARCH_STEPS = 40         # ternary-search steps along each capsule axis (exact to 1e-7 of its length)
 
@@ -45,19 +46,12 @@ def leg_geometry(urdf=None):
 
 
 def link_capsule(link, urdf=None):
-    """(radius, cylinder length, centre below the link's joint) of the link's <collision> capsule in the URDF:
-    its <cylinder> along the link (the two <sphere> caps on its ends make it a capsule)."""
+    """(radius, cylinder length, centre below the link's joint) of the link's <collision> capsule in the URDF."""
     root, _ = A.moving_joints(urdf)
-    for el in root.findall("link"):
-        if el.get("name") != link:
-            continue
-        for c in el.findall("collision"):
-            cyl = c.find("geometry/cylinder")
-            if cyl is not None:
-                o = c.find("origin")
-                centre = [float(v) for v in o.get("xyz").split()] if o is not None else [0.0, 0.0, 0.0]
-                return float(cyl.get("radius")), float(cyl.get("length")), -centre[2]
-    raise A.AnalysisError(f"the URDF has no collision capsule on link '{link}'")
+    try:
+        return stair_clearance.link_capsule(root, link)
+    except ValueError as e:
+        raise A.AnalysisError(str(e))
 
 
 def quat_to_matrix(w, x, y, z):

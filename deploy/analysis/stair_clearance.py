@@ -38,20 +38,24 @@ def urdf_geometry(path):
     return thigh, shin, toe[0] - sole[0], -sole[2]
 
 
+def link_capsule(root, link):
+    """(radius, cylinder length, centre below the link's joint) of a link's <collision> capsule in the URDF
+    (root: its parsed element): its <cylinder>, the two <sphere> caps on its ends making it a capsule."""
+    for c in (c for el in root.findall("link") if el.get("name") == link for c in el.findall("collision")):
+        cyl, o = c.find("geometry/cylinder"), c.find("origin")
+        if cyl is not None:
+            centre = [float(v) for v in o.get("xyz").split()] if o is not None else [0.0, 0.0, 0.0]
+            return float(cyl.get("radius")), float(cyl.get("length")), -centre[2]
+    raise ValueError(f"the URDF has no collision capsule on link '{link}'")
+
+
 def urdf_capsules(path):
-    """{"shin": (radius, cylinder length), "thigh": ...}: each left leg link's <collision> capsule (its <cylinder>;
-    two <sphere> caps on its ends make it one), centred on the link as the URDF's are."""
+    """{"shin": (radius, cylinder length, centre), "thigh": ...}: the left leg's capsules (the legs mirror)."""
     root = ET.parse(path).getroot()
-    out = {}
-    for link in root.findall("link"):
-        for part in ("shin", "thigh"):
-            cyl = link.find("collision/geometry/cylinder") if link.get("name") == f"l_{part}" else None
-            if cyl is not None:
-                out[part] = (float(cyl.get("radius")), float(cyl.get("length")))
-    missing = {"shin", "thigh"} - set(out)
-    if missing:
-        raise SystemExit(f"{path}: no collision capsule on " + ", ".join(f"l_{m}" for m in sorted(missing)))
-    return out
+    try:
+        return {part: link_capsule(root, f"l_{part}") for part in ("shin", "thigh")}
+    except ValueError as e:
+        raise SystemExit(f"{path}: {e}")
 
 
 def stair_distance(p, tread, rise):
@@ -65,7 +69,7 @@ def stair_distance(p, tread, rise):
 
 
 def capsule_clear(a, b, capsule, tread, rise):
-    radius, cylinder = capsule
+    radius, cylinder, _ = capsule
     length = np.linalg.norm(b - a)
     inset = 0.5 * (length - cylinder)  # the capsule's cylinder, centred on the link, ends clear of the joints
     if length <= 2 * inset:
@@ -136,10 +140,11 @@ def main():
     hip_z = np.linspace(0.4, 1.1, 36)
     out = {"thigh": thigh, "shin": shin, "toe_ahead_of_ankle": toe_ahead, "ankle_height": ankle_height,
            "tread": a.tread, "rise": a.rise, "margin": a.margin}
+    capsules = urdf_capsules(a.urdf)
     for label, hip_x in (("hip_within_0.15m_of_the_leading_toe", np.linspace(-0.15, 0.05, 9)),
                          ("hip_0.2_to_0.45m_behind_the_leading_toe", np.linspace(-0.45, -0.2, 11))):
         counts, clear = scan(thigh, shin, toe_ahead, ankle_height, a.tread, a.rise, a.margin, hip_x, hip_z, pitch, pitch,
-                             urdf_capsules(a.urdf))
+                             capsules)
         entry = dict(counts)
         if clear:
             c = np.array(clear)

@@ -84,10 +84,14 @@ def collision_box(name, centre, size):
 JOINT_CLEARANCE = 0.03  # m a limb capsule (with its caps) is shorter than its joint-to-joint span
 
 
+def collision_capsule(name, centre, radius, cylinder):
+    """A capsule along z: a cylinder of that length, a cap of its radius on each end."""
+    COLLISIONS.setdefault(name, []).append(("capsule", centre, radius, cylinder))
+
+
 def collision_limb(name, span, radius):
     """A capsule on a link hanging along -z from its joint to the next one `span` below, centred on it."""
-    COLLISIONS.setdefault(name, []).append(("capsule", (0, 0, -span / 2), radius,
-                                            max(0.01, span - 2 * radius - JOINT_CLEARANCE)))
+    collision_capsule(name, (0, 0, -span / 2), radius, max(0.01, span - 2 * radius - JOINT_CLEARANCE))
 
 
 # Floating base.
@@ -153,7 +157,7 @@ for side, s in (("l", 1), ("r", -1)):
     collision_limb(f"{side}_upper_arm", 0.26, 0.04)
     joint(f"{side}_elbow", f"{side}_upper_arm", f"{side}_forearm", (0, 0, -0.26), (0, 1, 0), -2.5, 0.05, 60, 8)
     link(f"{side}_forearm", 2.5, (0, 0, -0.15), cyl(2.5, 0.04, 0.32))
-    COLLISIONS[f"{side}_forearm"] = [("capsule", (0, 0, -0.16), 0.04, 0.22)]
+    collision_capsule(f"{side}_forearm", (0, 0, -0.16), 0.04, 0.22)
 
 assert len(JOINTS) == 26, len(JOINTS)
 assert set(COLLISIONS) <= {l[0] for l in LINKS}

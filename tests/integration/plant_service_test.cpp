@@ -302,6 +302,31 @@ TEST(BridgeMock, EmitsEveryFaultItOffers) {
   EXPECT_GT(frozen, 50);
 }
 
+// A child's log once it holds `text` at or after `from`, polling `watcher`
+// meanwhile when given; the log as it is when `seconds` run out.
+std::string WaitForLog(ChildProcess& child, const std::string& text, int seconds, StatusWatcher* watcher = nullptr,
+                       size_t from = 0) {
+  std::string log;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+  while ((log = child.ReadLog()).find(text, from) == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+    if (watcher) watcher->Poll();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return log;
+}
+
+// The last service_status of `service` once its tick reaches `tick`; the
+// last one there is (or none) when `seconds` run out.
+std::optional<toehold_msg_ServiceStatus> WaitForTick(StatusWatcher& watcher, const std::string& service, uint64_t tick,
+                                                     int seconds) {
+  std::optional<toehold_msg_ServiceStatus> st;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+  while (std::chrono::steady_clock::now() < deadline && !((st = watcher.Last(service)) && st->last_tick >= tick)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return st;
+}
+
 }  // namespace
 
 // The same watchdog latches on a robot (the mock bridge's default,
@@ -316,16 +341,7 @@ TEST(BridgeMock, AWatchdogsSafeModeHoldsUntilTheOperatorResumes) {
                                                               "--constant-torque", "0.5", "--stop-after", "300"},
                                      std::map<std::string, std::string>{}, TempPath("latch-controller-1.log"));
   ChildProcess bridge({BinaryPath("toehold-bridge-mock"), "--duration", "60"}, {}, TempPath("latch-bridge.log"));
-  auto wait_for = [&](const std::string& text, int seconds) {
-    std::string log;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
-    while ((log = bridge.ReadLog()).find(text) == std::string::npos && std::chrono::steady_clock::now() < deadline) {
-      watcher.Poll();
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return log;
-  };
-  std::string log = wait_for("safe mode latched", 30);
+  std::string log = WaitForLog(bridge, "safe mode latched", 30, &watcher);
   ASSERT_NE(log.find("safe mode latched (lockstep: no valid joint_command for tick 301"), std::string::npos) << log;
   // The silent controller goes (the bridge takes one controller's stream at a time), another comes.
   first->Signal(SIGINT);
@@ -334,11 +350,7 @@ TEST(BridgeMock, AWatchdogsSafeModeHoldsUntilTheOperatorResumes) {
   ChildProcess second({BinaryPath("toehold-test-controller"), "--constant-torque", "0.5"}, {},
                       TempPath("latch-controller-2.log"));
   // Its commands are valid and answer every tick, yet the robot stays in damping.
-  std::optional<toehold_msg_ServiceStatus> st;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (std::chrono::steady_clock::now() < deadline && !((st = watcher.Last("bridge-mock")) && st->last_tick >= 800)) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  const std::optional<toehold_msg_ServiceStatus> st = WaitForTick(watcher, "bridge-mock", 800, 30);
   ASSERT_TRUE(st && st->last_tick >= 800) << "the ticks go on in damping: " << bridge.ReadLog();
   EXPECT_EQ(st->state, toehold_msg_SERVICE_SAFE) << st->detail;
   EXPECT_NE(std::string(st->detail).find("latched after 'lockstep: no valid joint_command for tick 301"),
@@ -350,14 +362,10 @@ TEST(BridgeMock, AWatchdogsSafeModeHoldsUntilTheOperatorResumes) {
   ChildProcess resume({BinaryPath("toehold-operator"), "--resume", "--wait-readers", "1"}, {},
                       TempPath("latch-operator.log"));
   EXPECT_TRUE(ExitedCleanly(resume.Wait(std::chrono::seconds(30)))) << resume.ReadLog();
-  log = wait_for("operator resume at tick", 30);
+  log = WaitForLog(bridge, "operator resume at tick", 30, &watcher);
   const auto released = log.find("operator resume at tick");
   ASSERT_NE(released, std::string::npos) << log;
-  const auto deadline_leave = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while ((log = bridge.ReadLog()).find("leaving safe mode", released) == std::string::npos &&
-         std::chrono::steady_clock::now() < deadline_leave) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  log = WaitForLog(bridge, "leaving safe mode", 30, nullptr, released);
   const auto leave = log.find("leaving safe mode", released);
   EXPECT_NE(log.find("the latched safe mode (lockstep: no valid joint_command for tick 301"), std::string::npos) << log;
   EXPECT_NE(leave, std::string::npos) << "torque again after the resume: " << log;
@@ -377,11 +385,7 @@ TEST(BridgeMock, ARestartedBridgeHoldsDampingUntilTheOperatorResumes) {
                       TempPath("restarted-bridge.log"));
   ChildProcess controller({BinaryPath("toehold-test-controller"), "--constant-torque", "0.5"}, {},
                           TempPath("restarted-bridge-controller.log"));
-  std::optional<toehold_msg_ServiceStatus> st;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (std::chrono::steady_clock::now() < deadline && !((st = watcher.Last("bridge-mock")) && st->last_tick >= 500)) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  const std::optional<toehold_msg_ServiceStatus> st = WaitForTick(watcher, "bridge-mock", 500, 30);
   ASSERT_TRUE(st && st->last_tick >= 500) << "the ticks go on in damping: " << bridge.ReadLog();
   EXPECT_EQ(st->state, toehold_msg_SERVICE_SAFE) << st->detail;
   EXPECT_NE(std::string(st->detail).find("latched after 'started again after it died (deploy/launch restart 1)'"),
@@ -394,11 +398,7 @@ TEST(BridgeMock, ARestartedBridgeHoldsDampingUntilTheOperatorResumes) {
   ChildProcess resume({BinaryPath("toehold-operator"), "--resume", "--wait-readers", "1"}, {},
                       TempPath("restarted-bridge-operator.log"));
   EXPECT_TRUE(ExitedCleanly(resume.Wait(std::chrono::seconds(30)))) << resume.ReadLog();
-  const auto leave_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while ((log = bridge.ReadLog()).find("leaving safe mode") == std::string::npos &&
-         std::chrono::steady_clock::now() < leave_deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  log = WaitForLog(bridge, "leaving safe mode", 30);
   const auto released = log.find("operator resume at tick");
   ASSERT_NE(released, std::string::npos) << log;
   EXPECT_NE(log.find("leaving safe mode", released), std::string::npos) << "torque again after the resume: " << log;

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -57,6 +58,7 @@ void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options) {
   // deploy/launch marks a restarted service: TOEHOLD_RESTART=<n> (its n-th start after a death).
   const char* restart = std::getenv("TOEHOLD_RESTART");
   options.start_latched = restart != nullptr && *restart != '\0';
+  options.restart = options.start_latched ? std::max(1, std::atoi(restart)) : 0;  // set but unnumbered: a restart
   app.add_flag("--start-latched", options.start_latched,
                "start in joint damping held until an operator resume, as after a watchdog's safe mode (with "
                "--resume-after-watchdog; on by itself when deploy/launch restarts the service: TOEHOLD_RESTART)")
@@ -364,9 +366,8 @@ void RobotService::Run() {
   safe_ = true;
   if (opt_.start_latched) {
     // Started again after a death: what the robot did meanwhile is unknown.
-    const char* restart = std::getenv("TOEHOLD_RESTART");
-    Latch(restart ? std::string("started again after it died (deploy/launch restart ") + restart + ")"
-                  : std::string("started with --start-latched"));
+    Latch(opt_.restart > 0 ? "started again after it died (deploy/launch restart " + std::to_string(opt_.restart) + ")"
+                           : std::string("started with --start-latched"));
     if (!latch_.latched()) {
       spdlog::info("no start latch with --auto-rearm (a simulation's default): valid commands re-arm the robot");
     }

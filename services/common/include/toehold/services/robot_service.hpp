@@ -65,6 +65,7 @@ struct RobotServiceOptions {
   // in a restarted service's environment) does not know what the robot did
   // meanwhile, so it holds joint damping until an operator resume.
   bool start_latched = false;
+  int restart = 0;            // TOEHOLD_RESTART: this start's number after deaths (0: the first start)
   double safe_damping = 8.0;  // N m s/rad in safe mode
   double republish_s = 0.1;   // lockstep: re-send the pending state
   // Before the first state: wait (up to wait_timeout_s) for this many
