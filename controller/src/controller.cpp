@@ -350,13 +350,22 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
   }
   // Legs (29): vdot_l,i = J_i+ c_i - J_i+ vdot_p, c_i = Tdot_i - Jdot_i v_l,i.
   // P[f] is the map from vdot_p (J_i+ until a swing joint is clamped at its limit bound).
-  Matrix6d J[2], P[2];
+  // J[f] holds spatial motions at the world origin, whose linear parts grow
+  // with the robot's distance from it. With Gains::dls_at_sole the inverse
+  // is that of the leg's Jacobian at its sole, T[f] J[f] (the same motions,
+  // measured there): P[f] = (T J)+ T, its singular values and damping the
+  // leg's own wherever the robot stands (else T = 1).
+  Matrix6d J[2], P[2], T[2];
   Vector6d c_task[2], c_leg[2];
   for (int f = 0; f < 2; ++f) {
     model::CalcLegJacobian(model_, d_, f, J[f]);
+    T[f].setIdentity();
+    if (G.dls_at_sole) T[f].bottomLeftCorner<3, 3>() = -model::Skew(model::FramePose(model_, d_, hl.sole_frame[f]).p);
     double sigma_min;
     Vector6d v_min;
-    DampedInverse(J[f], P[f], sigma_min, v_min);
+    Matrix6d P_sole;
+    DampedInverse(T[f] * J[f], P_sole, sigma_min, v_min);
+    P[f].noalias() = P_sole * T[f];
     c_task[f] = FootAcceleration(f, ref.feet[f]) - model::CalcLegJacobianDotTimesV(model_, d_, f, v);
     c_leg[f].noalias() = P[f] * c_task[f];
     // Singularity escape for a swing leg with a stretched knee: accelerate
@@ -417,10 +426,11 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
     for (int k = 0; k < 6; ++k) {
       if (clamped_[f][static_cast<size_t>(k)]) Jz.col(k).setZero();
     }
-    Matrix6d A;
-    A.noalias() = Jz.transpose() * Jz;
+    Matrix6d Jz_sole, A;
+    Jz_sole.noalias() = T[f] * Jz;  // least squares where the inverse above was taken
+    A.noalias() = Jz_sole.transpose() * Jz_sole;
     A.diagonal().array() += kClampedRegularization;
-    P[f].noalias() = A.ldlt().solve(Jz.transpose());
+    P[f].noalias() = A.ldlt().solve(Jz_sole.transpose()) * T[f];
     c_leg[f].noalias() = P[f] * (c_task[f] - (J[f] - Jz) * a_fixed[f]);
     c_leg[f] += a_fixed[f];
   }

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -219,6 +220,53 @@ TEST(MomentumController, StanceFootAccelerationIsZeroAndSwingFootFollowsThePd) {
   // And the swing sole accelerates upwards (towards its raised target).
   const Vector6d a1 = d.A[m.humanoid().foot_body[1]];
   EXPECT_GT(a1(5), 1.0);
+}
+
+// With Gains::dls_at_sole the legs' inverse is the leg's own wherever the
+// robot stands: a swing leg with a stretched knee (inside the damping band,
+// smallest singular value below dls_epsilon at its sole) and the same leg
+// with the whole robot and its references 1.75 m ahead and 4 m up (the top
+// of stairs_paper) get the same joint accelerations. Taken at the world
+// origin (the default, as the gait was tuned) they differ: its linear rows
+// grow with the distance from it, and so does the damping.
+TEST(MomentumController, AtTheSoleTheLegsDampedInverseDoesNotDependOnWhereTheRobotStands) {
+  const Model& m = Robot();
+  const auto& hl = m.humanoid();
+  Eigen::VectorXd q = Standing(0.5);
+  const int knee = hl.leg_joints[0][model::HumanoidLayout::kKneeInLeg];
+  q(Model::PositionIndex(knee)) = 0.15;  // the left leg nearly straight
+  const Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+  const Vector3d shift(1.75, 0.0, 4.0);
+  Eigen::VectorXd vdot[4];  // {origin, shifted} x {at the sole, at the world origin}
+  for (int i = 0; i < 2; ++i) {
+    Eigen::VectorXd qi = q;
+    if (i == 1) qi.head<3>() += shift;
+    model::Data d(m);
+    model::CalcForwardKinematics(m, d, qi);
+    Matrix6d J_leg;
+    model::CalcLegJacobian(m, d, 0, J_leg);
+    Matrix6d T = Matrix6d::Identity();
+    T.bottomLeftCorner<3, 3>() = -model::Skew(model::FramePose(m, d, hl.sole_frame[0]).p);
+    const double sigma_min = Eigen::JacobiSVD<Matrix6d>(T * J_leg).singularValues()(5);
+    ASSERT_LT(sigma_min, Gains().dls_epsilon) << "the stretched leg is inside the damping band";
+    Reference ref = HaltReference(qi);
+    ref.feet[0].constraint = FootConstraint::kFree;
+    ref.feet[0].X_d.p += Vector3d(0.01, 0.01, 0.03);
+    if (i == 1) {
+      ref.icp_d += Vector3d(shift.x(), shift.y(), 0);
+      ref.z_d += shift.z();
+    }
+    for (const bool at_sole : {true, false}) {
+      Gains g;
+      g.dls_at_sole = at_sole;
+      MomentumController c(m, g);
+      ASSERT_TRUE(c.Compute(qi, v, ref)) << c.diagnostics().reason;
+      ExpectConsistent(c, i ? "shifted" : "at the origin");
+      vdot[2 * i + (at_sole ? 0 : 1)] = c.vdot().tail(m.nv() - 6);
+    }
+  }
+  EXPECT_LT((vdot[2] - vdot[0]).norm(), 1e-6 * vdot[0].norm()) << "at the sole: the same joint accelerations 4 m up";
+  EXPECT_GT((vdot[3] - vdot[1]).norm(), 0.1 * vdot[1].norm()) << "at the world origin: not";
 }
 
 // The joint-limit bounds on (as by default, 300 rad/s^2) and off.

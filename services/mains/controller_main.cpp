@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
   app.add_option("--limit-deceleration", gains.limit_deceleration,
                  "rad/s^2: swing-leg and upper-body joints brake at this rate to stop short of their limits (0: off)")
       ->check(CLI::Range(0.0, 1e4));
+  app.add_flag("--dls-at-sole", gains.dls_at_sole,
+               "the legs' damped least squares at the sole, not the world origin (the leg's own singular values)");
   app.add_option("--max-reference-age", max_reference_age, "realtime: ticks a planner_reference stays usable");
   bool pipeline = false;
   app.add_flag(

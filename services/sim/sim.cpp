@@ -24,6 +24,7 @@ namespace {
 struct GainField {
   const char* name;
   double controller::Gains::*field;
+  bool controller::Gains::*flag = nullptr;  // a switch instead (field null): true / false
 };
 
 constexpr auto kGainFields = std::to_array<GainField>({
@@ -53,6 +54,7 @@ constexpr auto kGainFields = std::to_array<GainField>({
     {"kd_foot_rot", &controller::Gains::kd_foot_rot},
     {"dls_epsilon", &controller::Gains::dls_epsilon},
     {"dls_lambda_max", &controller::Gains::dls_lambda_max},
+    {"dls_at_sole", nullptr, &controller::Gains::dls_at_sole},
     {"escape_gain", &controller::Gains::escape_gain},
     {"escape_knee_angle", &controller::Gains::escape_knee_angle},
     {"limit_deceleration", &controller::Gains::limit_deceleration},
@@ -79,6 +81,14 @@ void SetControllerGain(controller::Gains& gains, const std::string& assignment) 
   if (eq == std::string::npos) throw ScenarioError("controller gain '" + assignment + "': expected name=value");
   for (const GainField& g : kGainFields) {
     if (name != g.name) continue;
+    const std::string text = assignment.substr(eq + 1);
+    if (g.flag != nullptr) {
+      if (text != "true" && text != "false") {
+        throw ScenarioError("controller gain '" + name + "': expected true or false, got '" + text + "'");
+      }
+      gains.*g.flag = text == "true";
+      return;
+    }
     size_t used = 0;
     double value = 0;
     try {

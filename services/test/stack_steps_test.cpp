@@ -149,6 +149,11 @@ TEST(ControllerGains, SetByNameOrRefusedWithTheKnownNames) {
   EXPECT_NE(error("k_ic=1x").find("expected a finite number"), std::string::npos);
   EXPECT_NE(error("k_ic=nan").find("expected a finite number"), std::string::npos);
   EXPECT_NE(error("k_ic").find("expected name=value"), std::string::npos);
+  SetControllerGain(g, "dls_at_sole=true");  // a switch
+  EXPECT_TRUE(g.dls_at_sole);
+  SetControllerGain(g, "dls_at_sole=false");
+  EXPECT_FALSE(g.dls_at_sole);
+  EXPECT_NE(error("dls_at_sole=1").find("expected true or false, got '1'"), std::string::npos);
   EXPECT_GE(ControllerGainNames().size(), 20u);
 }
 

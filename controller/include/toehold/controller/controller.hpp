@@ -76,7 +76,16 @@ struct Gains {
   double tilt_inertia = 12.0;          // kg m^2
   double k_u = 100.0, b_u = 20.0;      // upper body PD (27)
   double kp_foot = 400.0, kd_foot = 40.0, kp_foot_rot = 300.0, kd_foot_rot = 35.0;  // SE(3) PD
-  double dls_epsilon = 0.04, dls_lambda_max = 0.05;     // damped least squares (smallest singular value)
+  double dls_epsilon = 0.04, dls_lambda_max = 0.05;  // damped least squares (smallest singular value)
+  // The damped least squares of a leg's Jacobian taken at its sole (true) or,
+  // as the gait was tuned (false, the default), at the world origin, where
+  // the linear rows grow with the robot's distance from it: 4 m up a
+  // staircase the damping band holds legs the sole's would not (a swing leg
+  // folded on a 35 cm rise: smallest singular value 0.018 there, 0.06 at its
+  // sole), and the swing feet land up to 12 mm off, more with every step.
+  // The default stays while the stair gait is tuned on the leg's own
+  // singular values (README, "Walking and the stair climb").
+  bool dls_at_sole = false;
   double escape_gain = 20.0, escape_knee_angle = 0.25;  // singularity escape, rad/s^2 and rad
   // Joint-limit avoidance (the paper lists it as missing): a swing-leg or
   // upper-body joint's acceleration is bounded so that, decelerating at
