@@ -34,8 +34,9 @@ services:
     ends_launch: true
   - name: estimator
     # The first sample of each waits for the chain's readers (a reader matched late misses it for good).
-    command: [toehold-estimator, --wait-readers, "{estimator_readers}", "{mode}", "--rt-priority={rt_priority}",
-              "--cpu={chain_cpu}"]
+    # The scenario's start position sets its world frame (the footsteps and stairs are in the world's).
+    command: [toehold-estimator, --scenario, "{scenario}", --wait-readers, "{estimator_readers}", "{mode}",
+              "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]
   - name: planner
     command: [toehold-planner, --scenario, "{scenario}", --wait-readers, "{reference_readers}", "{mode}",
               "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]

@@ -8,6 +8,7 @@
 // starts the estimate again as at start-up (a new world frame) and
 // estimator_state goes out on a new writer: the planner and the controller
 // then start again too.
+#include "toehold/services/scenario.hpp"
 #include "toehold/services/service.hpp"
 #include "toehold/services/stack_steps.hpp"
 
@@ -33,6 +34,10 @@ int main(int argc, char** argv) {
   app.add_option("--settle-dead-reckoning", cfg.settle_dead_reckoning,
                  "s a landing foot keeps settling on the IMU when the stance foot bounces off (0: off)")
       ->check(CLI::Range(0.0, 1.0));
+  std::string scenario_name;
+  app.add_option(
+      "--scenario", scenario_name,
+      "scenario (name or path): its robot.pelvis_position x, y set the world frame (default: the pelvis at 0, 0)");
   app.add_option("--wait-readers", wait_readers,
                  "before the first estimator_state, wait for this many readers (planner, controller, recorder)")
       ->check(CLI::Range(0, 64));
@@ -40,6 +45,11 @@ int main(int argc, char** argv) {
   SetUpLogging("estimator", common.log_level);
   return GuardedMain("estimator", [&] {
     const model::Model model = model::Model::FromUrdfFile(urdf);
+    if (!scenario_name.empty()) {
+      cfg.initial_pelvis_xy = StartPelvisXy(LoadScenario(ScenarioPath(scenario_name), model));
+      spdlog::info("scenario '{}': the world frame has the pelvis at ({:.3f}, {:.3f}) at the start", scenario_name,
+                   cfg.initial_pelvis_xy.x(), cfg.initial_pelvis_xy.y());
+    }
     RestartableStep<EstimatorStep> step(
         [&](std::optional<EstimatorStep>& s) { s.emplace(model, cfg, frozen_limit, /*lockstep=*/!common.realtime); });
     ServiceNode node("estimator", common);

@@ -58,6 +58,17 @@ TEST(Scenario, StandsOnTheGroundWithAutoHeight) {
   }
 }
 
+// Where the robot starts sets the estimator's world frame: a scenario with
+// the robot 1.5 m ahead and 0.5 m to the right gives that pelvis position
+// (and no position at all, the origin).
+TEST(Scenario, TheStartPositionIsWhereTheEstimatorsWorldFrameHasThePelvis) {
+  const Scenario moved =
+      ParseScenario(std::string(kMinimal) + "robot: {pelvis_position: [1.5, -0.5, auto]}\n", "test.yaml", Robot());
+  EXPECT_EQ(StartPelvisXy(moved), Eigen::Vector2d(1.5, -0.5));
+  EXPECT_DOUBLE_EQ(moved.plant.initial_q(0), 1.5);
+  EXPECT_EQ(StartPelvisXy(ParseScenario(kMinimal, "test.yaml", Robot())), Eigen::Vector2d::Zero());
+}
+
 TEST(Scenario, RefusesUnknownKey) {
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "contact: {stifness: 1e6}\n"),
             "test.yaml: contact.stifness: expected no such key (known here: stiffness, damping, friction, non_foot), "

@@ -3,7 +3,7 @@
 process: sim_matches_stack): the scenario's walking section unchanged but
 for the varied key, metrics from the recording (deploy/analyze).
 
-    test_gait_envelope.py Flat | FlatLimits | Stairs | PaperGround
+    test_gait_envelope.py Flat | FlatLimits | Stairs | PaperGround | Elsewhere
 
 Flat: step lengths 0.15-0.35 m and swing times 0.35-0.6 s (the corners and
 the middle) walk ten steps with walk_flat's bounds; up to 0.30 m the
@@ -95,6 +95,21 @@ class GaitEnvelope(unittest.TestCase):
                         collide=False)
 
 
+    def test_elsewhere(self):
+        # The same walk and climb away from the world origin (the robot, and
+        # the stairs, moved; the estimator's world frame set at the start by
+        # the scenario): with the legs' damped least squares at the sole
+        # (--gain dls_at_sole=true) the gait is the same as at the origin. With
+        # the defaults' damping at the world origin both fall at their first
+        # steps (README, "The legs' damped least squares, measured at the origin").
+        def check(m, case, what):
+            self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, what)
+        self.check_runs("walk_flat", [{"robot.pelvis_position": "[20.0, 10.0, auto]"}], check, 10,
+                        args=("--gain", "dls_at_sole=true"))
+        self.check_runs("stairs_steep", [{"robot.pelvis_position": "[9.0, 0.0, auto]", "world.stairs.start_x": 9.2}],
+                        check, 12, args=("--gain", "dls_at_sole=true"))
+
+
 if __name__ == "__main__":
     testkit.main(GaitEnvelope, {"Flat": "test_flat", "FlatLimits": "test_flat_limits", "Stairs": "test_stairs",
-                                "PaperGround": "test_paper_ground"})
+                                "PaperGround": "test_paper_ground", "Elsewhere": "test_elsewhere"})

@@ -146,6 +146,11 @@ plant::NoiseConfig ReadNoise(Section s) {
 
 }  // namespace
 
+Eigen::Vector2d StartPelvisXy(const Scenario& scenario) {
+  const Eigen::VectorXd& q = scenario.plant.initial_q;
+  return q.size() >= 2 ? Eigen::Vector2d(q(0), q(1)) : Eigen::Vector2d::Zero();
+}
+
 std::string ScenarioPath(const std::string& name_or_path) {
   if (name_or_path.find('/') != std::string::npos || name_or_path.ends_with(".yaml")) return name_or_path;
   return std::string(TOEHOLD_SCENARIO_DIR) + "/" + name_or_path + ".yaml";

@@ -32,6 +32,11 @@ struct Scenario {
   double start_time = -1;  // s of simulated time
 };
 
+// Where the robot starts, horizontally (robot.pelvis_position x, y): the
+// estimator's world frame is set there, so that the footsteps and the stairs,
+// given in the world frame, are where the robot finds them.
+Eigen::Vector2d StartPelvisXy(const Scenario& scenario);
+
 // Parses and validates; `model` resolves joint names and the initial height.
 Scenario LoadScenario(const std::string& path, const model::Model& model);
 Scenario ParseScenario(const std::string& yaml_text, const std::string& source, const model::Model& model);
