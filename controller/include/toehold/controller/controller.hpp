@@ -81,7 +81,7 @@ struct Gains {
   // as the gait was tuned (false, the default), at the world origin, where
   // the linear rows grow with the robot's distance from it: 4 m up a
   // staircase the damping band holds legs the sole's would not (a swing leg
-  // folded on a 35 cm rise: smallest singular value 0.018 there, 0.06 at its
+  // folded on a 35 cm rise: smallest singular value 0.018 there, 0.075 at its
   // sole), and the swing feet land up to 12 mm off, more with every step.
   // The default stays while the stair gait is tuned on the leg's own
   // singular values (README, "Walking and the stair climb").
