@@ -352,20 +352,25 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
   // P[f] is the map from vdot_p (J_i+ until a swing joint is clamped at its limit bound).
   // J[f] holds spatial motions at the world origin, whose linear parts grow
   // with the robot's distance from it. With Gains::dls_at_sole the inverse
-  // is that of the leg's Jacobian at its sole, T[f] J[f] (the same motions,
-  // measured there): P[f] = (T J)+ T, its singular values and damping the
-  // leg's own wherever the robot stands (else T = 1).
+  // is that of the leg's Jacobian at its sole, T[f] J[f] with T[f] the
+  // motion transform from the origin to the sole (the same motions, measured
+  // there): P[f] = (T J)+ T, its singular values and damping the leg's own
+  // wherever the robot stands.
   Matrix6d J[2], P[2], T[2];
   Vector6d c_task[2], c_leg[2];
   for (int f = 0; f < 2; ++f) {
     model::CalcLegJacobian(model_, d_, f, J[f]);
-    T[f].setIdentity();
-    if (G.dls_at_sole) T[f].bottomLeftCorner<3, 3>() = -model::Skew(model::FramePose(model_, d_, hl.sole_frame[f]).p);
     double sigma_min;
     Vector6d v_min;
-    Matrix6d P_sole;
-    DampedInverse(T[f] * J[f], P_sole, sigma_min, v_min);
-    P[f].noalias() = P_sole * T[f];
+    if (G.dls_at_sole) {
+      T[f] = model::Transform{Eigen::Matrix3d::Identity(), -model::FramePose(model_, d_, hl.sole_frame[f]).p}
+                 .MotionMatrix();
+      Matrix6d P_sole;
+      DampedInverse(T[f] * J[f], P_sole, sigma_min, v_min);
+      P[f].noalias() = P_sole * T[f];
+    } else {
+      DampedInverse(J[f], P[f], sigma_min, v_min);
+    }
     c_task[f] = FootAcceleration(f, ref.feet[f]) - model::CalcLegJacobianDotTimesV(model_, d_, f, v);
     c_leg[f].noalias() = P[f] * c_task[f];
     // Singularity escape for a swing leg with a stretched knee: accelerate
@@ -426,11 +431,12 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
     for (int k = 0; k < 6; ++k) {
       if (clamped_[f][static_cast<size_t>(k)]) Jz.col(k).setZero();
     }
-    Matrix6d Jz_sole, A;
-    Jz_sole.noalias() = T[f] * Jz;  // least squares where the inverse above was taken
-    A.noalias() = Jz_sole.transpose() * Jz_sole;
+    const Matrix6d Jz_ls = G.dls_at_sole ? Matrix6d(T[f] * Jz) : Jz;  // where the inverse above was taken
+    Matrix6d A;
+    A.noalias() = Jz_ls.transpose() * Jz_ls;
     A.diagonal().array() += kClampedRegularization;
-    P[f].noalias() = A.ldlt().solve(Jz_sole.transpose()) * T[f];
+    P[f].noalias() = A.ldlt().solve(Jz_ls.transpose());
+    if (G.dls_at_sole) P[f] = P[f] * T[f];
     c_leg[f].noalias() = P[f] * (c_task[f] - (J[f] - Jz) * a_fixed[f]);
     c_leg[f] += a_fixed[f];
   }

@@ -243,11 +243,13 @@ TEST(MomentumController, AtTheSoleTheLegsDampedInverseDoesNotDependOnWhereTheRob
     if (i == 1) qi.head<3>() += shift;
     model::Data d(m);
     model::CalcForwardKinematics(m, d, qi);
+    // The leg's columns of the sole frame's Jacobian (world-aligned axes at the sole).
+    Eigen::MatrixXd J_sole(6, m.nv());
+    model::CalcFrameJacobian(m, d, hl.sole_frame[0], model::ReferenceFrame::kWorldAligned, J_sole);
     Matrix6d J_leg;
-    model::CalcLegJacobian(m, d, 0, J_leg);
-    Matrix6d T = Matrix6d::Identity();
-    T.bottomLeftCorner<3, 3>() = -model::Skew(model::FramePose(m, d, hl.sole_frame[0]).p);
-    const double sigma_min = Eigen::JacobiSVD<Matrix6d>(T * J_leg).singularValues()(5);
+    for (int k = 0; k < 6; ++k)
+      J_leg.col(k) = J_sole.col(Model::VelocityIndex(hl.leg_joints[0][static_cast<size_t>(k)]));
+    const double sigma_min = Eigen::JacobiSVD<Matrix6d>(J_leg).singularValues()(5);
     ASSERT_LT(sigma_min, Gains().dls_epsilon) << "the stretched leg is inside the damping band";
     Reference ref = HaltReference(qi);
     ref.feet[0].constraint = FootConstraint::kFree;

@@ -94,7 +94,6 @@ class GaitEnvelope(unittest.TestCase):
                                          for tread, rise in ((0.15, 0.30), (0.20, 0.35), (0.25, 0.30))], check, 12,
                         collide=False)
 
-
     def test_elsewhere(self):
         # The same walk and climb away from the world origin (the robot, and
         # the stairs, moved; the estimator's world frame set at the start by
