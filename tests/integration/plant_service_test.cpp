@@ -141,7 +141,12 @@ TEST(PlantService, RefusesEveryMalformedCommandAndKeepsRunning) {
   const auto status = watcher.Last("plant");
   ASSERT_TRUE(status.has_value());
   EXPECT_GE(status->rejected_inputs, 7u) << log;
-  EXPECT_NE(log.find("joint_command refused: tau[3]: expected a finite torque, got nan"), std::string::npos) << log;
+  // The reason is in the log whichever line carries it: the rate-limited
+  // "joint_command refused" warning, or the safe-mode entry when that
+  // warning already spoke within its period (a start-up re-send of tick 0
+  // refused as stale 33 ms before the NaN does exactly that).
+  EXPECT_NE(log.find("tau[3]: expected a finite torque, got nan"), std::string::npos) << log;
+  EXPECT_NE(log.find("joint_command refused: "), std::string::npos) << log;
   EXPECT_NE(log.find("entering safe mode"), std::string::npos);
   EXPECT_NE(log.find("leaving safe mode"), std::string::npos);
 }
