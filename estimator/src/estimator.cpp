@@ -1,5 +1,6 @@
 #include "toehold/estimator/estimator.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace toehold::estimator {
@@ -13,7 +14,8 @@ Estimator::Estimator(const Model& model, EstimatorConfig config)
       cfg_(config),
       d_(model),
       q_rel_(model.NeutralConfiguration()),
-      v_rel_(Eigen::VectorXd::Zero(model.nv())) {
+      v_rel_(Eigen::VectorXd::Zero(model.nv())),
+      attitude_gain_(AttitudeGain(config)) {
   out_.q = model.NeutralConfiguration();
   out_.v = Eigen::VectorXd::Zero(model.nv());
   model.humanoid();  // throws if the model lacks the frames the estimator needs
@@ -92,7 +94,19 @@ void Estimator::Attitude(const SensorInput& s) {
   const Transform& X_PI = model_.frames()[hl.imu_frame].X_body_frame;
   lever_prev_ = lever_;
   omega_prev_ = omega_W_;
-  R_WI_ = s.imu_orientation.normalized().toRotationMatrix();
+  const Eigen::Quaterniond reading = s.imu_orientation.normalized();
+  if (attitude_gain_ >= 1 || !have_attitude_) {
+    q_WI_ = reading;
+  } else {
+    // Carried by the gyro (IMU axes), then pulled toward the reading.
+    const Vector3d turn = 0.5 * (gyro_prev_ + s.imu_angular_velocity) * cfg_.dt;
+    q_WI_ = (q_WI_ * Eigen::Quaterniond(model::ExpSO3(turn))).normalized();
+    const Vector3d error = model::LogSO3((q_WI_.conjugate() * reading).toRotationMatrix());
+    q_WI_ = (q_WI_ * Eigen::Quaterniond(model::ExpSO3(attitude_gain_ * error))).normalized();
+  }
+  have_attitude_ = true;
+  gyro_prev_ = s.imu_angular_velocity;
+  R_WI_ = q_WI_.toRotationMatrix();
   R_WP_ = R_WI_ * X_PI.R.transpose();
   omega_W_ = R_WI_ * s.imu_angular_velocity;
   lever_ = R_WP_ * X_PI.p;
@@ -246,6 +260,15 @@ void Estimator::CorrectFromContacts(const SensorInput& s) {
     v_ += std::min(1.0, cfg_.velocity_gain * dt) * (v_kin - v_);
     p_ += std::min(1.0, cfg_.position_gain * dt) * (p_kin - p_);
   }
+}
+
+double AttitudeGain(const EstimatorConfig& c) {
+  const double r = c.imu_orientation_noise * c.imu_orientation_noise;
+  if (!(r > 0)) return 1.0;
+  const double q = (c.gyro_noise * c.dt) * (c.gyro_noise * c.dt);
+  const double p = 0.5 * (q + std::sqrt(q * q + 4 * q * r));  // the prediction's variance, stationary
+  const double floor = c.attitude_time_constant_max > 0 ? c.dt / c.attitude_time_constant_max : 0.0;
+  return std::clamp(p / (p + r), floor, 1.0);
 }
 
 // The sole's compliance: a point loaded with fn sinks fn / sole_stiffness (0: rigid).

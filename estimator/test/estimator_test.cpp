@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "robot_fixtures.hpp"
 #include "standing_controller.hpp"
@@ -163,6 +165,120 @@ TEST(Estimator, TheImuIsIntegratedAtItsOwnPointOnTheTurningPelvis) {
               omega_max, v_err, v0_err);
   EXPECT_GT(omega_max, 0.3) << "the jolt must turn the pelvis";
   EXPECT_LT(v_err, 1e-6);
+}
+
+// The pelvis orientation's error against the truth over 2 s of standing
+// swaying after a 30 N sideways push (RunStanding), rms and max (rad), with
+// the IMU's orientation and gyro noise `orientation`, `gyro` in the plant and
+// `ec` in the estimator.
+std::pair<double, double> AttitudeError(double orientation, double gyro, const EstimatorConfig& ec) {
+  const Model& m = Robot();
+  plant::PlantConfig cfg;
+  const Eigen::VectorXd q = testkit::StandingPose(m, 0.4, testkit::StaticPenetration(m));
+  cfg.initial_q = q;
+  cfg.noise.seed = 7;
+  cfg.noise.imu_orientation.stddev = orientation;
+  cfg.noise.imu_angular_velocity.stddev = gyro;
+  cfg.perturbations.push_back({"pelvis", 0.5, 0.1, (model::Vector6d() << 0, 0, 0, 0, 30, 0).finished()});
+  plant::OdePlant sim(m, cfg);
+  const testkit::StandingController standing(m, q);
+  Estimator est(m, ec);
+  plant::SensorReading s;
+  double sum = 0, max = 0, rate = 0;
+  int n = 0;
+  for (int k = 0; k < 2000; ++k) {
+    sim.ReadSensors(s);
+    est.Update(testkit::ToSensorInput(s));
+    const auto& g = sim.ground_truth();
+    if (est.output().valid && k >= 100) {
+      const double e = model::LogSO3(model::BasePose(est.output().q).R.transpose() * g.X_WP.R).norm();
+      sum += e * e;
+      max = std::max(max, e);
+      rate = std::max(rate, g.V_WP.head<3>().norm());
+      ++n;
+    }
+    sim.WriteCommand({plant::CommandMode::kTorque, standing.Torque(g.q.tail(m.nj()), g.v.tail(m.nj())), 0});
+    sim.Step();
+  }
+  std::printf("  pelvis rate up to %.3f rad/s\n", rate);
+  return {std::sqrt(sum / n), max};
+}
+
+// The attitude filter's gain is the stationary Kalman gain of the gyro's
+// random walk seen through the orientation's noise: for small ratios
+// K ~ gyro dt / orientation.
+TEST(Estimator, TheAttitudeGainFollowsTheImusNoise) {
+  EstimatorConfig c;
+  EXPECT_EQ(AttitudeGain(c), 1.0) << "no orientation noise: the reading as it is";
+  c.imu_orientation_noise = 1e-3;
+  c.gyro_noise = 5e-3;
+  EXPECT_NEAR(AttitudeGain(c), 5e-3, 5e-3 * 0.01);
+  // The stationary variance P solves P = (1 - K) (P + q), K = (P + q) / (P + q + r).
+  const double q = std::pow(5e-3 * 1e-3, 2), r = 1e-6, K = AttitudeGain(c);
+  const double P = r * K;  // (1 - K)(P + q) with P + q = K r / (1 - K)
+  EXPECT_NEAR(P, (1 - K) * (P + q), 1e-6 * P);
+  c.gyro_noise = 0;
+  EXPECT_DOUBLE_EQ(AttitudeGain(c), c.dt / c.attitude_time_constant_max) << "a perfect gyro still gets corrected";
+}
+
+// With the IMU's noise in its config the estimator fuses the gyro into the
+// orientation: the error falls by more than 5x against the raw reading's
+// (1e-3 rad per axis: 1.7e-3 rad); noise-free readings with the same config
+// stay within 2e-5 rad of the truth while the pelvis sways (the gyro's
+// trapezoid integration), and without the noise in the config the reading is
+// taken bit for bit. (The gyro samples the rate at the tick: under a hard
+// jolt the test's joint-PD stand-in chatters within a tick and the sampled
+// rate is not the tick's mean; walking with the momentum controller the
+// trapezoid of the samples matches the orientation's change to 1.3e-3 rad/s
+// rms, stairs_paper.)
+TEST(Estimator, TheAttitudeFilterTakesTheImuOrientationsNoiseOut) {
+  EstimatorConfig raw, filtered;
+  filtered.imu_orientation_noise = 1e-3;
+  filtered.gyro_noise = 5e-3;
+  const auto [raw_rms, raw_max] = AttitudeError(1e-3, 5e-3, raw);
+  const auto [f_rms, f_max] = AttitudeError(1e-3, 5e-3, filtered);
+  const auto [clean_rms, clean_max] = AttitudeError(0, 0, filtered);
+  const auto [exact_rms, exact_max] = AttitudeError(0, 0, raw);
+  std::printf(
+      "pelvis orientation error rms / max: raw reading %.2e / %.2e rad, filtered %.2e / %.2e rad, "
+      "noise-free readings filtered %.2e / %.2e rad, taken as read %.2e\n",
+      raw_rms, raw_max, f_rms, f_max, clean_rms, clean_max, exact_max);
+  EXPECT_GT(raw_rms, 1.2e-3);
+  EXPECT_LT(f_rms, raw_rms / 5);
+  EXPECT_LT(clean_max, 2e-5);
+  EXPECT_LT(exact_max, 1e-12);
+}
+
+// The filter's gyro integration on a pelvis tumbling at up to 1.4 rad/s
+// (body rates 0.8 sin 3t, 0.5 cos 2t, 1.0; the truth integrated in 100
+// steps a tick): with exact readings the filtered orientation stays within
+// 1e-6 rad of the truth, so the filter adds no error of its own where the
+// readings are right.
+TEST(Estimator, TheAttitudeFiltersGyroIntegrationFollowsATumblingPelvis) {
+  const Model& m = Robot();
+  EstimatorConfig ec;
+  ec.imu_orientation_noise = 1e-3;
+  ec.gyro_noise = 5e-3;
+  Estimator est(m, ec);
+  SensorInput in;
+  in.q = Eigen::VectorXd::Zero(m.nj());
+  in.qd = Eigen::VectorXd::Zero(m.nj());
+  for (auto& f : in.contact_normal_force) f.fill(200);
+  const Eigen::Matrix3d R_PI = m.frames()[m.humanoid().imu_frame].X_body_frame.R;
+  auto rate = [](double t) { return model::Vector3d(0.8 * std::sin(3 * t), 0.5 * std::cos(2 * t), 1.0); };
+  Eigen::Matrix3d R_WI = Eigen::Matrix3d::Identity();
+  double worst = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const double t = k * ec.dt;
+    in.imu_orientation = Eigen::Quaterniond(R_WI);
+    in.imu_angular_velocity = rate(t);
+    ASSERT_TRUE(est.Update(in)) << est.why();
+    const Eigen::Matrix3d R_WP = model::BasePose(est.output().q).R;
+    worst = std::max(worst, model::LogSO3((R_WI * R_PI.transpose()).transpose() * R_WP).norm());
+    for (int i = 0; i < 100; ++i) R_WI = R_WI * model::ExpSO3(rate(t + (i + 0.5) * ec.dt / 100) * ec.dt / 100);
+  }
+  std::printf("tumbling: filtered orientation within %.2e rad of the truth\n", worst);
+  EXPECT_LT(worst, 1e-6);
 }
 
 TEST(Estimator, RefusesUntrustworthyReadings) {

@@ -34,10 +34,16 @@ int main(int argc, char** argv) {
   app.add_option("--settle-dead-reckoning", cfg.settle_dead_reckoning,
                  "s a landing foot keeps settling on the IMU when the stance foot bounces off (0: off)")
       ->check(CLI::Range(0.0, 1.0));
+  auto* orientation_noise =
+      app.add_option("--imu-orientation-noise", cfg.imu_orientation_noise,
+                     "rad: the IMU orientation reading's noise (stddev), for the attitude filter (0: taken as read)")
+          ->check(CLI::Range(0.0, 1.0));
+  auto* gyro_noise =
+      app.add_option("--gyro-noise", cfg.gyro_noise, "rad/s: the gyro's noise (stddev)")->check(CLI::Range(0.0, 10.0));
   std::string scenario_name;
-  app.add_option(
-      "--scenario", scenario_name,
-      "scenario (name or path): its robot.pelvis_position x, y set the world frame (default: the pelvis at 0, 0)");
+  app.add_option("--scenario", scenario_name,
+                 "scenario (name or path): its robot.pelvis_position x, y set the world frame (default: the pelvis "
+                 "at 0, 0), its sensors section the IMU noise (unless given above)");
   app.add_option("--wait-readers", wait_readers,
                  "before the first estimator_state, wait for this many readers (planner, controller, recorder)")
       ->check(CLI::Range(0, 64));
@@ -46,9 +52,16 @@ int main(int argc, char** argv) {
   return GuardedMain("estimator", [&] {
     const model::Model model = model::Model::FromUrdfFile(urdf);
     if (!scenario_name.empty()) {
-      cfg.initial_pelvis_xy = StartPelvisXy(LoadScenario(ScenarioPath(scenario_name), model));
+      const estimator::EstimatorConfig given = cfg;
+      ConfigureEstimator(LoadScenario(ScenarioPath(scenario_name), model), cfg);
+      if (orientation_noise->count()) cfg.imu_orientation_noise = given.imu_orientation_noise;
+      if (gyro_noise->count()) cfg.gyro_noise = given.gyro_noise;
       spdlog::info("scenario '{}': the world frame has the pelvis at ({:.3f}, {:.3f}) at the start", scenario_name,
                    cfg.initial_pelvis_xy.x(), cfg.initial_pelvis_xy.y());
+    }
+    if (estimator::AttitudeGain(cfg) < 1) {
+      spdlog::info("attitude filter: IMU orientation noise {} rad, gyro noise {} rad/s: gain {:.4f} per tick",
+                   cfg.imu_orientation_noise, cfg.gyro_noise, estimator::AttitudeGain(cfg));
     }
     RestartableStep<EstimatorStep> step(
         [&](std::optional<EstimatorStep>& s) { s.emplace(model, cfg, frozen_limit, /*lockstep=*/!common.realtime); });

@@ -69,6 +69,27 @@ TEST(Scenario, TheStartPositionIsWhereTheEstimatorsWorldFrameHasThePelvis) {
   EXPECT_EQ(StartPelvisXy(ParseScenario(kMinimal, "test.yaml", Robot())), Eigen::Vector2d::Zero());
 }
 
+// The estimator takes its IMU's noise from the scenario's sensors section
+// (its attitude filter's gain), and the world frame as above; without the
+// section it takes the orientation as read.
+TEST(Scenario, TheEstimatorTakesTheImusNoiseFromTheSensorsSection) {
+  estimator::EstimatorConfig c;
+  ConfigureEstimator(
+      ParseScenario(std::string(kMinimal) + "robot: {pelvis_position: [2.0, 1.0, auto]}\n"
+                                            "sensors: {imu_orientation: {stddev: 1.0e-3}, imu_angular_velocity: "
+                                            "{stddev: 5.0e-3}, joint_position: {stddev: 2.0e-4}}\n",
+                    "test.yaml", Robot()),
+      c);
+  EXPECT_DOUBLE_EQ(c.imu_orientation_noise, 1e-3);
+  EXPECT_DOUBLE_EQ(c.gyro_noise, 5e-3);
+  EXPECT_EQ(c.initial_pelvis_xy, Eigen::Vector2d(2.0, 1.0));
+  EXPECT_LT(estimator::AttitudeGain(c), 0.01);
+  estimator::EstimatorConfig quiet;
+  ConfigureEstimator(ParseScenario(kMinimal, "test.yaml", Robot()), quiet);
+  EXPECT_EQ(quiet.imu_orientation_noise, 0.0);
+  EXPECT_EQ(estimator::AttitudeGain(quiet), 1.0);
+}
+
 TEST(Scenario, RefusesUnknownKey) {
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "contact: {stifness: 1e6}\n"),
             "test.yaml: contact.stifness: expected no such key (known here: stiffness, damping, friction, non_foot), "

@@ -151,6 +151,12 @@ Eigen::Vector2d StartPelvisXy(const Scenario& scenario) {
   return q.size() >= 2 ? Eigen::Vector2d(q(0), q(1)) : Eigen::Vector2d::Zero();
 }
 
+void ConfigureEstimator(const Scenario& scenario, estimator::EstimatorConfig& config) {
+  config.initial_pelvis_xy = StartPelvisXy(scenario);
+  config.imu_orientation_noise = scenario.plant.noise.imu_orientation.stddev;
+  config.gyro_noise = scenario.plant.noise.imu_angular_velocity.stddev;
+}
+
 std::string ScenarioPath(const std::string& name_or_path) {
   if (name_or_path.find('/') != std::string::npos || name_or_path.ends_with(".yaml")) return name_or_path;
   return std::string(TOEHOLD_SCENARIO_DIR) + "/" + name_or_path + ".yaml";

@@ -1,5 +1,6 @@
 // Floating-base state estimation from the robot's own sensors only (never
-// ground truth): pelvis orientation and angular velocity from the IMU;
+// ground truth): pelvis orientation from the IMU's reading fused with its
+// gyro (EstimatorConfig::imu_orientation_noise), angular velocity from the gyro;
 // pelvis position and velocity from the kinematics of the loaded contact
 // points (each held where it was when it became loaded), fused with the IMU
 // acceleration in a complementary filter; then CoM, CoM velocity, centroidal
@@ -58,6 +59,26 @@ struct EstimatorConfig {
   // 0: rigid (the default: see the README on stairs_steep's shin margin);
   // the ODE plant's contact.stiffness is 1e6 (toehold-estimator --sole-stiffness).
   double sole_stiffness = 0;
+  // Attitude: the IMU's orientation reading fused with its gyro, a
+  // steady-state Kalman filter on SO(3). Each tick the orientation is
+  // carried by the gyro's rate (the trapezoid of the last and this reading)
+  // and pulled toward the reading by the gain K that a random walk driven
+  // by the gyro's noise (gyro_noise x dt per tick), observed through the
+  // reading's (imu_orientation_noise), settles to: K = P / (P + r),
+  // P = (q + sqrt(q^2 + 4 q r)) / 2 (AttitudeGain). White noise per
+  // reading, standard deviations; the sensors' specification (toehold-sim
+  // and toehold-estimator --scenario take the scenario's `sensors`).
+  // Without orientation noise K = 1: the reading is taken as it is, as
+  // before the filter (bit for bit). With the defaults' IMU values
+  // (1e-3 rad, 5e-3 rad/s) K = 5e-3, a 0.2 s time constant, and the
+  // orientation's error falls from 1e-3 to 7e-5 rad: a foot anchored at
+  // touchdown 0.9 m from the pelvis is placed 0.9 mm off by one reading's
+  // error, and the world frame walks by that, step after step.
+  double imu_orientation_noise = 0;  // rad, about each axis
+  double gyro_noise = 0;             // rad/s, each axis
+  // The filter's slowest time constant (s): K >= dt / this, so a gyro with
+  // no stated noise still has its integration error corrected.
+  double attitude_time_constant_max = 1.0;
   // Complementary filter: crossover frequencies (rad/s) at which the leg
   // kinematics take over from integrating the IMU acceleration.
   double position_gain = 2 * M_PI * 5.0;
@@ -100,7 +121,10 @@ class Estimator {
   bool Update(const SensorInput& s);
   const EstimatorOutput& output() const { return out_; }
   const std::string& why() const { return why_; }
-  void Reset() { initialized_ = false; }
+  void Reset() {
+    initialized_ = false;
+    have_attitude_ = false;
+  }
 
  private:
   bool CheckInput(const SensorInput& s);           // sizes, finite and possible values, a unit quaternion (why_)
@@ -130,7 +154,18 @@ class Estimator {
   model::Vector3d lever_ = model::Vector3d::Zero();  // pelvis origin -> IMU, world axes
   model::Vector3d lever_prev_ = model::Vector3d::Zero(), omega_prev_ = model::Vector3d::Zero();  // last tick's
   std::array<std::array<model::Vector3d, 4>, 2> r_{}, u_{}, roll_{};
+  // The attitude filter's state (EstimatorConfig::imu_orientation_noise).
+  double attitude_gain_ = 1;
+  bool have_attitude_ = false;
+  Eigen::Quaterniond q_WI_ = Eigen::Quaterniond::Identity();
+  model::Vector3d gyro_prev_ = model::Vector3d::Zero();
 };
+
+// The attitude filter's steady-state gain per tick (EstimatorConfig): 1
+// without orientation noise, else the stationary Kalman gain of a random walk
+// with per-tick stddev gyro_noise x dt observed in imu_orientation_noise,
+// and at least dt / attitude_time_constant_max.
+double AttitudeGain(const EstimatorConfig& config);
 
 // The paper's omega0 for a given CoM height above the support (eq. 10 with k0 + k1 = m g / (z - z_CoP)).
 inline double NominalOmega0(double height, double g = 9.81) { return std::sqrt(g / std::max(height, 0.05)); }

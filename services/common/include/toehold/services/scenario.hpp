@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "toehold/estimator/estimator.hpp"
 #include "toehold/model/model.hpp"
 #include "toehold/planner/planner.hpp"
 #include "toehold/plant/simulation.hpp"
@@ -36,6 +37,12 @@ struct Scenario {
 // estimator's world frame is set there, so that the footsteps and the stairs,
 // given in the world frame, are where the robot finds them.
 Eigen::Vector2d StartPelvisXy(const Scenario& scenario);
+
+// What the estimator takes from a scenario: its world frame
+// (StartPelvisXy) and its IMU's noise, the `sensors` section's
+// imu_orientation and imu_angular_velocity standard deviations, for the
+// attitude filter (EstimatorConfig::imu_orientation_noise).
+void ConfigureEstimator(const Scenario& scenario, estimator::EstimatorConfig& config);
 
 // Parses and validates; `model` resolves joint names and the initial height.
 Scenario LoadScenario(const std::string& path, const model::Model& model);
