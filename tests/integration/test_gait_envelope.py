@@ -27,15 +27,21 @@ import testkit  # noqa: E402
 
 
 class GaitEnvelope(unittest.TestCase):
-    def check_runs(self, scenario, cases, check, steps, collide=True, args=()):
+    def start(self, scenario, cases, args=()):
+        """The cases' toehold-sim runs, started (testkit.run_sims): pass them to check_runs."""
+        return testkit.run_sims(self, [(scenario, [f"{k}={v}" for k, v in case.items()],
+                                        {"keep_recording": False, "args": args}) for case in cases])
+
+    def check_runs(self, scenario, cases, check, steps, collide=True, args=(), runs=None):
         """Each case a {key: value} of --set overrides; `check(metrics, case, what)` adds its bounds;
         `steps` the footsteps planned (a climb of ten stairs: ten and the two closing ones on the top);
         `collide`: every link collides (no non-foot contact allowed), else the paper's ground model;
-        `args` more toehold-sim options for every case."""
-        for case in cases:
+        `args` more toehold-sim options for every case; `runs` the cases' runs if started already (start)."""
+        if runs is None:
+            runs = self.start(scenario, cases, args)
+        for case, run in zip(cases, runs):
             with self.subTest(**case):
-                m, _ = testkit.run_sim(self, scenario, [f"{k}={v}" for k, v in case.items()], keep_recording=False,
-                                       args=args)
+                m, _ = run.result()
                 what = f"{case}: {m}"
                 self.assertFalse(m["fell"], what)
                 self.assertEqual(m["steps_completed"], m["steps_planned"], what)
@@ -62,8 +68,12 @@ class GaitEnvelope(unittest.TestCase):
         # bounds, README) no joint reaches a limit at more than 1 rad/s, and
         # every corner of the flat envelope, 0.35 m included, lands within
         # the paper's 3 mm.
-        m, _ = testkit.run_sim(self, "walk_flat", ["walking.step_length=0.30", "walking.swing_time=0.35"],
-                               keep_recording=False)
+        corners = [{"walking.step_length": length, "walking.swing_time": swing, "walking.toe_off_at_reach": "true"}
+                   for length in (0.15, 0.25, 0.30, 0.35) for swing in (0.35, 0.60)]
+        limits = ("--gain", "limit_deceleration=300")
+        [without] = self.start("walk_flat", [{"walking.step_length": 0.30, "walking.swing_time": 0.35}])
+        runs = self.start("walk_flat", corners, limits)
+        m, _ = without.result()
         self.assertGreaterEqual(m["joint_limit_impacts"], 1, m)
         self.assertIn("l_hip_pitch", m["joint_limit_impact_joints"], m)
         self.assertGreater(m["joint_limit_impact_speed_max"], 3.0, m)
@@ -71,10 +81,7 @@ class GaitEnvelope(unittest.TestCase):
         def check(m, case, what):
             self.assertEqual(m["joint_limit_impacts"], 0, what)
             self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, what)
-        self.check_runs("walk_flat", [{"walking.step_length": length, "walking.swing_time": swing,
-                                       "walking.toe_off_at_reach": "true"}
-                                      for length in (0.15, 0.25, 0.30, 0.35) for swing in (0.35, 0.60)], check, 10,
-                        args=("--gain", "limit_deceleration=300"))
+        self.check_runs("walk_flat", corners, check, 10, args=limits, runs=runs)
 
     def test_stairs(self):
         def check(m, case, what):
@@ -103,10 +110,12 @@ class GaitEnvelope(unittest.TestCase):
         # steps (README, "The legs' damped least squares, measured at the origin").
         def check(m, case, what):
             self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, what)
-        self.check_runs("walk_flat", [{"robot.pelvis_position": "[20.0, 10.0, auto]"}], check, 10,
-                        args=("--gain", "dls_at_sole=true"))
-        self.check_runs("stairs_steep", [{"robot.pelvis_position": "[9.0, 0.0, auto]", "world.stairs.start_x": 9.2}],
-                        check, 12, args=("--gain", "dls_at_sole=true"))
+        at_sole = ("--gain", "dls_at_sole=true")
+        flat = [{"robot.pelvis_position": "[20.0, 10.0, auto]"}]
+        steep = [{"robot.pelvis_position": "[9.0, 0.0, auto]", "world.stairs.start_x": 9.2}]
+        flat_runs, steep_runs = self.start("walk_flat", flat, at_sole), self.start("stairs_steep", steep, at_sole)
+        self.check_runs("walk_flat", flat, check, 10, runs=flat_runs)
+        self.check_runs("stairs_steep", steep, check, 12, runs=steep_runs)
 
 
 if __name__ == "__main__":

@@ -157,9 +157,12 @@ class Walking(unittest.TestCase):
         m, _ = run_scenario(self, "stairs_noise", plots=False)
         self.assertEqual(m["scenario"], "stairs_noise")
         self.check_noisy_climb(m, quiet)
-        for seed in (2, 3, 4, 5):
+        seeds = (2, 3, 4, 5)
+        runs = testkit.run_sims(self, [("stairs_noise", [f"sensors.seed={seed}"], {"keep_recording": False})
+                                       for seed in seeds])
+        for seed, run in zip(seeds, runs):
             with self.subTest(seed=seed):
-                m, _ = testkit.run_sim(self, "stairs_noise", [f"sensors.seed={seed}"], keep_recording=False)
+                m, _ = run.result()
                 self.check_noisy_climb(m, quiet)
 
     def test_stairs_steep(self):

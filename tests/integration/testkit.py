@@ -1,6 +1,7 @@
 """What the Python integration tests share: running a scenario on
 toehold-sim with deploy/analyze, and picking one test case from the command
 line (CTest runs each case as its own test)."""
+import concurrent.futures
 import json
 import os
 import subprocess
@@ -37,6 +38,22 @@ def run_sim(test, scenario, sets=(), keep_recording=True, args=()):
         os.remove(os.path.join(run, "recording.mcap"))
     print(f"toehold-sim {scenario} {' '.join(list(sets) + list(args))}: {json.dumps(m)}", flush=True)
     return m, run
+
+
+# toehold-sim is one single-threaded process and deterministic: a test that
+# runs several of them runs two at a time on the CI's two cores (the test
+# holds the stack lock, so nothing timed shares them).
+SIM_WORKERS = 2
+
+
+def run_sims(test, runs, workers=SIM_WORKERS):
+    """run_sim for each (scenario, sets, kwargs) in `runs`, `workers` at a time:
+    a list of futures in the same order, each giving run_sim's (metrics, run
+    dir) or raising what it raised (call .result() inside the case's subTest)."""
+    pool = concurrent.futures.ThreadPoolExecutor(max_workers=workers)
+    futures = [pool.submit(run_sim, test, scenario, sets, **kwargs) for scenario, sets, kwargs in runs]
+    pool.shutdown(wait=False)
+    return futures
 
 
 def main(case_class, which):
