@@ -81,10 +81,12 @@ Planner::Planner(const model::Model& model, PlannerConfig config) : model_(model
   const WalkingConfig& w = cfg_.walking;
   nominal_swing_time_ = w.swing_time;
   if (!(w.swing_time > 0) || !(w.transfer_time > 0) || !(w.com_height > 0.3) || w.steps < 0 ||
-      !(w.swing_speed_max >= 0) || !(w.stance_knee_min >= 0 && w.stance_knee_min < 1.5) ||
-      !(w.toe_pitch_max > 0 && w.toe_pitch_max < 1.5) || !(w.torso_lean_fraction >= 0 && w.torso_lean_fraction <= 1)) {
+      !(w.swing_speed_max >= 0) || !(w.swing_lift_speed_max >= 0) ||
+      !(w.stance_knee_min >= 0 && w.stance_knee_min < 1.5) || !(w.toe_pitch_max > 0 && w.toe_pitch_max < 1.5) ||
+      !(w.torso_lean_fraction >= 0 && w.torso_lean_fraction <= 1)) {
     throw std::invalid_argument(
         "Planner: expected swing_time > 0, transfer_time > 0, com_height > 0.3 m, steps >= 0, swing_speed_max >= 0, "
+        "swing_lift_speed_max >= 0, "
         "stance_knee_min in [0, 1.5) rad, toe_pitch_max in (0, 1.5) rad, torso_lean_fraction in [0, 1]");
   }
   // Before the walk is planned: the scenario's steps, and a climb to the top its two closing ones.
@@ -315,15 +317,19 @@ void Planner::PlanWalk(const PlannerInput& in) {
     }
   }
   height_ = HeightTrajectory();
-  // The swing time of this walk: long strides swing longer (swing_speed_max).
-  double stride = 0;
+  // The swing time of this walk: long strides swing longer (swing_speed_max),
+  // and so do high ones (swing_lift_speed_max).
+  double stride = 0, lift = 0;
   for (size_t j = 0; j < steps_.size(); ++j) {
     const int f = steps_[j].foot;
     const Vector3d from = j >= 2 ? steps_[j - 2].sole : in.feet[f].p;  // the foot's last foothold
     stride = std::max(stride, Flat(steps_[j].sole - from).norm());
+    lift = std::max(lift, std::abs(steps_[j].sole.z() - from.z()));
   }
-  cfg_.walking.swing_time =
-      w.swing_speed_max > 0 ? std::max(nominal_swing_time_, stride / w.swing_speed_max) : nominal_swing_time_;
+  double swing_time = nominal_swing_time_;
+  if (w.swing_speed_max > 0) swing_time = std::max(swing_time, stride / w.swing_speed_max);
+  if (w.swing_lift_speed_max > 0) swing_time = std::max(swing_time, lift / w.swing_lift_speed_max);
+  cfg_.walking.swing_time = swing_time;
   if (steps_.empty()) return;
   // Along the walk: on stairs the tread, on flat ground the step length.
   const Vector3d heading(std::cos(steps_[0].yaw), std::sin(steps_[0].yaw), 0);

@@ -500,6 +500,28 @@ TEST(Planner, LongStridesSwingLongerAtTheSwingFootsSpeedLimit) {
   EXPECT_NEAR(SwingTimeOfWalk(model, cfg), 0.60 / 1.12, 1e-9);
 }
 
+TEST(Planner, HighStepsSwingLongerAtTheSwingFootsLiftSpeedLimit) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg;
+  cfg.walking.steps = 6;
+  cfg.walking.swing_speed_max = 1.12;
+  cfg.walking.swing_lift_speed_max = 1.56;
+  cfg.walking.stairs = true;
+  cfg.walking.stairs_geometry.tread = 0.15;  // the paper's stairs: strides of 0.30 m, lifts of 0.70 m
+  cfg.walking.stairs_geometry.rise = 0.35;
+  cfg.walking.stairs_geometry.count = 10;
+  cfg.walking.stairs_geometry.start_x = 0.20;
+  cfg.walking.swing_time = 0.45;  // 0.70 / 1.56 = 0.449 s: the paper's 0.45 s stands
+  EXPECT_DOUBLE_EQ(SwingTimeOfWalk(model, cfg), 0.45);
+  cfg.walking.swing_time = 0.35;  // too quick for two rises: the lift sets it
+  EXPECT_NEAR(SwingTimeOfWalk(model, cfg), 0.70 / 1.56, 1e-9);
+  cfg.walking.swing_lift_speed_max = 0;  // off
+  EXPECT_DOUBLE_EQ(SwingTimeOfWalk(model, cfg), 0.35);
+  cfg.walking.swing_lift_speed_max = 1.56;
+  cfg.walking.stairs_geometry.rise = 0.15;  // low stairs: 0.30 m lifts, the given time stands
+  EXPECT_DOUBLE_EQ(SwingTimeOfWalk(model, cfg), 0.35);
+}
+
 // A pushed walk on scripted state: the "robot"'s ICP xi follows the linear
 // inverted pendulum about its CMP (xi_dot = omega0 (xi - CMP)), the CMP the
 // reference's plus a proportional ICP feedback that saturates (a CoP can

@@ -97,9 +97,12 @@ class GaitEnvelope(unittest.TestCase):
             self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, what)
             self.assertLessEqual(m["seconds_per_10_steps"], 7.9, what)
             self.assertLessEqual(set(m["non_foot_penetration_links"]), {"l_shin", "r_shin", "l_thigh", "r_thigh"}, what)
+        # and the paper's stairs asked for a 0.35 s swing: two 35 cm rises a
+        # swing stretch it to 0.449 s (walking.swing_lift_speed_max; at
+        # 0.35 s the climb fell at its seventh step).
         self.check_runs("stairs_paper", [{"world.stairs.tread": tread, "world.stairs.rise": rise}
-                                         for tread, rise in ((0.15, 0.30), (0.20, 0.35), (0.25, 0.30))], check, 12,
-                        collide=False)
+                                         for tread, rise in ((0.15, 0.30), (0.20, 0.35), (0.25, 0.30))]
+                        + [{"walking.swing_time": 0.35}], check, 12, collide=False)
 
     def test_elsewhere(self):
         # The same walk and climb away from the world origin (the robot, and

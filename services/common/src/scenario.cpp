@@ -480,6 +480,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
         w.Fail(w.KeyPath("start_time"), "less than duration", std::to_string(sc.start_time));
       wc.swing_time = w.Number("swing_time", wc.swing_time, 0.1, 5);
       wc.swing_speed_max = w.Number("swing_speed_max", wc.swing_speed_max, 0.0, 10.0);
+      wc.swing_lift_speed_max = w.Number("swing_lift_speed_max", wc.swing_lift_speed_max, 0.0, 10.0);
       wc.transfer_time = w.Number("transfer_time", wc.transfer_time, 0.05, 5);
       wc.transfer_cop_reach = w.Number("transfer_cop_reach", wc.transfer_cop_reach, 0, 1);
       wc.step_length = w.Number("step_length", wc.step_length, -0.6, 0.6);
@@ -522,7 +523,8 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.step_adjust_freeze = w.Number("step_adjust_freeze", wc.step_adjust_freeze, 0.0, 5.0);
       wc.step_adjust_tread_margin = w.Number("step_adjust_tread_margin", wc.step_adjust_tread_margin, 0.0, 0.3);
       w.Done(
-          "steps, start_time, swing_time, swing_speed_max, transfer_time, step_length, step_width, com_height, "
+          "steps, start_time, swing_time, swing_speed_max, swing_lift_speed_max, transfer_time, step_length, "
+          "step_width, com_height, "
           "height_start_fraction, "
           "com_behind_toe, orbital_energy_limit, pcmp_back, pcmp_back_flat, swing_clearance, swing_waypoint_back, "
           "swing_pitch, "

@@ -80,6 +80,14 @@ struct WalkingConfig {
   // swings longer, T = max(swing_time, stride / swing_speed_max) for the walk
   // (the paper's 0.45 s over 2 x 0.25 m is 1.11 m/s). 0: swing_time always.
   double swing_speed_max = 1.12;
+  // m/s: the swing foot's mean vertical speed at most; a foot rising (or
+  // falling) far swings longer, T >= |dz| / swing_lift_speed_max over its
+  // footholds (step over step on stairs: two rises). The paper's 0.45 s over
+  // the two 35 cm rises of its stairs is 1.556 m/s: the knee folds to 2.6
+  // rad and back in a swing, near its 12 rad/s at that pace, and a 0.35 s
+  // swing there lands 5-8 mm off from the first step and falls at the
+  // seventh. 0: no limit.
+  double swing_lift_speed_max = 1.56;
   double transfer_time = 0.3;  // s, nominal ICP move in transfer
   // The walk's first transfer, from standing, lasts at least as long as the CoP can drive its move:
   // its peak ICP speed (15/8 of the mean, quintic) asks a CMP
