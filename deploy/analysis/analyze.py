@@ -38,7 +38,7 @@ KEYS = ["scenario", "fell", "fall_time_s", "fall_step", "fall_state", "steps_pla
         "non_foot_penetration_max_mm", "non_foot_penetration_seconds", "non_foot_penetration_links",
         "joint_limit_impacts", "joint_limit_impact_speed_max", "joint_limit_impact_joints",
         "sim_seconds", "wall_seconds", "realtime_factor", "controller_tick_us_p50",
-        "controller_tick_us_p99", "ticks", "missed_ticks"]
+        "controller_tick_us_p99", "ticks", "missed_ticks", "runs_in_recording"]
 FELL_HEIGHT_ERROR = 0.25  # m: the true CoM this far from z_d counts as a fall
 FELL_TILT = 1.0           # rad: the true pelvis this far from upright counts as a fall
 LANDED_TOLERANCE = 0.03   # m: a step counts when the true sole lands this close to its target
@@ -82,6 +82,30 @@ def load_topic(recording, topic, tmp):
             else:
                 cols[name] = np.array(raw, dtype=object)
     return cols
+
+
+# A plant started again (deploy/launch `restart`) runs its scenario again
+# from tick 0 into the same recording: a run starts wherever ground truth's
+# tick falls back by more than this from one sample to the next, in
+# recording order. Only the last run is analysed (the one that went on to
+# the end); by tick alone, the first run's early ticks would stand in for
+# the second's.
+RUN_RESTART_TICKS = 100
+
+
+def run_starts(cols):
+    """The log times (ns) at which each run in a topic's samples starts, in recording order."""
+    order = np.argsort(cols["log_time_ns"], kind="stable")
+    ticks = cols["header.tick"].astype(np.int64)[order]
+    log_time = cols["log_time_ns"][order]
+    new = np.nonzero(ticks[1:] < ticks[:-1] - RUN_RESTART_TICKS)[0] + 1
+    return [log_time[0]] + [log_time[i] for i in new]
+
+
+def since(cols, log_time_ns):
+    """The samples recorded at or after log_time_ns."""
+    keep = cols["log_time_ns"] >= log_time_ns
+    return {k: v[keep] for k, v in cols.items()}
 
 
 def by_tick(cols):
@@ -168,9 +192,15 @@ def tilt_of(w, x, y, z):
 
 def analyze(recording, scenario):
     with tempfile.TemporaryDirectory(prefix="toehold-analyze-") as tmp:
-        data = {t: by_tick(load_topic(recording, t, tmp)) for t in TOPICS}
+        raw = {t: load_topic(recording, t, tmp) for t in TOPICS}
+        starts = run_starts(raw["ground_truth"])
+        data = {t: by_tick(since(raw[t], starts[-1])) for t in TOPICS}
+        for t in TOPICS:
+            if len(data[t]["header.tick"]) == 0:
+                raise AnalysisError(f"{recording}: expected samples on toehold/{t} in its last run "
+                                    f"(of {len(starts)}), got none")
         try:  # the encoders (joint-limit impacts); a recording without them has none to count
-            robot_state = by_tick(load_topic(recording, "robot_state", tmp))
+            robot_state = by_tick(since(load_topic(recording, "robot_state", tmp), starts[-1]))
         except AnalysisError:
             robot_state = None
     gt, ref, diag, cmd = (data[t] for t in TOPICS)
@@ -310,6 +340,7 @@ def analyze(recording, scenario):
         "controller_tick_us_p99": rounded(float(np.percentile(tick_us, 99)), 4),
         "ticks": int(gt["header.tick"][-1]) + 1,  # states 0..last (a sample the recorder missed still counts)
         "missed_ticks": missed,
+        "runs_in_recording": len(starts),  # > 1: the plant was started again; the last run is analysed
     }
     assert list(metrics) == KEYS
     series = dict(t=t, state=state, com=com, z_d=z_d, constraint=constraint, soles=soles, sole_ref=sole_ref,
@@ -475,7 +506,9 @@ def table(m):
         ("sim / wall", f"{fmt(m['sim_seconds'], ' s')} / {fmt(m['wall_seconds'], ' s')} "
                        f"(realtime factor {fmt(m['realtime_factor'])})"),
         ("controller tick p50 / p99", f"{fmt(m['controller_tick_us_p50'], ' us')} / {fmt(m['controller_tick_us_p99'], ' us')}"),
-        ("ticks / missed", f"{m['ticks']} / {m['missed_ticks']}"),
+        ("ticks / missed", f"{m['ticks']} / {m['missed_ticks']}"
+                           + (f" (the last of {m['runs_in_recording']} runs in the recording)"
+                              if (m.get("runs_in_recording") or 1) > 1 else "")),
     ]
     w = max(len(r[0]) for r in rows)
     return "\n".join(f"  {k.ljust(w)}  {v}" for k, v in rows)

@@ -101,6 +101,13 @@ class Restart(unittest.TestCase):
             self.assertLess(abs(gt[f"com.{axis}"][g[-1]] - est[f"com.{axis}"][e[-1]]), 0.01, axis)
         self.assertGreater(gt["com.z"][g[-1]], 0.9)
         self.assertEqual(est["valid"][e[-1]], 1)
+        # deploy/analyze tells the two runs apart and measures the last, whole one (ticks 0-5000): by
+        # tick alone the first run's ticks 0-1500 would stand in for the second's.
+        m = testkit.analyze_run(self, run, "stand")
+        print(json.dumps(m), flush=True)
+        self.assertEqual(m["runs_in_recording"], 2, m)
+        self.assertEqual(m["ticks"], 5001, m)
+        self.assertFalse(m["fell"], m)
 
     def test_a_killed_controller_is_started_again_and_the_chain_resumes(self):
         text, run = self.run_and_kill("controller")
