@@ -502,15 +502,9 @@ TEST(Planner, LongStridesSwingLongerAtTheSwingFootsSpeedLimit) {
 
 TEST(Planner, HighStepsSwingLongerAtTheSwingFootsLiftSpeedLimit) {
   const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
-  PlannerConfig cfg;
-  cfg.walking.steps = 6;
+  PlannerConfig cfg = PitchLineStairs();  // the paper's stairs: strides of 0.30 m, lifts of 0.70 m
   cfg.walking.swing_speed_max = 1.12;
   cfg.walking.swing_lift_speed_max = 1.56;
-  cfg.walking.stairs = true;
-  cfg.walking.stairs_geometry.tread = 0.15;  // the paper's stairs: strides of 0.30 m, lifts of 0.70 m
-  cfg.walking.stairs_geometry.rise = 0.35;
-  cfg.walking.stairs_geometry.count = 10;
-  cfg.walking.stairs_geometry.start_x = 0.20;
   cfg.walking.swing_time = 0.45;  // 0.70 / 1.56 = 0.449 s: the paper's 0.45 s stands
   EXPECT_DOUBLE_EQ(SwingTimeOfWalk(model, cfg), 0.45);
   cfg.walking.swing_time = 0.35;  // too quick for two rises: the lift sets it

@@ -59,9 +59,9 @@ int main(int argc, char** argv) {
       spdlog::info("scenario '{}': the world frame has the pelvis at ({:.3f}, {:.3f}) at the start", scenario_name,
                    cfg.initial_pelvis_xy.x(), cfg.initial_pelvis_xy.y());
     }
-    if (estimator::AttitudeGain(cfg) < 1) {
+    if (const double gain = estimator::AttitudeGain(cfg); gain < 1) {
       spdlog::info("attitude filter: IMU orientation noise {} rad, gyro noise {} rad/s: gain {:.4f} per tick",
-                   cfg.imu_orientation_noise, cfg.gyro_noise, estimator::AttitudeGain(cfg));
+                   cfg.imu_orientation_noise, cfg.gyro_noise, gain);
     }
     RestartableStep<EstimatorStep> step(
         [&](std::optional<EstimatorStep>& s) { s.emplace(model, cfg, frozen_limit, /*lockstep=*/!common.realtime); });
