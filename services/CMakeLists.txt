@@ -2,7 +2,8 @@
 add_library(toehold_dds STATIC dds/src/dds.cpp)
 target_include_directories(toehold_dds PUBLIC dds/include)
 target_link_libraries(toehold_dds PUBLIC CycloneDDS::ddsc Threads::Threads)
-target_compile_definitions(toehold_dds PRIVATE TOEHOLD_CYCLONEDDS_CONFIG="${TOEHOLD_CYCLONEDDS_CONFIG}")
+target_compile_definitions(toehold_dds PRIVATE TOEHOLD_CYCLONEDDS_CONFIG="${TOEHOLD_CYCLONEDDS_CONFIG}"
+  TOEHOLD_CYCLONEDDS_MULTIHOST_CONFIG="${CMAKE_SOURCE_DIR}/deploy/cyclonedds/multihost.xml")
 toehold_warnings(toehold_dds)
 
 # MCAP writer/reader from the specification (no DDS).

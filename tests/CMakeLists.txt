@@ -46,7 +46,23 @@ target_link_libraries(toehold-fuzz PRIVATE toehold_idl)
 target_compile_definitions(toehold-fuzz PRIVATE TOEHOLD_CYCLONEDDS_CONFIG="${TOEHOLD_CYCLONEDDS_CONFIG}")
 toehold_warnings(toehold-fuzz)
 set_target_properties(toehold-fuzz PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
+# toehold-intruder: the same kind of outsider, reading robot_state and writing joint_command (DDS Security's tests).
+add_executable(toehold-intruder fuzz/toehold_intruder.cpp)
+target_link_libraries(toehold-intruder PRIVATE toehold_idl)
+target_compile_definitions(toehold-intruder PRIVATE TOEHOLD_CYCLONEDDS_CONFIG="${TOEHOLD_CYCLONEDDS_CONFIG}")
+toehold_warnings(toehold-intruder)
+set_target_properties(toehold-intruder PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOEHOLD_BIN_DIR})
 # The stand stack under it (lockstep, recorded): no crash, no NaN out, the robot stands as it does unfuzzed.
+# DDS Security: the secure stack walks walk_flat as the plain one does; intruders without its CA's
+# credentials, or with permissions that lack the topics, neither read nor command.
+toehold_mp_test(secure_walk ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_secure.py Walk)
+set_tests_properties(secure_walk PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300)
+# Two hosts: two network namespaces joined by a veth pair (made and removed by the test), plant and
+# recorder in one, the control services in the other; skipped (77) where ip netns is not permitted.
+foreach(case Stand StandSecure)
+  toehold_mp_test(multihost_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_multihost.py ${case})
+  set_tests_properties(multihost_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300 SKIP_RETURN_CODE 77)
+endforeach()
 toehold_mp_test(fuzz_stand ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_fuzz.py Stand)
 set_tests_properties(fuzz_stand PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300)
 

@@ -249,7 +249,7 @@ int Live(const LiveOptions& opt) {
   if (opt.view.scenario.empty()) spdlog::warn("view --live: no --scenario: drawing flat ground");
 
   // Every topic of the wire contract: one channel each, then the page's.
-  const dds::Participant participant(dds::ResolveDomainConfig(opt.domain));
+  const dds::Participant participant(dds::ResolveDomainConfig(opt.domain, "recorder"));
   const TimeMode mode = opt.realtime ? TimeMode::kRealtime : TimeMode::kLockstep;
   struct Stream {
     const TopicInfo* info;

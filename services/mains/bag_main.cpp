@@ -120,7 +120,7 @@ int Info(const std::string& path) {
 int Play(const std::string& path, const std::vector<std::string>& topics, double rate, bool fast, double wait_s,
          const CommonOptions& common) {
   const mcap::Reader r(path);
-  const dds::Participant participant(dds::ResolveDomainConfig(common.domain));
+  const dds::Participant participant(dds::ResolveDomainConfig(common.domain, "recorder"));
   const TimeMode mode = common.realtime ? TimeMode::kRealtime : TimeMode::kLockstep;
   struct Out {
     std::unique_ptr<dds::Topic> topic;

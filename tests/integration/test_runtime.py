@@ -45,6 +45,23 @@ class RuntimeErrors(unittest.TestCase):
         self.assertNotEqual(r.returncode, 0)
         self.assertIn("--domain", r.stderr + r.stdout)
 
+    def test_multihost_peers_without_an_interface(self):
+        r = run({"TOEHOLD_DDS_PEERS": "10.0.0.1,10.0.0.2", "TOEHOLD_DDS_INTERFACE": ""})
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("TOEHOLD_DDS_INTERFACE: expected this host's address or interface name", r.stderr)
+
+    def test_multihost_peer_that_is_not_an_address(self):
+        r = run({"TOEHOLD_DDS_PEERS": '10.0.0.1,"/><Bogus', "TOEHOLD_DDS_INTERFACE": "10.0.0.1"})
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("TOEHOLD_DDS_PEERS: expected comma-separated host addresses", r.stderr)
+        self.assertIn("entry 2", r.stderr)
+
+    def test_security_without_this_services_identity(self):
+        with tempfile.TemporaryDirectory() as pki:
+            r = run({"TOEHOLD_DDS_SECURITY": pki})
+        self.assertEqual(r.returncode, 4, r.stderr)
+        self.assertIn(f"DDS Security: expected identity 'estimator' at '{pki}/estimator.xml'", r.stderr)
+
 
 class Shutdown(unittest.TestCase):
     def test_sigint_on_blocked_reader_returns_within_one_second(self):

@@ -91,7 +91,7 @@ ServiceNode::ServiceNode(std::string name, const CommonOptions& options)
       mode_(options.realtime ? TimeMode::kRealtime : TimeMode::kLockstep),
       heartbeat_(std::chrono::nanoseconds(static_cast<int64_t>(options.heartbeat_s * 1e9))),
       scheduling_(ApplyScheduling(options)),
-      participant_(dds::ResolveDomainConfig(options.domain)),
+      participant_(dds::ResolveDomainConfig(options.domain, name_)),
       shutdown_guard_(participant_),
       waitset_(participant_),
       status_topic_(MakeTopic<toehold_msg_ServiceStatus>(participant_, mode_)),
@@ -101,8 +101,10 @@ ServiceNode::ServiceNode(std::string name, const CommonOptions& options)
   CopyString(status_.service, name_);
   status_.pid = static_cast<int32_t>(getpid());
   status_.state = toehold_msg_SERVICE_STARTING;
-  spdlog::info("{} on DDS domain {} ({} mode, {})", name_, participant_.domain_id(),
-               mode_ == TimeMode::kLockstep ? "lockstep" : "realtime", scheduling_);
+  const std::string identity = dds::SecurityIdentity(name_);
+  spdlog::info("{} on DDS domain {} ({} mode, {}{})", name_, participant_.domain_id(),
+               mode_ == TimeMode::kLockstep ? "lockstep" : "realtime", scheduling_,
+               identity.empty() ? std::string() : ", DDS Security as '" + identity + "'");
   PublishStatus();
 }
 

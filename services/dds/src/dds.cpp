@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cstdlib>
 #include <cstring>
 #include <iterator>
@@ -53,7 +54,52 @@ Entity::~Entity() {
   if (handle_ > 0) dds_delete(handle_);
 }
 
-DomainConfig ResolveDomainConfig(std::optional<long> cli_domain) {
+namespace {
+// An address or interface name as it may go into the XML (no markup).
+bool PlainWord(std::string_view w) {
+  return !w.empty() && std::all_of(w.begin(), w.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == ':' || c == '-' || c == '_';
+  });
+}
+}  // namespace
+
+std::string MultiHostFragment(std::string_view peers, std::string_view interface) {
+  if (!PlainWord(interface)) {
+    throw std::invalid_argument(
+        "TOEHOLD_DDS_INTERFACE: expected this host's address or interface name "
+        "(TOEHOLD_DDS_PEERS is set), got '" +
+        std::string(interface) + "'");
+  }
+  // An IPv4 address (digits and dots) is an address; anything else an interface name.
+  const bool address = std::all_of(interface.begin(), interface.end(),
+                                   [](char c) { return std::isdigit(static_cast<unsigned char>(c)) || c == '.'; });
+  std::string xml = "<Domain Id=\"any\"><General><Interfaces><NetworkInterface ";
+  xml += address ? "address=\"" : "name=\"";
+  xml += std::string(interface) + "\"/></Interfaces></General><Discovery><Peers>";
+  size_t n = 0;
+  for (size_t begin = 0; begin <= peers.size();) {
+    const size_t end = std::min(peers.find(',', begin), peers.size());
+    const std::string_view peer = peers.substr(begin, end - begin);
+    if (!PlainWord(peer)) {
+      throw std::invalid_argument("TOEHOLD_DDS_PEERS: expected comma-separated host addresses, got '" +
+                                  std::string(peers) + "' (entry " + std::to_string(n + 1) + ": '" + std::string(peer) +
+                                  "')");
+    }
+    xml += "<Peer address=\"" + std::string(peer) + "\"/>";
+    ++n;
+    begin = end + 1;
+  }
+  return xml + "</Peers></Discovery></Domain>";
+}
+
+std::string SecurityIdentity(std::string_view identity) {
+  const char* pki = std::getenv("TOEHOLD_DDS_SECURITY");
+  if (!(pki && *pki)) return {};
+  if (const char* env = std::getenv("TOEHOLD_DDS_IDENTITY"); env && *env) return env;
+  return std::string(identity);
+}
+
+DomainConfig ResolveDomainConfig(std::optional<long> cli_domain, std::string_view identity) {
   DomainConfig cfg;
   long domain = 0;
   if (cli_domain) {
@@ -70,16 +116,43 @@ DomainConfig ResolveDomainConfig(std::optional<long> cli_domain) {
     throw std::invalid_argument("DDS domain id: expected 0..232, got " + std::to_string(domain));
   }
   cfg.domain_id = static_cast<uint32_t>(domain);
+  const char* peers = std::getenv("TOEHOLD_DDS_PEERS");
+  const bool multihost = peers && *peers;
   if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri && *uri) {
     cfg.source = std::string("CYCLONEDDS_URI=") + uri;
   } else {
-    const std::string path = TOEHOLD_CYCLONEDDS_CONFIG;
+    // Loopback, or the multi-host base (its interface and peers added below).
+    const std::string path = multihost ? TOEHOLD_CYCLONEDDS_MULTIHOST_CONFIG : TOEHOLD_CYCLONEDDS_CONFIG;
     if (path.empty() || access(path.c_str(), R_OK) != 0) {
       throw std::runtime_error("Cyclone DDS configuration: expected a readable file at '" + path +
                                "' (or set CYCLONEDDS_URI)");
     }
     cfg.cyclone_config = "file://" + path;
     cfg.source = path;
+  }
+  if (multihost) {
+    const char* iface = std::getenv("TOEHOLD_DDS_INTERFACE");
+    const std::string fragment = MultiHostFragment(peers, iface ? iface : "");
+    if (cfg.cyclone_config.empty()) cfg.cyclone_config = std::getenv("CYCLONEDDS_URI");
+    cfg.cyclone_config += "," + fragment;
+    cfg.source += std::string(", interface ") + iface + ", peers " + peers;
+  }
+  // DDS Security: this identity's fragment (certificate, key, permissions;
+  // deploy/secure/make-pki) added to the configuration.
+  if (const char* pki = std::getenv("TOEHOLD_DDS_SECURITY"); pki && *pki) {
+    const std::string id = SecurityIdentity(identity);
+    if (id.empty()) {
+      throw std::invalid_argument(std::string("TOEHOLD_DDS_SECURITY=") + pki +
+                                  ": expected an identity (set TOEHOLD_DDS_IDENTITY), got none");
+    }
+    const std::string fragment = std::string(pki) + "/" + id + ".xml";
+    if (access(fragment.c_str(), R_OK) != 0) {
+      throw std::runtime_error("DDS Security: expected identity '" + id + "' at '" + fragment +
+                               "' (deploy/secure/make-pki " + pki + "), got no readable file");
+    }
+    if (cfg.cyclone_config.empty()) cfg.cyclone_config = std::getenv("CYCLONEDDS_URI");
+    cfg.cyclone_config += ",file://" + fragment;
+    cfg.source += ", DDS Security as '" + id + "' (" + fragment + ")";
   }
   return cfg;
 }

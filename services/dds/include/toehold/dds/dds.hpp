@@ -59,8 +59,22 @@ struct DomainConfig {
 
 // Domain id: `cli_domain` if given, else $TOEHOLD_DOMAIN, else 0 (refuses a
 // non-numeric or out-of-range value with a message naming it). Config:
-// $CYCLONEDDS_URI if set, else the project's loopback.xml.
-DomainConfig ResolveDomainConfig(std::optional<long> cli_domain);
+// $CYCLONEDDS_URI if set, else the project's loopback.xml, or with
+// $TOEHOLD_DDS_PEERS (several hosts) its multihost.xml and the interface
+// $TOEHOLD_DDS_INTERFACE and the peers (MultiHostFragment); with
+// $TOEHOLD_DDS_SECURITY=<dir> (deploy/secure/make-pki) the DDS Security
+// fragment <dir>/<identity>.xml is added, the identity $TOEHOLD_DDS_IDENTITY
+// if set, else `identity` (a service's name); refused with a message naming
+// what is missing when there is none or its file is not there.
+DomainConfig ResolveDomainConfig(std::optional<long> cli_domain, std::string_view identity = {});
+// The Cyclone configuration fragment of a multi-host stack: this host's
+// interface (an IPv4 address, or an interface name) and the unicast peers,
+// every host's address (this one's too: its own services find each other
+// through it), comma-separated. Refuses an empty or non-plain word
+// (std::invalid_argument naming the variable and the entry).
+std::string MultiHostFragment(std::string_view peers, std::string_view interface);
+// The DDS Security identity a participant of `identity` takes ("" without $TOEHOLD_DDS_SECURITY).
+std::string SecurityIdentity(std::string_view identity);
 
 // Explicit QoS profiles of the project (DESIGN.md, "Wire contract").
 enum class QosProfile {
