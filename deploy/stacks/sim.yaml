@@ -38,6 +38,11 @@ services:
     command: [toehold-estimator, --scenario, "{scenario}", --wait-readers, "{estimator_readers}", "{mode}",
               "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]
   - name: planner
+    # Started again, it takes the robot where it stands (halt) and refuses the operator's commands written
+    # before it started (the topic's history, its predecessor's: a START would walk the scenario again).
+    # Killed mid-walk, the walk ends there: the new planner halts, the swing foot set down where it is
+    # (measured: killed in single support 4 s into walk_flat, both feet flat by 4.5 s, no fall). ctest -R restart_Planner.
+    restart: 3
     command: [toehold-planner, --scenario, "{scenario}", --wait-readers, "{reference_readers}", "{mode}",
               "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]
   - name: operator
@@ -47,8 +52,8 @@ services:
     # A crashed controller is started again and the chain resumes: it keeps no state the robot needs
     # (its tick gates start fresh and take the next tick; lockstep, the plant waits for it). Its commands
     # are refused as a second writer's until the dead one's DDS lease runs out (Cyclone's default, 10 s).
-    # The others are not restarted: a plant would start its scenario over (the chain follows a new plant,
-    # ctest -R restart_Plant, but the recording would hold two runs), an estimator with a new world frame
-    # under the planner's footsteps, a planner replaying the start command (issue 13: restarts).
+    # The plant and the estimator are not restarted: a plant would start its scenario over (the chain
+    # follows a new plant, ctest -R restart_Plant, but the recording would hold two runs), an estimator
+    # with a new world frame under the planner's footsteps (issue 13: restarts).
     restart: 3
     command: [toehold-controller, "{mode}", "{pipeline}", "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]

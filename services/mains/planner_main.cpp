@@ -6,6 +6,8 @@
 // so a lockstep run applies them at the same tick every time.
 #include <spdlog/spdlog.h>
 
+#include <cstdlib>
+
 #include "toehold/services/scenario.hpp"
 #include "toehold/services/service.hpp"
 #include "toehold/services/stack_steps.hpp"
@@ -39,8 +41,18 @@ int main(int argc, char** argv) {
     }
     // A new source of estimator_state (the estimator started again after the
     // robot or plant restarted): the planner too, halted where the robot stands.
-    RestartableStep<PlannerStep> step(
-        [&](std::optional<PlannerStep>& s) { s.emplace(model, cfg, /*lockstep=*/!common.realtime); });
+    // Started again by deploy/launch after a death (TOEHOLD_RESTART): the operator's earlier commands were the
+    // dead planner's (PlannerStep::RefuseCommandsWrittenBefore).
+    const char* restart = std::getenv("TOEHOLD_RESTART");
+    const int64_t started_ns = restart && std::atoi(restart) > 0 ? dds_time() : 0;
+    if (started_ns > 0) {
+      spdlog::info("started again (TOEHOLD_RESTART={}): operator commands written before now are not replayed",
+                   restart);
+    }
+    RestartableStep<PlannerStep> step([&](std::optional<PlannerStep>& s) {
+      s.emplace(model, cfg, /*lockstep=*/!common.realtime);
+      s->RefuseCommandsWrittenBefore(started_ns);
+    });
     ServiceNode node("planner", common);
     auto est_topic = MakeTopic<toehold_msg_EstimatorState>(node.participant(), node.mode());
     auto op_topic = MakeTopic<toehold_msg_OperatorCommand>(node.participant(), node.mode());
@@ -56,7 +68,8 @@ int main(int argc, char** argv) {
     node.SetState(toehold_msg_SERVICE_RUNNING, "halt");
     node.Run([&](dds_attach_t token) {
       if (token == 2) {
-        while (op_reader.Take(op)) step->Offer(op);
+        dds_sample_info_t info;
+        while (op_reader.Take(op, &info)) step->Offer(op, info.source_timestamp);
       } else {
         while (est_reader.Take(s)) {
           if (est_reader.NewSource()) {

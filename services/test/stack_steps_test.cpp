@@ -403,6 +403,42 @@ TEST(PlannerStep, LeavesTheOperatorsResumeToTheRobot) {
   EXPECT_EQ(step.rejected(), 1u) << "and now they are taken";
 }
 
+// A planner started again (TOEHOLD_RESTART) gets the operator's earlier
+// commands as the topic's history: those written before it started are its
+// dead predecessor's and are refused, so a consumed START is not replayed;
+// one written after it started is taken.
+TEST(PlannerStep, AStartedAgainPlannerDoesNotReplayItsPredecessorsCommands) {
+  PlantSamples robot;
+  EstimatorStep estimator(Robot(), estimator::EstimatorConfig{});
+  planner::PlannerConfig cfg;
+  cfg.walking = robot.scenario().walking;
+  PlannerStep step(Robot(), cfg);
+  constexpr int64_t kStarted = 1'800'000'000'000'000'000;  // wall clock, ns
+  step.RefuseCommandsWrittenBefore(kStarted);
+  const auto commands = MakeOperatorCommands(nullptr, 0.05, -1);
+  ASSERT_EQ(commands.size(), 1u);
+  step.Offer(commands[0], kStarted - 1'000'000);
+  EXPECT_EQ(step.rejected(), 1u) << "the START written 1 ms before this planner started";
+  int last_tick = -1;
+  const auto walks_by = [&](int ticks) {
+    for (int k = 1; k <= ticks; ++k) {
+      const toehold_msg_RobotState s = robot.Next();
+      last_tick = static_cast<int>(s.header.tick);
+      if (estimator.Process(s) != StepOutcome::kPublish || !estimator.output().valid) continue;
+      step.Process(estimator.output());
+      if (step.planner().state() != planner::WalkingState::kHalt) return static_cast<int>(s.header.tick);
+    }
+    return -1;
+  };
+  EXPECT_EQ(walks_by(100), -1) << "not replayed: the planner holds";
+  const int held_to = last_tick;
+  toehold_msg_OperatorCommand again = commands[0];
+  again.header.stamp_ns = 0;  // now
+  step.Offer(again, kStarted + 5'000'000);
+  EXPECT_EQ(walks_by(10), held_to + 1) << "sent again after the start: taken at the next tick";
+  EXPECT_EQ(step.rejected(), 1u);
+}
+
 TEST(PlannerStep, AppliesOperatorCommandsAtTheirStampAndRefusesBadOnes) {
   PlantSamples robot;
   EstimatorStep estimator(Robot(), estimator::EstimatorConfig{});

@@ -14,9 +14,14 @@ takes the new source, starts again as at start-up (a new world frame) on a
 new writer, and the planner and the controller follow in turn, so the new
 run goes to its last tick with the estimate on the true CoM.
 
+Planner (restart: 3 in sim.yaml), killed standing after walk_flat's ten
+steps: started again it refuses the operator's START it gets as the topic's
+history (written before it started: its predecessor's) and holds the robot
+where it stands, to the scenario's end.
+
 Either way the launch exits 1 (a service crashed) and says which.
 
-    test_restart.py Controller | Plant
+    test_restart.py Planner | Controller | Plant
 """
 import json
 import os
@@ -44,14 +49,14 @@ def analysis():
 
 
 class Restart(unittest.TestCase):
-    def run_and_kill(self, service, stack=None):
-        """Launches `stand`, SIGKILLs `service` 1.5 s (simulated) into it; (launch output, run dir)."""
+    def run_and_kill(self, service, stack=None, scenario="stand", at=1.5):
+        """Launches `scenario`, SIGKILLs `service` `at` s (simulated) into it; (launch output, run dir)."""
         run = tempfile.mkdtemp(prefix="toehold-restart-")
         self.addCleanup(shutil.rmtree, run, True)
         recording = os.path.join(run, "recording.mcap")
         p = subprocess.Popen([os.path.join(ROOT, "deploy", "launch"),
                               stack or os.path.join(ROOT, "deploy", "stacks", "sim.yaml"),
-                              "--bin-dir", BIN, "--log", os.path.join(run, "launch.log"), "--set", "scenario=stand",
+                              "--bin-dir", BIN, "--log", os.path.join(run, "launch.log"), "--set", f"scenario={scenario}",
                               "--set", "mode=", "--set", f"recording={recording}"],
                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         out, pid, killed = [], None, None
@@ -61,9 +66,9 @@ class Restart(unittest.TestCase):
             m = re.search(rf"\[launch\] started {service} \(pid (\d+)\)", line)
             if m and killed is None:
                 pid = int(m.group(1))
-            # Once the chain has run 1.5 s of the stand's 5 s (the planner's progress line), kill it.
+            # Once the chain has run `at` s (the planner's progress line), kill it.
             t = re.search(r"\[planner\].*progress t = ([0-9.]+) s", line)
-            if killed is None and t and float(t.group(1)) >= 1.5:
+            if killed is None and t and float(t.group(1)) >= at:
                 os.kill(pid, signal.SIGKILL)
                 killed = pid
             self.assertLess(time.monotonic(), deadline, "".join(out[-40:]))
@@ -109,6 +114,29 @@ class Restart(unittest.TestCase):
         self.assertEqual(m["ticks"], 5001, m)
         self.assertFalse(m["fell"], m)
 
+    def test_a_killed_planner_is_started_again_and_does_not_replay_the_start(self):
+        # walk_flat's ten steps are done by 9 s; the planner dies at 10 s, standing. Started again it loads
+        # the scenario's footsteps, and the operator's START reaches it as the topic's history: replayed, it
+        # would walk them again from the world origin's first step, 2.5 m behind the robot.
+        text, run = self.run_and_kill("planner", scenario="walk_flat", at=10.0)
+        self.assertIn("ERROR: service 'planner' exited unexpectedly (killed by SIGKILL); restarting it (1 of 3)", text)
+        self.assertIn("started again (TOEHOLD_RESTART=1): operator commands written before now are not replayed", text)
+        self.assertRegex(text, r"\[planner\].*operator command: start \(seq \d+\) written [0-9.]+ s before this "
+                               r"planner started again: its predecessor's, not replayed")
+        after = text[text.index("restarting it (1 of 3)"):]
+        self.assertNotRegex(after, r"\[planner\].*t = [0-9.]+ s: .*start", "the START was replayed")
+        self.assertIn("stopped at tick 12000 (t = 12.000 s)", text)
+        recording = os.path.join(run, "recording.mcap")
+        A = analysis()
+        with tempfile.TemporaryDirectory() as tmp:
+            gt = A.by_tick(A.load_topic(recording, "ground_truth", tmp))
+        t, x, z = gt["header.stamp_ns"] * 1e-9, gt["com.x"], gt["com.z"]
+        at_kill = (float(x[t >= 10.0][0]), float(z[t >= 10.0][0]))
+        # Standing at the end where it stood at the kill: the true CoM within 1 cm.
+        self.assertLess(abs(float(x[-1]) - at_kill[0]), 0.01, (at_kill, float(x[-1])))
+        self.assertLess(abs(float(z[-1]) - at_kill[1]), 0.01, (at_kill, float(z[-1])))
+        self.assertGreater(at_kill[0], 2.0, "the walk was done before the kill")
+
     def test_a_killed_controller_is_started_again_and_the_chain_resumes(self):
         text, run = self.run_and_kill("controller")
         recording = os.path.join(run, "recording.mcap")
@@ -132,5 +160,6 @@ class Restart(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    testkit.main(Restart, {"Controller": "test_a_killed_controller_is_started_again_and_the_chain_resumes",
+    testkit.main(Restart, {"Planner": "test_a_killed_planner_is_started_again_and_does_not_replay_the_start",
+                           "Controller": "test_a_killed_controller_is_started_again_and_the_chain_resumes",
                            "Plant": "test_a_killed_plant_is_started_again_and_the_chain_follows_it"})

@@ -23,6 +23,10 @@ constexpr double kMaxStepReach = 1.2;  // m, horizontal
 constexpr double kMaxStepRise = 0.6;   // m, up or down
 constexpr int64_t kProgressPeriodNs = 500'000'000;
 constexpr const char* kWalkingStateNames[] = {"halt", "transfer", "single support", "fallen"};
+// toehold_msg_OperatorAction's names, in the IDL's order.
+constexpr const char* kOperatorActionNames[] = {"none", "start", "stop", "footstep plan", "resume"};
+constexpr int kOperatorActionCount = static_cast<int>(std::size(kOperatorActionNames));
+static_assert(toehold_msg_OPERATOR_RESUME == kOperatorActionCount - 1);
 
 double Seconds(int64_t ns) { return 1e-9 * static_cast<double>(ns); }
 }  // namespace
@@ -172,7 +176,7 @@ PlannerStep::PlannerStep(const model::Model& model, const planner::PlannerConfig
   pending_.reserve(kMaxPendingOperatorCommands);
 }
 
-void PlannerStep::Offer(const toehold_msg_OperatorCommand& op) {
+void PlannerStep::Offer(const toehold_msg_OperatorCommand& op, int64_t written_ns) {
   // No de-duplication by seq: DDS delivers each sample once per reader, and a
   // late joiner may get the writer's history after a live sample.
   // A resume is the robot seam's (RobotService), not the planner's.
@@ -180,6 +184,12 @@ void PlannerStep::Offer(const toehold_msg_OperatorCommand& op) {
   std::string why;
   if (op.header.stamp_ns < 0) {
     why = "stamp_ns: expected >= 0 (0 = now), got " + std::to_string(op.header.stamp_ns);
+  } else if (written_before_ns_ > 0 && written_ns < written_before_ns_) {
+    why = fmt::format(
+        "{} (seq {}) written {:.3f} s before this planner started again: its predecessor's, not replayed (send it "
+        "again)",
+        kOperatorActionNames[std::clamp(static_cast<int>(op.action), 0, kOperatorActionCount - 1)], op.header.seq,
+        1e-9 * static_cast<double>(written_before_ns_ - written_ns));
   } else if (pending_.size() >= kMaxPendingOperatorCommands) {
     // Full: the soonest are kept, so that commands stamped far ahead (forged
     // or mistaken) cannot lock the operator out.

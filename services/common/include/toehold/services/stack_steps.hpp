@@ -65,8 +65,17 @@ class EstimatorStep {
 class PlannerStep {
  public:
   PlannerStep(const model::Model& model, const planner::PlannerConfig& config, bool lockstep = true);
-  // Queues a command; refuses (counted, logged) one with a negative stamp.
-  void Offer(const toehold_msg_OperatorCommand& op);
+  // Queues a command; refuses (counted, logged) one with a negative stamp,
+  // and one written (`written_ns`, its DDS source timestamp, wall clock)
+  // before the time RefuseCommandsWrittenBefore gave.
+  void Offer(const toehold_msg_OperatorCommand& op, int64_t written_ns = 0);
+  // A planner started again after its predecessor died (deploy/launch's
+  // TOEHOLD_RESTART): the operator's commands written before `wall_ns` (this
+  // process's start) were its predecessor's, consumed or not, and reach this
+  // one only as the topic's transient-local history: they are refused, not
+  // replayed (a START would walk the scenario's footsteps again from where
+  // the robot stands). 0: every command taken (a first start).
+  void RefuseCommandsWrittenBefore(int64_t wall_ns) { written_before_ns_ = wall_ns; }
   StepOutcome Process(const toehold_msg_EstimatorState& s);
   const toehold_msg_PlannerReference& output() const { return out_; }
   const planner::Planner& planner() const { return planner_; }
@@ -89,6 +98,7 @@ class PlannerStep {
   bool have_plan_ = false, state_changed_ = false, progress_due_ = false;
   uint64_t seq_ = 0;
   int64_t now_ns_ = 0, next_progress_ns_ = 0;
+  int64_t written_before_ns_ = 0;
   std::string progress_;
   RateLimitedWarning refused_{"planner input refused"};
 };
