@@ -28,8 +28,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import testkit  # noqa: E402
 
 ROOT = testkit.ROOT
-sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
-import analyze  # noqa: E402
 
 SCENARIO = "stand"
 SKIP = 77  # CTest's SKIP_RETURN_CODE for these tests
@@ -113,10 +111,7 @@ class MultiHost(unittest.TestCase):
         one, _ = testkit.run_sim(self, SCENARIO, keep_recording=False)
         self.assertFalse(m["fell"], m)
         self.assertEqual(m["ticks"], 5001, m)
-        for k in analyze.WALL_CLOCK_KEYS:
-            m.pop(k)
-            one.pop(k)
-        self.assertEqual(json.dumps(m, indent=1), json.dumps(one, indent=1))
+        testkit.assert_same_run(self, m, one)
 
     def test_stand(self):
         self.check(secure=False)

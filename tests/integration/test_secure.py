@@ -35,8 +35,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import testkit  # noqa: E402
 
 ROOT = testkit.ROOT
-sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
-import analyze  # noqa: E402
 
 SCENARIO = "walk_flat"
 MAKE_PKI = os.path.join(ROOT, "deploy", "secure", "make-pki")
@@ -109,10 +107,7 @@ class Secure(unittest.TestCase):
         plain, _ = testkit.run_sim(self, SCENARIO, keep_recording=False)
         self.assertFalse(secure["fell"], secure)
         self.assertEqual(secure["steps_completed"], 10, secure)
-        for k in analyze.WALL_CLOCK_KEYS:
-            secure.pop(k)
-            plain.pop(k)
-        self.assertEqual(json.dumps(secure, indent=1), json.dumps(plain, indent=1))
+        testkit.assert_same_run(self, secure, plain)
 
 
 if __name__ == "__main__":

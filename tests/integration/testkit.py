@@ -40,6 +40,14 @@ def run_sim(test, scenario, sets=(), keep_recording=True, args=()):
     return m, run
 
 
+def assert_same_run(test, got, want):
+    """Two runs' metrics.json equal, apart from the wall-clock fields (deploy/analyze's WALL_CLOCK_KEYS)."""
+    sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
+    import analyze
+    strip = lambda m: {k: v for k, v in m.items() if k not in analyze.WALL_CLOCK_KEYS}  # noqa: E731
+    test.assertEqual(json.dumps(strip(got), indent=1), json.dumps(strip(want), indent=1))
+
+
 # toehold-sim is one single-threaded process and deterministic: a test that
 # runs several of them runs two at a time on the CI's two cores (the test
 # holds the stack lock, so nothing timed shares them).
