@@ -337,15 +337,15 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
     const model::JointInfo& info = model_.joints()[static_cast<size_t>(j)];
     JointLimitAccelerationBounds(G, info.lower, info.upper, qj, vj, lo, hi);
   };
-  // Upper body PD (27), each joint's acceleration within its limit bounds.
+  // Upper body PD (27), each joint's acceleration within its limit bounds (Gains::limit_upper_body).
   const auto& upper = hl.upper_body_joints;
   for (size_t k = 0; k < upper.size(); ++k) {
     const int j = upper[k];
     const double qd_d = ref.v_u_d.size() ? ref.v_u_d(static_cast<int>(k)) : 0.0;
     const double q_d = ref.q_u_d.size() ? ref.q_u_d(static_cast<int>(k)) : 0.0;
     const double qj = q(Model::PositionIndex(j)), vj = v(Model::VelocityIndex(j));
-    double lo, hi;
-    LimitBounds(j, qj, vj, lo, hi);
+    double lo = -INFINITY, hi = INFINITY;
+    if (G.limit_upper_body) LimitBounds(j, qj, vj, lo, hi);
     v_u_(static_cast<int>(k)) = std::clamp(G.k_u * (q_d - qj) + G.b_u * (qd_d - vj), lo, hi);
   }
   // Legs (29): vdot_l,i = J_i+ c_i - J_i+ vdot_p, c_i = Tdot_i - Jdot_i v_l,i.
@@ -401,7 +401,7 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
     const Eigen::PartialPivLU<Matrix6d> lu(M6);
     vdot_p = lu.solve(rhs);
     if (pass == kMaxClampPasses || !(G.limit_deceleration > 0)) break;
-    // The swing-leg joint farthest past its bound.
+    // The swing-leg joint farthest past its bound (hips and knees; the ankles with Gains::limit_swing_ankles).
     int worst_f = -1, worst_k = -1;
     double worst = 0, worst_bound = 0;
     for (int f = 0; f < 2; ++f) {
@@ -409,6 +409,7 @@ void MomentumController::CompatibleAccelerations(const Eigen::VectorXd& q, const
       const Vector6d vdot_l = c_leg[f] - P[f] * vdot_p;
       for (int k = 0; k < 6; ++k) {
         if (clamped_[f][static_cast<size_t>(k)]) continue;
+        if (!G.limit_swing_ankles && k > model::HumanoidLayout::kKneeInLeg) continue;
         const int j = hl.leg_joints[f][k];
         double lo, hi;
         LimitBounds(j, q(Model::PositionIndex(j)), v(Model::VelocityIndex(j)), lo, hi);

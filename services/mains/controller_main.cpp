@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
          "the ground friction counted on: each foot's normal torque stays within the friction torque about its CoP")
       ->check(CLI::Range(0.0, 10.0));
   app.add_option("--limit-deceleration", gains.limit_deceleration,
-                 "rad/s^2: swing-leg and upper-body joints brake at this rate to stop short of their limits (0: off)")
+                 "rad/s^2: swing-leg hips and knees brake at this rate to stop short of their limits (0: off)")
       ->check(CLI::Range(0.0, 1e4));
   app.add_flag("--dls-at-sole", gains.dls_at_sole,
                "the legs' damped least squares at the sole, not the world origin (the leg's own singular values)");

@@ -55,6 +55,8 @@ constexpr auto kGainFields = std::to_array<GainField>({
     {"dls_epsilon", &controller::Gains::dls_epsilon},
     {"dls_lambda_max", &controller::Gains::dls_lambda_max},
     {"dls_at_sole", nullptr, &controller::Gains::dls_at_sole},
+    {"limit_swing_ankles", nullptr, &controller::Gains::limit_swing_ankles},
+    {"limit_upper_body", nullptr, &controller::Gains::limit_upper_body},
     {"escape_gain", &controller::Gains::escape_gain},
     {"escape_knee_angle", &controller::Gains::escape_knee_angle},
     {"limit_deceleration", &controller::Gains::limit_deceleration},

@@ -6,15 +6,16 @@ for the varied key, metrics from the recording (deploy/analyze).
     test_gait_envelope.py Flat | FlatLimits | Stairs | PaperGround | Elsewhere
 
 Flat: step lengths 0.15-0.35 m and swing times 0.35-0.6 s (the corners and
-the middle) walk ten steps with walk_flat's bounds; up to 0.30 m the
-touchdown error stays within the paper's 3 mm. The swing time given is a
+the middle) walk ten steps with walk_flat's bounds, every touchdown within
+the paper's 3 mm. The swing time given is a
 lower bound: the planner stretches a swing to stride / swing_speed_max
 (1.12 m/s, Planner.LongStridesSwingLongerAtTheSwingFootsSpeedLimit), so
 the 0.35 s corner swings 0.446 s at 0.25 m, 0.536 s at 0.30 m and 0.625 s
-at 0.35 m, where it is the same run as the 0.6 s corner. FlatLimits: the
-defaults' 0.30 m / 0.35 s corner drives the trailing hip into its stop; with
-the controller's joint-limit bounds and walking.toe_off_at_reach every
-corner lands within 3 mm and no joint meets a limit. Stairs: the staircases of
+at 0.35 m, where it is the same run as the 0.6 s corner. FlatLimits: without
+the controller's joint-limit bounds and walking.toe_off_at_reach (both on by
+default) the 0.30 m / 0.35 s corner drives the trailing hip into its stop
+and 0.35 m steps land 14 mm off; with them no joint meets a limit at any
+corner. Stairs: the staircases of
 the rise x tread map that climb today (README, deploy/sweep), every link
 colliding: ten steps, no fall, no non-foot contact, on the toes.
 """
@@ -54,34 +55,27 @@ class GaitEnvelope(unittest.TestCase):
 
     def test_flat(self):
         def check(m, case, what):
-            if case["walking.step_length"] <= 0.30:
-                self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, what)
+            self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, what)
+            self.assertEqual(m["joint_limit_impacts"], 0, what)  # test_flat_limits: without the bounds, not so
         self.check_runs("walk_flat", [{"walking.step_length": length, "walking.swing_time": swing}
                                       for length in (0.15, 0.25, 0.30, 0.35) for swing in (0.35, 0.60)], check, 10)
 
     def test_flat_limits(self):
         # Issue 15 item 4, joint-limit avoidance: at 0.30 m steps with a
-        # 0.35 s swing the trailing hip reaches its extension stop at speed
-        # (10.6 rad/s just after lift-off). With the controller's limit
-        # bounds and the trailing heel rising when its leg runs out of reach
-        # (both off by default: they move stairs_steep past the paper's
-        # bounds, README) no joint reaches a limit at more than 1 rad/s, and
-        # every corner of the flat envelope, 0.35 m included, lands within
-        # the paper's 3 mm.
-        corners = [{"walking.step_length": length, "walking.swing_time": swing, "walking.toe_off_at_reach": "true"}
-                   for length in (0.15, 0.25, 0.30, 0.35) for swing in (0.35, 0.60)]
-        limits = ("--gain", "limit_deceleration=300")
-        [without] = self.start("walk_flat", [{"walking.step_length": 0.30, "walking.swing_time": 0.35}])
-        runs = self.start("walk_flat", corners, limits)
-        m, _ = without.result()
-        self.assertGreaterEqual(m["joint_limit_impacts"], 1, m)
-        self.assertIn("l_hip_pitch", m["joint_limit_impact_joints"], m)
-        self.assertGreater(m["joint_limit_impact_speed_max"], 3.0, m)
-
-        def check(m, case, what):
-            self.assertEqual(m["joint_limit_impacts"], 0, what)
-            self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, what)
-        self.check_runs("walk_flat", corners, check, 10, args=limits, runs=runs)
+        # 0.35 s swing and neither the controller's limit bounds nor the
+        # trailing heel rising when its leg runs out of reach, the trailing
+        # hip reaches its extension stop at speed (10.6 rad/s just after
+        # lift-off), and 0.35 m steps land 14 mm off. With both (the
+        # defaults) no joint reaches a limit at more than 1 rad/s at any
+        # corner of the flat envelope and every one lands within 3 mm
+        # (test_flat, the same corners).
+        off = {"walking.toe_off_at_reach": "false"}
+        cases = [dict(off, **{"walking.step_length": length, "walking.swing_time": 0.35}) for length in (0.30, 0.35)]
+        hip, long = (r.result()[0] for r in self.start("walk_flat", cases, ("--gain", "limit_deceleration=0")))
+        self.assertGreaterEqual(hip["joint_limit_impacts"], 1, hip)
+        self.assertIn("l_hip_pitch", hip["joint_limit_impact_joints"], hip)
+        self.assertGreater(hip["joint_limit_impact_speed_max"], 3.0, hip)
+        self.assertGreater(long["touchdown_error_mm_mean"], 10.0, long)
 
     def test_stairs(self):
         def check(m, case, what):

@@ -87,9 +87,10 @@ struct Gains {
   // singular values (README, "Walking and the stair climb").
   bool dls_at_sole = false;
   double escape_gain = 20.0, escape_knee_angle = 0.25;  // singularity escape, rad/s^2 and rad
-  // Joint-limit avoidance (the paper lists it as missing): a swing-leg or
-  // upper-body joint's acceleration is bounded so that, decelerating at
-  // limit_deceleration, it stops limit_margin short of its URDF limit:
+  // Joint-limit avoidance (the paper lists it as missing): a swing leg's hip
+  // and knee joints' accelerations (and, when asked, its ankles' and the
+  // upper body's) are bounded so that, decelerating at limit_deceleration,
+  // each stops limit_margin short of its URDF limit:
   // qdd <= (sqrt(v_t^2 + 2 a d) - qd) / limit_time_constant, d the distance
   // left, v_t limit_touch_speed (and the mirror bound toward the lower
   // limit; JointLimitAccelerationBounds). A swing leg whose joint meets its
@@ -102,16 +103,24 @@ struct Gains {
   // 0.6 rad extension stop at 3.9 rad/s just after lift-off and the jolt
   // slips the stance foot (touchdown 6.5 mm); with 300 rad/s^2 no joint
   // reaches a limit and every flat step length of 0.15-0.35 m lands within
-  // 1.4 mm. 300 rad/s^2 is what a hip's 500 N m effort gives a swinging leg
+  // 1.6 mm. 300 rad/s^2 is what a hip's 500 N m effort gives a swinging leg
   // (about 1.6 kg m^2 about the hip); the margin keeps a discrete-time stop
-  // off the joint's end. Off (0) by default: on the stairs it holds the
-  // first swing's trailing ankle off its stop, and that alone moves
-  // stairs_steep to 3.2 mm touchdown / 2.7 mm ICP (README).
-  double limit_deceleration = 0.0;     // rad/s^2
+  // off the joint's end. 0 turns it off.
+  double limit_deceleration = 300.0;   // rad/s^2
   double limit_margin = 0.005;         // rad
   double limit_time_constant = 0.002;  // s
   double limit_touch_speed = 0.0;      // rad/s a joint may still have at the margin
-  double damping = 8.0;                // safe mode joint damping, N m s/rad
+  // The bounds on a swing leg's ankles too: off by default, since a trailing
+  // foot leaves its toe-off with the ankle on its stop by design (stairs_steep:
+  // r_ankle_pitch at its -0.9 rad limit) and held off it the climb lands
+  // 3.2 mm / 2.7 mm ICP off instead of 1.73 / 2.30.
+  bool limit_swing_ankles = false;
+  // The bounds on the upper body's PD (27) too: off by default, since the arm
+  // swing rests the left elbow on its straight stop at low speed on
+  // stairs_steep (no impact), and held off it the climb's ICP at the switch
+  // goes from 2.30 to 2.60 mm (bound 2.5).
+  bool limit_upper_body = false;
+  double damping = 8.0;  // safe mode joint damping, N m s/rad
   // s between the state a tick reads and the time its torques start to act
   // (toehold-plant --pipeline: one tick, 0.001). When > 0 the tick controls
   // the state predicted that far ahead, q and v carried forward by the last

@@ -132,10 +132,11 @@ struct WalkingConfig {
   // Alone it mends 0.35 m flat steps (touchdown 14.1 -> 4.4 mm) but puts
   // 0.30 m ones 6.5 mm off: the trailing hip, swinging from its toes, reaches
   // its extension stop at 3.9 rad/s and the jolt slips the stance foot. With
-  // the controller's joint-limit bounds (Gains::limit_deceleration = 300)
-  // every flat step length of 0.15-0.35 m lands within 1.4 mm. Off by
-  // default, as those bounds are (the README says why).
-  bool toe_off_at_reach = false;
+  // the controller's joint-limit bounds (Gains::limit_deceleration, on by
+  // default) every flat step length of 0.15-0.35 m lands within 1.6 mm; on
+  // the stairs the climbs are the same as without (no stance leg there runs
+  // out of reach on a flat foot).
+  bool toe_off_at_reach = true;
   // rad: a stance foot's knee keeps at least this bend: a flat trailing foot
   // rises onto its toes, and a toes-only foot pitches further than its blend
   // (up to toe_pitch_max), before the hip's distance to the ankle needs more.
