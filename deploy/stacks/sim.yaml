@@ -33,6 +33,9 @@ services:
               "--rt-priority={rt_priority}", "--cpu={plant_cpu}"]
     ends_launch: true
   - name: estimator
+    # Started again, its world frame is the planner's: from the planner's last reference (the feet in
+    # support), which the planner's writer keeps for it (ctest -R restart_Estimator).
+    restart: 3
     # The first sample of each waits for the chain's readers (a reader matched late misses it for good).
     # The scenario's start position sets its world frame (the footsteps and stairs are in the world's).
     command: [toehold-estimator, --scenario, "{scenario}", --wait-readers, "{estimator_readers}", "{mode}",
@@ -52,8 +55,7 @@ services:
     # A crashed controller is started again and the chain resumes: it keeps no state the robot needs
     # (its tick gates start fresh and take the next tick; lockstep, the plant waits for it). Its commands
     # are refused as a second writer's until the dead one's DDS lease runs out (Cyclone's default, 10 s).
-    # The plant and the estimator are not restarted: a plant would start its scenario over (the chain
-    # follows a new plant, ctest -R restart_Plant, but the recording would hold two runs), an estimator
-    # with a new world frame under the planner's footsteps (issue 13: restarts).
+    # The plant is not restarted: it would start its scenario over (the chain follows a new plant,
+    # ctest -R restart_Plant, but the recording would hold two runs; issue 13: restarts).
     restart: 3
     command: [toehold-controller, "{mode}", "{pipeline}", "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]

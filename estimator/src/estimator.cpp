@@ -167,6 +167,26 @@ bool Estimator::PredictOrInitialize(const SensorInput& s) {
       return false;
     }
     p_ = Vector3d(cfg_.initial_pelvis_xy.x(), cfg_.initial_pelvis_xy.y(), rho - lowest);
+    if (have_world_anchor_) {
+      // Each loaded sphere centre of a supporting foot where its anchored sole
+      // puts it (sunk by its load), minus where it is from the pelvis.
+      Vector3d sum = Vector3d::Zero();
+      double w = 0;
+      const auto& hl = model_.humanoid();
+      for (int f = 0; f < 2; ++f) {
+        if (!anchor_supporting_[f]) continue;
+        const Transform X_sole_inv = model::FramePose(model_, d_, hl.sole_frame[f]).Inverse();
+        for (int c = 0; c < 4; ++c) {
+          const double fn = s.contact_normal_force[f][c];
+          if (!(fn > cfg_.point_loaded)) continue;
+          const Vector3d centre = anchor_soles_[f].Apply(X_sole_inv.Apply(r_[f][c])) - Vector3d(0, 0, Sink(fn));
+          sum += fn * (centre - r_[f][c]);
+          w += fn;
+        }
+      }
+      if (w > 0) p_ = sum / w;
+      have_world_anchor_ = false;  // once: a Reset later starts from the configuration's frame
+    }
     // Velocity: from the loaded points' kinematics (they are taken as still).
     v_.setZero();
     double w0 = 0;

@@ -103,6 +103,52 @@ TEST(Estimator, SoleComplianceKeepsTheHeightWhenTheFeetSink) {
   EXPECT_LT(std::abs(compliant), 0.25 * sink);
 }
 
+// An estimator started again mid-run takes its world frame from where the
+// feet are (the planner's reference soles): standing 3 m from the plant's
+// origin, the soles given 0.2 m ahead, 0.1 m left and 0.35 m up of where
+// they truly are (another world's frame, as up a staircase), the estimated
+// pelvis is the true one moved by the same, within 1 mm; without the anchor
+// it is the configuration's frame, metres off.
+TEST(Estimator, AWorldAnchorPlacesTheFrameWhereTheSolesAre) {
+  const Model& m = Robot();
+  plant::PlantConfig cfg;
+  Eigen::VectorXd q = testkit::StandingPose(m, 0.4, testkit::StaticPenetration(m));
+  q(0) = 3.0;
+  q(1) = -1.0;
+  cfg.initial_q = q;
+  const model::Vector3d shift(0.2, 0.1, 0.35);
+  for (const bool anchored : {true, false}) {
+    plant::OdePlant sim(m, cfg);
+    const testkit::StandingController standing(m, q);
+    Estimator est(m);
+    model::Data d(m);
+    model::CalcForwardKinematics(m, d, sim.ground_truth().q, sim.ground_truth().v);
+    std::array<model::Transform, 2> soles;
+    for (int f = 0; f < 2; ++f) {
+      soles[static_cast<size_t>(f)] = model::FramePose(m, d, m.humanoid().sole_frame[f]);
+      soles[static_cast<size_t>(f)].p += shift;
+    }
+    if (anchored) est.SetWorldAnchor(soles, {true, true});
+    plant::SensorReading s;
+    for (int k = 0; k < 300; ++k) {
+      sim.ReadSensors(s);
+      est.Update(testkit::ToSensorInput(s));
+      const auto& g = sim.ground_truth();
+      sim.WriteCommand({plant::CommandMode::kTorque, standing.Torque(g.q.tail(m.nj()), g.v.tail(m.nj())), 0});
+      sim.Step();
+    }
+    ASSERT_TRUE(est.output().valid);
+    const model::Vector3d err = est.output().q.head<3>() - (sim.ground_truth().X_WP.p + shift);
+    std::printf("%s: pelvis estimate - (truth + shift) = (%+.4f, %+.4f, %+.4f) mm\n",
+                anchored ? "anchored" : "not anchored", err.x() * 1e3, err.y() * 1e3, err.z() * 1e3);
+    if (anchored) {
+      EXPECT_LT(err.norm(), 1e-3);
+    } else {
+      EXPECT_GT(err.head<2>().norm(), 3.0) << "the configuration's frame: the pelvis at (0, 0)";
+    }
+  }
+}
+
 TEST(Estimator, NoiseFreeCoMWithinOneMillimetre) {
   const Errors e = RunStanding({});
   std::printf("noise-free: CoM error max %.3f mm rms %.3f mm, CoM velocity %.2f mm/s, ICP %.3f mm\n", e.com_max * 1e3,

@@ -7,13 +7,61 @@
 // robot_state (the robot's bridge or the plant restarted, its ticks from 0)
 // starts the estimate again as at start-up (a new world frame) and
 // estimator_state goes out on a new writer: the planner and the controller
-// then start again too.
+// then start again too. An estimator started again itself (deploy/launch's
+// TOEHOLD_RESTART) takes its world frame from the planner's last reference
+// (the feet in support where the planner has them), not from the scenario's
+// start: the footsteps, the stairs and the estimate stay in one frame.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <thread>
+
 #include "toehold/services/scenario.hpp"
 #include "toehold/services/service.hpp"
 #include "toehold/services/stack_steps.hpp"
 
 using namespace toehold;
 using namespace toehold::services;
+
+namespace {
+
+// An estimator started again: its world frame from the newest planner_reference the planner's writer keeps
+// (transient-local), waited for at most timeout_s; without one, the scenario's start (said so).
+void AnchorFromPlanner(ServiceNode& node, EstimatorStep& step, double timeout_s) {
+  auto topic = MakeTopic<toehold_msg_PlannerReference>(node.participant(), node.mode());
+  dds::Reader<toehold_msg_PlannerReference> history(node.participant(), topic,
+                                                    dds::Qos::HistoryReader(topic.profile(), 64));
+  toehold_msg_PlannerReference ref{}, newest{};
+  bool have = false;
+  const auto start = std::chrono::steady_clock::now();
+  auto last_sample = start;
+  // The history comes in a burst once the writer is matched: take it until 0.1 s passes without a sample.
+  while (std::chrono::steady_clock::now() - start < std::chrono::duration<double>(timeout_s)) {
+    while (history.Take(ref)) {
+      if (!have || ref.header.tick >= newest.header.tick) newest = ref;
+      have = true;
+      last_sample = std::chrono::steady_clock::now();
+    }
+    if (have && std::chrono::steady_clock::now() - last_sample > std::chrono::milliseconds(100)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (have && step.AnchorWorld(newest)) {
+    const auto& l = newest.feet[0].pose.position;
+    const auto& r = newest.feet[1].pose.position;
+    spdlog::info(
+        "started again: the world frame from the planner's reference of tick {} (soles at ({:.3f}, {:.3f}, {:.3f}) "
+        "and ({:.3f}, {:.3f}, {:.3f}) m)",
+        newest.header.tick, l.x, l.y, l.z, r.x, r.y, r.z);
+  } else {
+    spdlog::warn(
+        "started again, but {} within {:.1f} s: the world frame is the scenario's start, not the one the planner's "
+        "footsteps are in",
+        have ? "the planner's last reference has no foot in support" : "no planner_reference", timeout_s);
+  }
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   dds::InstallShutdownSignals();
@@ -24,7 +72,11 @@ int main(int argc, char** argv) {
   estimator::EstimatorConfig cfg;
   int frozen_limit = 50;
   uint32_t wait_readers = 0;
+  double anchor_timeout_s = 3.0;
   app.add_option("--urdf", urdf, "robot description");
+  app.add_option("--anchor-timeout", anchor_timeout_s,
+                 "s a restarted estimator (TOEHOLD_RESTART) waits for the planner's last reference, its world frame")
+      ->check(CLI::Range(0.0, 60.0));
   app.add_option("--frozen-ticks", frozen_limit, "identical sensor values for this many ticks = frozen sensor");
   app.add_option("--sole-stiffness", cfg.sole_stiffness,
                  "N/m per contact point: the soles sink f_n / k when loaded (0: rigid)")
@@ -70,6 +122,11 @@ int main(int argc, char** argv) {
     auto out_topic = MakeTopic<toehold_msg_EstimatorState>(node.participant(), node.mode());
     SourceReader<toehold_msg_RobotState> reader(node.participant(), in_topic);
     dds::Writer<toehold_msg_EstimatorState> writer(node.participant(), out_topic);
+    // Started again by deploy/launch after a death (TOEHOLD_RESTART): the world frame is the planner's, whose
+    // footsteps are in it, from its last reference's feet (its writer keeps them), not the scenario's start.
+    if (const char* restart = std::getenv("TOEHOLD_RESTART"); restart && std::atoi(restart) > 0) {
+      AnchorFromPlanner(node, *step.operator->(), anchor_timeout_s);
+    }
     node.Attach(reader.reader(), 1);
     toehold_msg_RobotState s;
     bool waited = false;

@@ -59,7 +59,9 @@ int main(int argc, char** argv) {
     auto out_topic = MakeTopic<toehold_msg_PlannerReference>(node.participant(), node.mode());
     SourceReader<toehold_msg_EstimatorState> est_reader(node.participant(), est_topic);
     dds::Reader<toehold_msg_OperatorCommand> op_reader(node.participant(), op_topic);
-    dds::Writer<toehold_msg_PlannerReference> writer(node.participant(), out_topic);
+    // Durable: an estimator started again takes its world frame from the last reference's feet.
+    const auto durable = [&] { return dds::Qos::DurableWriter(out_topic.profile()); };
+    dds::Writer<toehold_msg_PlannerReference> writer(node.participant(), out_topic, durable());
     node.Attach(est_reader.reader(), 1);
     node.Attach(op_reader, 2);
     toehold_msg_EstimatorState s;
@@ -74,7 +76,7 @@ int main(int argc, char** argv) {
         while (est_reader.Take(s)) {
           if (est_reader.NewSource()) {
             step.Restart();
-            writer = dds::Writer<toehold_msg_PlannerReference>(node.participant(), out_topic);
+            writer = dds::Writer<toehold_msg_PlannerReference>(node.participant(), out_topic, durable());
             waited = false;
           }
           const StepOutcome outcome = step->Process(s);

@@ -19,9 +19,15 @@ steps: started again it refuses the operator's START it gets as the topic's
 history (written before it started: its predecessor's) and holds the robot
 where it stands, to the scenario's end.
 
+Estimator (restart: 3 in sim.yaml), killed standing on stairs_paper's top
+landing: started again it takes the world frame from the planner's last
+reference (the planner's writer keeps it: transient-local), the planner and
+the controller follow the new source, and the estimate is on the true CoM
+to the scenario's end.
+
 Either way the launch exits 1 (a service crashed) and says which.
 
-    test_restart.py Planner | Controller | Plant
+    test_restart.py Estimator | Planner | Controller | Plant
 """
 import json
 import os
@@ -137,6 +143,36 @@ class Restart(unittest.TestCase):
         self.assertLess(abs(float(z[-1]) - at_kill[1]), 0.01, (at_kill, float(z[-1])))
         self.assertGreater(at_kill[0], 2.0, "the walk was done before the kill")
 
+    def test_a_killed_estimator_is_started_again_in_the_planners_world(self):
+        # stairs_paper's climb is done by 10 s: the estimator dies at 11 s, the robot standing on the top
+        # landing 3.5 m up. Started again it takes the world frame from the planner's last reference (the
+        # scenario's start would put the ground under the feet at z = 0, the robot 1.6 m back); the planner
+        # and the controller follow the new source, and the estimate stays on the true CoM.
+        text, run = self.run_and_kill("estimator", scenario="stairs_paper", at=11.0)
+        self.assertIn("ERROR: service 'estimator' exited unexpectedly (killed by SIGKILL); restarting it (1 of 3)",
+                      text)
+        self.assertRegex(text, r"\[estimator\].*started again: the world frame from the planner's reference of tick "
+                               r"\d+ \(soles at")
+        for service in ("planner", "controller"):
+            self.assertRegex(text, rf"\[{service}\] .*estimator_state: a new source \(the one before it is gone")
+        self.assertIn("stopped at tick 12000 (t = 12.000 s)", text)
+        recording = os.path.join(run, "recording.mcap")
+        A = analysis()
+        with tempfile.TemporaryDirectory() as tmp:
+            gt = A.by_tick(A.load_topic(recording, "ground_truth", tmp))
+            est = A.by_tick(A.load_topic(recording, "estimator_state", tmp))
+        g = {int(k): i for i, k in enumerate(gt["header.tick"])}
+        last = [i for i, k in enumerate(est["header.tick"]) if int(k) == 12000 and est["valid"][i] == 1]
+        self.assertTrue(last, "no valid estimate of tick 12000")
+        e, t = last[-1], g[12000]
+        for axis in "xyz":
+            self.assertLess(abs(gt[f"com.{axis}"][t] - est[f"com.{axis}"][e]), 0.01, axis)
+        self.assertGreater(gt["com.z"][t], 4.0, "standing on the top landing")
+        m = testkit.analyze_run(self, run, "stairs_paper")
+        print(json.dumps(m), flush=True)
+        self.assertFalse(m["fell"], m)
+        self.assertEqual(m["steps_completed"], m["steps_planned"], m)
+
     def test_a_killed_controller_is_started_again_and_the_chain_resumes(self):
         text, run = self.run_and_kill("controller")
         recording = os.path.join(run, "recording.mcap")
@@ -160,6 +196,7 @@ class Restart(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    testkit.main(Restart, {"Planner": "test_a_killed_planner_is_started_again_and_does_not_replay_the_start",
+    testkit.main(Restart, {"Estimator": "test_a_killed_estimator_is_started_again_in_the_planners_world",
+                           "Planner": "test_a_killed_planner_is_started_again_and_does_not_replay_the_start",
                            "Controller": "test_a_killed_controller_is_started_again_and_the_chain_resumes",
                            "Plant": "test_a_killed_plant_is_started_again_and_the_chain_follows_it"})

@@ -37,6 +37,21 @@ EstimatorStep::EstimatorStep(const model::Model& model, const estimator::Estimat
                              bool lockstep)
     : model_(model), est_(model, config), frozen_limit_(frozen_limit), gate_(TickGate::For(lockstep)) {}
 
+bool EstimatorStep::AnchorWorld(const toehold_msg_PlannerReference& ref) {
+  std::array<model::Transform, 2> soles;
+  std::array<bool, 2> supporting{};
+  for (int f = 0; f < 2; ++f) {
+    const auto& foot = ref.feet[f];
+    soles[static_cast<size_t>(f)] = wire::Get(foot.pose);
+    supporting[static_cast<size_t>(f)] = foot.constraint != toehold_msg_FOOT_FREE &&
+                                         soles[static_cast<size_t>(f)].p.allFinite() &&
+                                         soles[static_cast<size_t>(f)].R.allFinite();
+  }
+  if (!supporting[0] && !supporting[1]) return false;
+  est_.SetWorldAnchor(soles, supporting);
+  return true;
+}
+
 StepOutcome EstimatorStep::Process(const toehold_msg_RobotState& s) {
   const TickGate::Verdict verdict = gate_.Check(s.header.tick);
   if (verdict == TickGate::Verdict::kJump && !gate_.ConfirmJump(s.header.tick)) {

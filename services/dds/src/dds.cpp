@@ -218,6 +218,22 @@ Qos Qos::RecorderReader(QosProfile profile, int32_t depth) {
   return q;
 }
 
+Qos Qos::DurableWriter(QosProfile profile) {
+  Qos q(profile);
+  dds_qset_reliability(q.qos_, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_durability(q.qos_, DDS_DURABILITY_TRANSIENT_LOCAL);
+  return q;
+}
+
+Qos Qos::HistoryReader(QosProfile profile, int32_t depth) {
+  if (depth < 1) throw std::invalid_argument("history reader depth: expected >= 1, got " + std::to_string(depth));
+  Qos q(profile);
+  dds_qset_reliability(q.qos_, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_durability(q.qos_, DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_history(q.qos_, DDS_HISTORY_KEEP_LAST, depth);
+  return q;
+}
+
 Participant::Participant(const DomainConfig& config) : domain_id_(config.domain_id) {
   const std::string what = "domain " + std::to_string(config.domain_id) + ", config " + config.source;
   if (!config.cyclone_config.empty()) {
@@ -270,8 +286,10 @@ bool RawReader::IsMatched(dds_instance_handle_t publication) const {
   return std::find(handles, handles + n, publication) != handles + n;
 }
 
-RawWriter::RawWriter(const Participant& participant, const Topic& topic) : topic_name_(topic.name()) {
-  Qos qos(topic.profile());
+RawWriter::RawWriter(const Participant& participant, const Topic& topic)
+    : RawWriter(participant, topic, Qos(topic.profile())) {}
+
+RawWriter::RawWriter(const Participant& participant, const Topic& topic, const Qos& qos) : topic_name_(topic.name()) {
   writer_ = Entity(Check(dds_create_writer(participant.handle(), topic.handle(), qos.get(), nullptr),
                          "dds_create_writer", topic_name_));
 }

@@ -125,6 +125,18 @@ class Estimator {
     initialized_ = false;
     have_attitude_ = false;
   }
+  // The world frame from where the feet are known to be instead of
+  // EstimatorConfig::initial_pelvis_xy and the ground at z = 0: `soles` the
+  // feet's sole poses in world (an estimator started again mid-run takes
+  // the planner's reference, whose footsteps are in the world it had), the
+  // feet `supporting` the robot there. Used at the next initialization: the
+  // pelvis is placed so that the loaded contact points of the supporting
+  // feet sit where those soles put them (their load's sink below).
+  void SetWorldAnchor(const std::array<model::Transform, 2>& soles, const std::array<bool, 2>& supporting) {
+    anchor_soles_ = soles;
+    anchor_supporting_ = supporting;
+    have_world_anchor_ = supporting[0] || supporting[1];
+  }
 
  private:
   bool CheckInput(const SensorInput& s);           // sizes, finite and possible values, a unit quaternion (why_)
@@ -141,6 +153,9 @@ class Estimator {
   EstimatorOutput out_;
   std::string why_;
   bool initialized_ = false;
+  bool have_world_anchor_ = false;  // SetWorldAnchor
+  std::array<model::Transform, 2> anchor_soles_{};
+  std::array<bool, 2> anchor_supporting_{};
   model::Vector3d p_ = model::Vector3d::Zero(), v_ = model::Vector3d::Zero();  // pelvis origin, world
   std::array<std::array<bool, 4>, 2> loaded_{};
   std::array<std::array<int, 4>, 2> loaded_ticks_{};

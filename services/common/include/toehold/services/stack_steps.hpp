@@ -42,6 +42,10 @@ class EstimatorStep {
   EstimatorStep(const model::Model& model, const estimator::EstimatorConfig& config, int frozen_limit = 50,
                 bool lockstep = true);
   StepOutcome Process(const toehold_msg_RobotState& s);
+  // The world frame from a planner reference's feet (Estimator::SetWorldAnchor:
+  // the feet not free support the robot), for an estimator started again
+  // mid-run; a reference with no foot in support is refused (false).
+  bool AnchorWorld(const toehold_msg_PlannerReference& ref);
   const toehold_msg_EstimatorState& output() const { return out_; }
   uint64_t rejected() const { return refused_.total(); }
 

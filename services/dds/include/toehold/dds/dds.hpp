@@ -104,6 +104,12 @@ class Qos {
   // with resource limits makes that thread retry a rejected reliable sample
   // until it fits, stalling every delivery to the recorder's process.)
   static Qos RecorderReader(QosProfile profile, int32_t depth);
+  // A writer whose last samples outlive a reader's restart: the profile,
+  // reliable and transient-local (a late reader asking for it gets the
+  // writer's history; the profile's volatile readers get nothing old).
+  static Qos DurableWriter(QosProfile profile);
+  // The reader of that history: reliable, transient-local, keep-last `depth`.
+  static Qos HistoryReader(QosProfile profile, int32_t depth);
   Qos(const Qos&) = delete;
   Qos& operator=(const Qos&) = delete;
   Qos(Qos&& o) noexcept : qos_(o.qos_) { o.qos_ = nullptr; }
@@ -164,6 +170,7 @@ class RawReader {
 class RawWriter {
  public:
   RawWriter(const Participant& participant, const Topic& topic);
+  RawWriter(const Participant& participant, const Topic& topic, const Qos& qos);
   dds_entity_t handle() const { return writer_.handle(); }
   const std::string& topic_name() const { return topic_name_; }
   void WriteSample(const void* sample);
