@@ -14,7 +14,6 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <thread>
 
 #include "toehold/services/scenario.hpp"
@@ -124,9 +123,7 @@ int main(int argc, char** argv) {
     dds::Writer<toehold_msg_EstimatorState> writer(node.participant(), out_topic);
     // Started again by deploy/launch after a death (TOEHOLD_RESTART): the world frame is the planner's, whose
     // footsteps are in it, from its last reference's feet (its writer keeps them), not the scenario's start.
-    if (const char* restart = std::getenv("TOEHOLD_RESTART"); restart && std::atoi(restart) > 0) {
-      AnchorFromPlanner(node, *step.operator->(), anchor_timeout_s);
-    }
+    if (RestartNumber() > 0) AnchorFromPlanner(node, *step.operator->(), anchor_timeout_s);
     node.Attach(reader.reader(), 1);
     toehold_msg_RobotState s;
     bool waited = false;

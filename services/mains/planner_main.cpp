@@ -6,8 +6,6 @@
 // so a lockstep run applies them at the same tick every time.
 #include <spdlog/spdlog.h>
 
-#include <cstdlib>
-
 #include "toehold/services/scenario.hpp"
 #include "toehold/services/service.hpp"
 #include "toehold/services/stack_steps.hpp"
@@ -43,9 +41,9 @@ int main(int argc, char** argv) {
     // robot or plant restarted): the planner too, halted where the robot stands.
     // Started again by deploy/launch after a death (TOEHOLD_RESTART): the operator's earlier commands were the
     // dead planner's (PlannerStep::RefuseCommandsWrittenBefore).
-    const char* restart = std::getenv("TOEHOLD_RESTART");
-    const int64_t started_ns = restart && std::atoi(restart) > 0 ? dds_time() : 0;
-    if (started_ns > 0) {
+    const int restart = RestartNumber();
+    const int64_t started_ns = restart > 0 ? dds_time() : 0;
+    if (restart > 0) {
       spdlog::info("started again (TOEHOLD_RESTART={}): operator commands written before now are not replayed",
                    restart);
     }

@@ -79,24 +79,12 @@ class Fuzz(unittest.TestCase):
         self.dir = tempfile.mkdtemp(prefix="toehold-fuzz-")
 
     def launch_output(self):
-        with open(os.path.join(self.dir, "launch.out"), encoding="latin-1") as f:
-            return f.read()
+        return testkit.launch_output(self.dir)
 
     def start_stack(self, recording):
-        launch = subprocess.Popen([os.path.join(testkit.ROOT, "deploy", "launch"),
-                                   os.path.join(testkit.ROOT, "deploy", "stacks", "sim.yaml"), "--bin-dir", testkit.BIN,
-                                   "--log", os.path.join(self.dir, "launch.log"), "--set", f"scenario={SCENARIO}",
-                                   "--set", "mode=", "--set", f"recording={recording}"],
-                                  stdout=open(os.path.join(self.dir, "launch.out"), "w"), stderr=subprocess.STDOUT)
-        self.addCleanup(lambda: launch.poll() is not None or (launch.send_signal(signal.SIGINT), launch.wait(timeout=60)))
         # The plant's tick 0 waits for the estimator's and the recorder's readers; the fuzzer's
         # could be counted as one of them, so it starts once the plant ticks.
-        deadline = time.time() + 60
-        while "valid joint_command again at tick 0" not in self.launch_output():
-            if launch.poll() is not None or time.time() > deadline:
-                self.fail(f"the stack did not start: {self.launch_output()[-3000:]}")
-            time.sleep(0.05)
-        return launch
+        return testkit.launch_stack(self, self.dir, SCENARIO, recording)
 
     def test_stand_under_fuzz(self):
         t0 = time.time()

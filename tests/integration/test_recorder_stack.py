@@ -38,7 +38,6 @@ import testkit  # noqa: E402
 
 BAG = os.path.join(testkit.BIN, "toehold-bag")
 RECORDER = os.path.join(testkit.BIN, "toehold-recorder")
-LAUNCH = os.path.join(testkit.ROOT, "deploy", "launch")
 SCENARIO = "stand"
 TICKS = 5000                 # the scenario's 5 s at 1 kHz
 PER_TICK = ("robot_state", "ground_truth", "estimator_state", "planner_reference", "joint_command",
@@ -68,8 +67,7 @@ class RecorderStack(unittest.TestCase):
     # ------------------------------------------------------------ running
 
     def output(self):
-        with open(os.path.join(self.dir, "launch.out"), encoding="latin-1") as f:
-            return f.read()
+        return testkit.launch_output(self.dir)
 
     def stack_file(self, recorder_args=(), wrap=()):
         """sim.yaml with the recorder's command given extra arguments (and run under `wrap`)."""
@@ -93,15 +91,8 @@ class RecorderStack(unittest.TestCase):
                                    stdout=open(os.path.join(self.dir, "watch.log"), "w"), stderr=subprocess.STDOUT)
         self.addCleanup(lambda: watcher.poll() is not None or (watcher.kill(), watcher.wait()))
         # The plant's tick 0 waits for three robot_state readers: the estimator, the recorder, the watcher.
-        launch = subprocess.Popen([LAUNCH, stack, "--bin-dir", testkit.BIN, "--set", f"scenario={SCENARIO}",
-                                   "--set", "mode=", "--set", f"recording={recording}", "--set", "state_readers=3"],
-                                  stdout=open(os.path.join(self.dir, "launch.out"), "w"), stderr=subprocess.STDOUT)
-        self.addCleanup(lambda: launch.poll() is not None or (launch.send_signal(signal.SIGINT), launch.wait(timeout=60)))
-        deadline = time.time() + 60
-        while "valid joint_command again at tick 0" not in self.output():
-            if launch.poll() is not None or time.time() > deadline:
-                self.fail(f"the stack did not start: {self.output()[-3000:]}")
-            time.sleep(0.02)
+        launch = testkit.launch_stack(self, self.dir, SCENARIO, recording, stack=stack, sets=("state_readers=3",),
+                                      log=False)
         pid = int(re.search(r"\[launch\] started recorder \(pid (\d+)\)", self.output()).group(1))
         return launch, watcher, pid
 

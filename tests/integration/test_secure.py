@@ -24,11 +24,9 @@ recorded the secure stack.
 """
 import json
 import os
-import signal
 import subprocess
 import sys
 import tempfile
-import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -55,10 +53,6 @@ class Secure(unittest.TestCase):
                                timeout=120)
             self.assertEqual(r.returncode, 0, r.stdout)
 
-    def output(self):
-        with open(os.path.join(self.dir, "launch.out"), encoding="latin-1") as f:
-            return f.read()
-
     def intrude(self, fragment):
         env = dict(os.environ, CYCLONEDDS_URI=LOOPBACK + ("," + fragment if fragment else ""))
         env.pop("TOEHOLD_DDS_SECURITY", None)
@@ -69,19 +63,9 @@ class Secure(unittest.TestCase):
 
     def test_walk(self):
         recording = os.path.join(self.dir, "recording.mcap")
-        env = dict(os.environ, TOEHOLD_DDS_SECURITY=self.pki)
-        launch = subprocess.Popen([os.path.join(ROOT, "deploy", "launch"), os.path.join(ROOT, "deploy", "stacks", "sim.yaml"),
-                                   "--bin-dir", testkit.BIN, "--log", os.path.join(self.dir, "launch.log"),
-                                   "--set", f"scenario={SCENARIO}", "--set", "mode=", "--set", f"recording={recording}"],
-                                  stdout=open(os.path.join(self.dir, "launch.out"), "w"), stderr=subprocess.STDOUT,
-                                  env=env)
-        self.addCleanup(lambda: launch.poll() is not None or (launch.send_signal(signal.SIGINT), launch.wait(timeout=60)))
-        deadline = time.time() + 60
-        while "valid joint_command again at tick 0" not in self.output():
-            if launch.poll() is not None or time.time() > deadline:
-                self.fail(f"the secure stack did not start: {self.output()[-3000:]}")
-            time.sleep(0.1)
-        self.assertIn("DDS Security as 'controller'", self.output())
+        launch = testkit.launch_stack(self, self.dir, SCENARIO, recording,
+                                      env=dict(os.environ, TOEHOLD_DDS_SECURITY=self.pki))
+        self.assertIn("DDS Security as 'controller'", testkit.launch_output(self.dir))
         got = {
             "no_credentials": self.intrude(None),
             "foreign_ca": self.intrude("file://" + os.path.join(self.foreign, "controller.xml")),
@@ -89,7 +73,7 @@ class Secure(unittest.TestCase):
             "stolen_key": self.intrude("file://" + os.path.join(self.pki, "controller.xml")),
         }
         print(json.dumps(got, indent=1), flush=True)
-        self.assertEqual(launch.wait(timeout=240), 0, self.output()[-4000:])
+        self.assertEqual(launch.wait(timeout=240), 0, testkit.launch_output(self.dir)[-4000:])
         for who in ("no_credentials", "foreign_ca", "monitor"):
             g = got[who]
             with self.subTest(intruder=who):

@@ -4,9 +4,11 @@ line (CTest runs each case as its own test)."""
 import concurrent.futures
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 import unittest
 
 ROOT = os.environ["TOEHOLD_SOURCE_DIR"]
@@ -38,6 +40,35 @@ def run_sim(test, scenario, sets=(), keep_recording=True, args=()):
         os.remove(os.path.join(run, "recording.mcap"))
     print(f"toehold-sim {scenario} {' '.join(list(sets) + list(args))}: {json.dumps(m)}", flush=True)
     return m, run
+
+
+def launch_output(run_dir):
+    """What launch_stack's deploy/launch printed so far (run_dir/launch.out)."""
+    with open(os.path.join(run_dir, "launch.out"), encoding="latin-1") as f:
+        return f.read()
+
+
+def launch_stack(test, run_dir, scenario, recording, stack=None, sets=(), env=None, log=True):
+    """deploy/launch of `stack` (default sim.yaml) for `scenario` in lockstep, recording to `recording`, its
+    output to run_dir/launch.out (and run_dir/launch.log with `log`), more --set NAME=VALUE in `sets`, the
+    environment `env` (default this one's). Returns the Popen once the plant ticks (its tick 0's command
+    taken); a launch still running at the test's end is stopped with SIGINT."""
+    cmd = [os.path.join(ROOT, "deploy", "launch"), stack or os.path.join(ROOT, "deploy", "stacks", "sim.yaml"),
+           "--bin-dir", BIN]
+    if log:
+        cmd += ["--log", os.path.join(run_dir, "launch.log")]
+    cmd += ["--set", f"scenario={scenario}", "--set", "mode=", "--set", f"recording={recording}"]
+    for v in sets:
+        cmd += ["--set", v]
+    launch = subprocess.Popen(cmd, stdout=open(os.path.join(run_dir, "launch.out"), "w"), stderr=subprocess.STDOUT,
+                              env=env)
+    test.addCleanup(lambda: launch.poll() is not None or (launch.send_signal(signal.SIGINT), launch.wait(timeout=60)))
+    deadline = time.time() + 60
+    while "valid joint_command again at tick 0" not in launch_output(run_dir):
+        if launch.poll() is not None or time.time() > deadline:
+            test.fail(f"the stack did not start: {launch_output(run_dir)[-3000:]}")
+        time.sleep(0.02)
+    return launch
 
 
 def assert_same_run(test, got, want):

@@ -55,10 +55,8 @@ void AddCommandGateOptions(CLI::App& app, RobotServiceOptions& options) {
                "after a watchdog's safe mode, hold joint damping until an operator resume (toehold-operator --resume); "
                "--auto-rearm: valid commands alone re-arm the robot")
       ->capture_default_str();
-  // deploy/launch marks a restarted service: TOEHOLD_RESTART=<n> (its n-th start after a death).
-  const char* restart = std::getenv("TOEHOLD_RESTART");
-  options.start_latched = restart != nullptr && *restart != '\0';
-  options.restart = options.start_latched ? std::max(1, std::atoi(restart)) : 0;  // set but unnumbered: a restart
+  options.restart = RestartNumber();
+  options.start_latched = options.restart > 0;
   app.add_flag("--start-latched", options.start_latched,
                "start in joint damping held until an operator resume, as after a watchdog's safe mode (with "
                "--resume-after-watchdog; on by itself when deploy/launch restarts the service: TOEHOLD_RESTART)")

@@ -6,7 +6,9 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
@@ -30,6 +32,12 @@ void AddCommonOptions(CLI::App& app, CommonOptions& options) {
                  "SCHED_FIFO priority for the service and its DDS threads, memory locked (0: normal scheduling)")
       ->check(CLI::Range(0, 98));
   app.add_option("--cpu", options.cpu, "pin the service to this CPU (-1: any)")->check(CLI::Range(-1, 1023));
+}
+
+int RestartNumber() {
+  const char* restart = std::getenv("TOEHOLD_RESTART");
+  if (restart == nullptr || *restart == '\0') return 0;
+  return std::max(1, std::atoi(restart));
 }
 
 std::string ApplyScheduling(const CommonOptions& o) {

@@ -40,12 +40,9 @@ EstimatorStep::EstimatorStep(const model::Model& model, const estimator::Estimat
 bool EstimatorStep::AnchorWorld(const toehold_msg_PlannerReference& ref) {
   std::array<model::Transform, 2> soles;
   std::array<bool, 2> supporting{};
-  for (int f = 0; f < 2; ++f) {
-    const auto& foot = ref.feet[f];
-    soles[static_cast<size_t>(f)] = wire::Get(foot.pose);
-    supporting[static_cast<size_t>(f)] = foot.constraint != toehold_msg_FOOT_FREE &&
-                                         soles[static_cast<size_t>(f)].p.allFinite() &&
-                                         soles[static_cast<size_t>(f)].R.allFinite();
+  for (size_t f = 0; f < 2; ++f) {
+    model::Transform& sole = soles[f] = wire::Get(ref.feet[f].pose);
+    supporting[f] = ref.feet[f].constraint != toehold_msg_FOOT_FREE && sole.p.allFinite() && sole.R.allFinite();
   }
   if (!supporting[0] && !supporting[1]) return false;
   est_.SetWorldAnchor(soles, supporting);

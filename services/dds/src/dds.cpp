@@ -130,11 +130,15 @@ DomainConfig ResolveDomainConfig(std::optional<long> cli_domain, std::string_vie
     cfg.cyclone_config = "file://" + path;
     cfg.source = path;
   }
-  if (multihost) {
-    const char* iface = std::getenv("TOEHOLD_DDS_INTERFACE");
-    const std::string fragment = MultiHostFragment(peers, iface ? iface : "");
+  // A fragment added to the configuration: after $CYCLONEDDS_URI's (Cyclone
+  // then no longer reads the variable itself) or the project's file.
+  const auto add = [&](const std::string& fragment) {
     if (cfg.cyclone_config.empty()) cfg.cyclone_config = std::getenv("CYCLONEDDS_URI");
     cfg.cyclone_config += "," + fragment;
+  };
+  if (multihost) {
+    const char* iface = std::getenv("TOEHOLD_DDS_INTERFACE");
+    add(MultiHostFragment(peers, iface ? iface : ""));
     cfg.source += std::string(", interface ") + iface + ", peers " + peers;
   }
   // DDS Security: this identity's fragment (certificate, key, permissions;
@@ -150,8 +154,7 @@ DomainConfig ResolveDomainConfig(std::optional<long> cli_domain, std::string_vie
       throw std::runtime_error("DDS Security: expected identity '" + id + "' at '" + fragment +
                                "' (deploy/secure/make-pki " + pki + "), got no readable file");
     }
-    if (cfg.cyclone_config.empty()) cfg.cyclone_config = std::getenv("CYCLONEDDS_URI");
-    cfg.cyclone_config += ",file://" + fragment;
+    add("file://" + fragment);
     cfg.source += ", DDS Security as '" + id + "' (" + fragment + ")";
   }
   return cfg;

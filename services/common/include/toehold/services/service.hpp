@@ -35,6 +35,11 @@ struct CommonOptions {
 // --domain, --log-level, --realtime, --heartbeat, --rt-priority, --cpu.
 void AddCommonOptions(CLI::App& app, CommonOptions& options);
 
+// deploy/launch marks a service it started again after a death:
+// TOEHOLD_RESTART=<n>, its n-th start after one. 0 when unset (a first
+// start); set but not a positive number: 1 (a restart all the same).
+int RestartNumber();
+
 // spdlog default logger for the service: "[time] [level] message" on stderr
 // (the launcher prefixes the service name).
 void SetUpLogging(const std::string& service, const std::string& level);
