@@ -134,7 +134,7 @@ set_target_properties(controller-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOE
 
 # The stack walking, end to end (launch -> recording -> deploy/analyze): one
 # stack at a time (each is a chain of six processes on these two cores).
-foreach(case WalkFlat WalkPlan StairsPaper StairsNoise StairsSteep StairsLowClimbs StairsLong WalkPush Determinism)
+foreach(case WalkFlat WalkPlan StairsPaper StairsNoise StairsSteep StairsLowClimbs StairsLong WalkPush)
   toehold_mp_test(walking_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_walking.py ${case})
   set_tests_properties(walking_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
@@ -163,7 +163,7 @@ add_test(NAME link_check COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integrat
 toehold_mp_test(bench_quick ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_bench.py Quick)
 set_tests_properties(bench_quick PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 # toehold-sim (one process, no DDS) against the DDS stack: the same run.
-foreach(case WalkFlat StairsPaper StairsPaperPipeline)
+foreach(case StairsPaperPipeline)
   toehold_mp_test(sim_matches_stack_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_sim.py ${case})
   set_tests_properties(sim_matches_stack_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()

@@ -5,7 +5,7 @@ recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
 the plots from the recording alone, and the metrics are checked.
 
     test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsNoise | StairsSteep | StairsLowClimbs |
-                    StairsLong | WalkPush | Determinism
+                    StairsLong | WalkPush
 """
 import json
 import os
@@ -81,6 +81,8 @@ class Walking(unittest.TestCase):
         self.check_walked(m, "walk_flat", 10)
         self.assertLessEqual(m["com_height_error_max_m"], 0.01, m)
         self.assertIsNone(m["toe_only_stance_fraction"], "no toes-only stance on flat ground")
+        # toehold-sim, the same loop in one process without DDS: the same run.
+        testkit.assert_sim_matches(self, "walk_flat", m, run)
         for png in ("fig6_tracking.png", "fig7_overhead.png"):
             with open(os.path.join(run, "plots", png), "rb") as f:
                 self.assertEqual(f.read(8), PNG, png)
@@ -123,10 +125,16 @@ class Walking(unittest.TestCase):
     def test_stairs_paper(self):
         # The paper's figures (section VI) as bounds, under the paper's ground
         # model (forces at the foot contact points only; non-foot links that
-        # enter the stairs are measured, not pushed back): issue 11.
-        m, _ = run_scenario(self, "stairs_paper", plots=False)
+        # enter the stairs are measured, not pushed back): issue 11. Lockstep
+        # is deterministic: a second run gives the same metrics apart from
+        # wall-clock fields, and toehold-sim (the same loop in one process, no
+        # DDS) the same run, sample for sample.
+        m, run = run_scenario(self, "stairs_paper", plots=False)
         self.check_paper_climb(m)
         self.check_papers_bounds(m)
+        again, _ = run_scenario(self, "stairs_paper", plots=False)
+        testkit.assert_same_run(self, again, m)
+        testkit.assert_sim_matches(self, "stairs_paper", m, run)
 
     def check_noisy_climb(self, m, quiet):
         both = {"noisy": m, "noise-free": quiet}
@@ -221,28 +229,16 @@ class Walking(unittest.TestCase):
             self.assertTrue(during.any())
             self.assertTrue((state[during] == 2).all(), f"push {p} not all in single support")
         off, _ = testkit.run_sim(self, "walk_push", ["walking.step_adjustment=false"], keep_recording=False)
+        # Honest about what the robot did: a fall never completes the walk,
+        # and the pace needs ten landed steps.
         self.assertTrue(off["fell"], off)
+        self.assertIsNotNone(off["fall_time_s"], off)
         self.assertLess(off["steps_completed"], 10, off)
-
-    def test_determinism(self):
-        # Lockstep: two runs give the same metrics apart from wall-clock fields.
-        a, _ = run_scenario(self, "stairs_paper", plots=False)
-        b, _ = run_scenario(self, "stairs_paper", plots=False)
-        # Honest about what the robot did, climbing or falling: a fall never
-        # completes the walk, and the pace needs ten landed steps.
-        if a["fell"]:
-            self.assertLess(a["steps_completed"], a["steps_planned"], a)
-            self.assertIsNotNone(a["fall_time_s"], a)
-        if a["steps_completed"] < 10:
-            self.assertIsNone(a["seconds_per_10_steps"], a)
-        for k in analyze.WALL_CLOCK_KEYS:
-            a.pop(k)
-            b.pop(k)
-        self.assertEqual(json.dumps(a, indent=2), json.dumps(b, indent=2))
+        self.assertIsNone(off["seconds_per_10_steps"], off)
 
 
 if __name__ == "__main__":
     testkit.main(Walking, {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
                            "StairsNoise": "test_stairs_noise",
                            "StairsSteep": "test_stairs_steep", "StairsLowClimbs": "test_stairs_low_climbs", "StairsLong": "test_stairs_long",
-                           "WalkPush": "test_walk_push", "Determinism": "test_determinism"})
+                           "WalkPush": "test_walk_push"})

@@ -2,6 +2,7 @@
 toehold-sim with deploy/analyze, and picking one test case from the command
 line (CTest runs each case as its own test)."""
 import concurrent.futures
+import csv
 import json
 import os
 import signal
@@ -77,6 +78,56 @@ def assert_same_run(test, got, want):
     import analyze
     strip = lambda m: {k: v for k, v in m.items() if k not in analyze.WALL_CLOCK_KEYS}  # noqa: E731
     test.assertEqual(json.dumps(strip(got), indent=1), json.dumps(strip(want), indent=1))
+
+
+# Per-tick topics and the columns that are the wall clock, not the run (assert_sim_matches).
+SIM_TOPICS = {"robot_state": (), "ground_truth": (), "estimator_state": (), "planner_reference": (),
+              "joint_command": (), "controller_diagnostics": ("compute_time_us",)}
+TRANSPORT_COLUMNS = ("log_time_ns", "publish_time_ns")
+
+
+def samples_by_tick(test, recording, topic, ignore, tmp):
+    """{tick: set of rows} of `topic` in `recording`, the transport's and the `ignore`d columns left out."""
+    out = os.path.join(tmp, topic + ".csv")
+    r = subprocess.run([os.path.join(BIN, "toehold-bag"), "export", recording, "--topic", "toehold/" + topic, "-o", out],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=240)
+    test.assertEqual(r.returncode, 0, r.stdout)
+    with open(out) as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    for c in ignore:
+        test.assertIn(c, header, f"{topic}: no column {c}")
+    keep = [i for i, c in enumerate(header) if c not in TRANSPORT_COLUMNS and c not in ignore]
+    tick = header.index("header.tick")
+    by_tick = {}
+    for row in rows[1:]:
+        by_tick.setdefault(int(row[tick]), set()).add(tuple(row[i] for i in keep))
+    os.remove(out)
+    return by_tick
+
+
+def assert_sim_matches(test, scenario, dds, dds_run, args=()):
+    """toehold-sim (one process, no DDS) on `scenario` with `args` gives the DDS stack's run (`dds`: its
+    metrics, `dds_run`: its run dir): the same metrics.json apart from wall-clock fields, and the same
+    samples, field for field, on every per-tick topic. Returns the sim's metrics."""
+    sim, sim_run = run_sim(test, scenario, args=args)
+    assert_same_run(test, sim, dds)
+    with tempfile.TemporaryDirectory() as tmp:
+        for topic, ignore in SIM_TOPICS.items():
+            a = samples_by_tick(test, os.path.join(dds_run, "recording.mcap"), topic, ignore, tmp)
+            b = samples_by_tick(test, os.path.join(sim_run, "recording.mcap"), topic, ignore, tmp)
+            # The DDS stack re-sends a tick's sample to late joiners (the same
+            # sample again) and its first samples can precede the recorder's
+            # discovery: every tick both have must agree, and the sim has all.
+            test.assertTrue(all(len(v) == 1 for v in a.values()), f"{topic}: a tick with two different samples")
+            common = sorted(set(a) & set(b))
+            test.assertGreater(len(common), 0.99 * len(b), f"{topic}: {len(common)} common ticks of {len(b)}")
+            test.assertEqual(sorted(b), list(range(len(b))) if topic in ("robot_state", "ground_truth") else sorted(b))
+            differ = [k for k in common if a[k] != b[k]]
+            test.assertEqual(differ[:5], [], f"{topic}: {len(differ)} ticks differ, first {differ[:5]}")
+            print(f"{scenario} {topic}: {len(common)} ticks field-for-field equal", flush=True)
+    os.remove(os.path.join(sim_run, "recording.mcap"))
+    return sim
 
 
 # toehold-sim is one single-threaded process and deterministic: a test that
