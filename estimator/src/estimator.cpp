@@ -97,12 +97,20 @@ void Estimator::Attitude(const SensorInput& s) {
   const Eigen::Quaterniond reading = s.imu_orientation.normalized();
   if (attitude_gain_ >= 1 || !have_attitude_) {
     q_WI_ = reading;
+    attitude_ticks_ = 1;
   } else {
-    // Carried by the gyro (IMU axes), then pulled toward the reading.
-    const Vector3d turn = 0.5 * (gyro_prev_ + s.imu_angular_velocity) * cfg_.dt;
-    q_WI_ = (q_WI_ * Eigen::Quaterniond(model::ExpSO3(turn))).normalized();
+    // Carried by the gyro (IMU axes), then pulled toward the reading: at
+    // first toward the running mean of the readings (see
+    // EstimatorConfig::attitude_settles_frame), then at the steady gain.
+    const Eigen::Quaterniond turn(model::ExpSO3(0.5 * (gyro_prev_ + s.imu_angular_velocity) * cfg_.dt));
+    q_WI_ = (q_WI_ * turn).normalized();
+    turn_since_frame_ = (turn_since_frame_ * turn).normalized();
+    ++attitude_ticks_;
+    const double gain = cfg_.attitude_settles_frame
+                            ? std::max(attitude_gain_, 1.0 / static_cast<double>(attitude_ticks_))
+                            : attitude_gain_;
     const Vector3d error = model::LogSO3((q_WI_.conjugate() * reading).toRotationMatrix());
-    q_WI_ = (q_WI_ * Eigen::Quaterniond(model::ExpSO3(attitude_gain_ * error))).normalized();
+    q_WI_ = (q_WI_ * Eigen::Quaterniond(model::ExpSO3(gain * error))).normalized();
   }
   have_attitude_ = true;
   gyro_prev_ = s.imu_angular_velocity;
@@ -167,6 +175,7 @@ bool Estimator::PredictOrInitialize(const SensorInput& s) {
       return false;
     }
     p_ = Vector3d(cfg_.initial_pelvis_xy.x(), cfg_.initial_pelvis_xy.y(), rho - lowest);
+    const bool anchored_to_world = have_world_anchor_;  // the soles say where the frame is: no settling
     if (have_world_anchor_) {
       // Each loaded sphere centre of a supporting foot where its anchored sole
       // puts it (sunk by its load), minus where it is from the pelvis.
@@ -197,6 +206,18 @@ bool Estimator::PredictOrInitialize(const SensorInput& s) {
           w0 += s.contact_normal_force[f][c];
         }
     v_ /= w0;
+    // The frame's settling: once the filter's gain is down to K.
+    frame_settle_left_ = 0;
+    if (cfg_.attitude_settles_frame && attitude_gain_ < 1 && !anchored_to_world) {
+      Vector3d lever = Vector3d::Zero();
+      for (int f = 0; f < 2; ++f)
+        for (int c = 0; c < 4; ++c)
+          if (s.contact_normal_force[f][c] > cfg_.point_loaded) lever += s.contact_normal_force[f][c] * r_[f][c];
+      lever_at_frame_ = lever / w0;
+      q_WI_at_frame_ = q_WI_;
+      turn_since_frame_ = Eigen::Quaterniond::Identity();
+      frame_settle_left_ = std::lround(std::ceil(1.0 / attitude_gain_));
+    }
     for (auto& f : loaded_) f.fill(false);
     for (auto& f : has_anchor_) f.fill(false);
     unsettled_ticks_ = 1 << 20;  // the first loaded points count at once
@@ -219,8 +240,21 @@ bool Estimator::PredictOrInitialize(const SensorInput& s) {
   return true;
 }
 
+void Estimator::SettleFrame() {
+  // R0' = R_now T^-1 (T the gyro's turn since the frame was set, IMU axes):
+  // the first lever r0 = R0 r0_I turned by R0' instead.
+  const Eigen::Quaterniond q_then = (q_WI_ * turn_since_frame_.conjugate()).normalized();
+  const Vector3d r0_I = q_WI_at_frame_.conjugate() * lever_at_frame_;
+  Vector3d shift = q_then * r0_I - lever_at_frame_;
+  shift.z() = 0;  // the ground stays at z = 0
+  p_ += shift;
+  for (int f = 0; f < 2; ++f)
+    for (int c = 0; c < 4; ++c) anchor_[f][c] += shift;
+}
+
 void Estimator::CorrectFromContacts(const SensorInput& s) {
   const double dt = cfg_.dt;
+  if (frame_settle_left_ > 0 && --frame_settle_left_ == 0) SettleFrame();
   // Kinematic measurement from the loaded contact points, each held where it
   // was when it became loaded.
   // A newly loaded point (a foot touching down) settles first: for

@@ -171,6 +171,60 @@ TEST(Estimator, ReportsErrorsUnderSensorNoise) {
   EXPECT_LT(e.com_max, 0.02) << "still usable for balance";
 }
 
+// The world frame is set on the first loaded tick, with the attitude
+// filter's first orientation: one IMU reading, 1e-3 rad off. The contact
+// points' anchors, 0.9 m below the pelvis, then sit about 1 mm off where the
+// feet are and the whole estimate keeps that offset. Standing still 1.5 s,
+// IMU orientation (1e-3 rad) and gyro (5e-3 rad/s) noise, six noise seeds:
+// the horizontal CoM error at the end (mean over the last 0.5 s) with the
+// frame settled once the filter has (EstimatorConfig::attitude_settles_frame)
+// against the frame kept as first set.
+double StandingFrameOffset(int seed, bool settle) {
+  const Model& m = Robot();
+  plant::PlantConfig cfg;
+  const Eigen::VectorXd q = testkit::StandingPose(m, 0.4, testkit::StaticPenetration(m));
+  cfg.initial_q = q;
+  cfg.noise.seed = seed;
+  cfg.noise.imu_orientation.stddev = 1e-3;
+  cfg.noise.imu_angular_velocity.stddev = 5e-3;
+  plant::OdePlant sim(m, cfg);
+  const testkit::StandingController standing(m, q);
+  EstimatorConfig ec;
+  ec.imu_orientation_noise = 1e-3;
+  ec.gyro_noise = 5e-3;
+  ec.attitude_settles_frame = settle;
+  Estimator est(m, ec);
+  plant::SensorReading s;
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (int k = 0; k < 1500; ++k) {
+    sim.ReadSensors(s);
+    est.Update(testkit::ToSensorInput(s));
+    const auto& g = sim.ground_truth();
+    if (k >= 1000 && est.output().valid) {
+      sum += (est.output().com - g.com).head<2>();
+      ++n;
+    }
+    sim.WriteCommand({plant::CommandMode::kTorque, standing.Torque(g.q.tail(m.nj()), g.v.tail(m.nj())), 0});
+    sim.Step();
+  }
+  return (sum / n).norm();
+}
+
+TEST(Estimator, TheWorldFrameSettlesWithTheAttitudeFilter) {
+  double kept = 0, settled = 0, settled_max = 0;
+  for (int seed = 1; seed <= 6; ++seed) {
+    const double a = StandingFrameOffset(seed, false), b = StandingFrameOffset(seed, true);
+    std::printf("seed %d: horizontal CoM offset %.3f mm as first set, %.3f mm settled\n", seed, a * 1e3, b * 1e3);
+    kept += a / 6;
+    settled += b / 6;
+    settled_max = std::max(settled_max, b);
+  }
+  std::printf("mean: %.3f mm as first set, %.3f mm settled\n", kept * 1e3, settled * 1e3);
+  EXPECT_LT(settled, kept / 3);
+  EXPECT_LT(settled_max, 0.3e-3);
+}
+
 // The IMU is 5 cm above the pelvis origin: while the pelvis turns, the
 // accelerometer measures the IMU point's acceleration, not the origin's.
 // Dead reckoning alone (contact gains 0) through a 150 N m roll jolt keeps

@@ -146,19 +146,21 @@ class Walking(unittest.TestCase):
         self.assertLessEqual(m["com_height_error_max_m"], 0.01, both)
         self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, both)
         self.assertLessEqual(set(m["non_foot_penetration_links"]), {"l_shin", "r_shin", "l_thigh", "r_thigh"}, both)
+        # Issue 15: touchdown and ICP at the switch within twice the noise-free run's.
         self.assertLessEqual(m["touchdown_error_mm_mean"], 2 * quiet["touchdown_error_mm_mean"], both)
-        # Issue 15 asks the ICP error at the switch to stay within twice the
-        # noise-free run's too: not met for every seed (issue 15's note), so
-        # it is printed, not asserted.
-        print(f"ICP error at the switch: {m['icp_error_at_single_support_mm_mean']} mm, "
-              f"{m['icp_error_at_single_support_mm_mean'] / quiet['icp_error_at_single_support_mm_mean']:.2f} "
-              f"x the noise-free run's", flush=True)
+        self.assertLessEqual(m["icp_error_at_single_support_mm_mean"],
+                             2 * quiet["icp_error_at_single_support_mm_mean"], both)
+        print(f"touchdown {m['touchdown_error_mm_mean']} mm, "
+              f"{m['touchdown_error_mm_mean'] / quiet['touchdown_error_mm_mean']:.2f} x the noise-free run's; "
+              f"ICP at the switch {m['icp_error_at_single_support_mm_mean']} mm, "
+              f"{m['icp_error_at_single_support_mm_mean'] / quiet['icp_error_at_single_support_mm_mean']:.2f} x",
+              flush=True)
 
     def test_stairs_noise(self):
         # Issue 15: the paper's stairs with realistic sensor noise on every
         # sensor the estimator uses, the estimator in the loop, over DDS: the
         # climb within the paper's pace, height and toes-only bounds, and the
-        # touchdown error (true state) within twice the noise-free climb's
+        # touchdown error and the ICP error at the switch (true state) within twice the noise-free climb's
         # (toehold-sim: the stack's run in one process, sim_matches_stack);
         # then four other noise seeds on toehold-sim, the same checks.
         quiet, _ = testkit.run_sim(self, "stairs_paper", keep_recording=False)

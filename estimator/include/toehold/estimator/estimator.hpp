@@ -79,6 +79,21 @@ struct EstimatorConfig {
   // The filter's slowest time constant (s): K >= dt / this, so a gyro with
   // no stated noise still has its integration error corrected.
   double attitude_time_constant_max = 1.0;
+  // The filter's start: its first reading is all it knows, off by the
+  // reading's noise (1e-3 rad), and at the steady gain K that error leaves
+  // with a 1/K-tick time constant (0.2 s). The world frame is set on the
+  // first loaded tick with that orientation: the contact points' anchors,
+  // 0.9 m below the pelvis, land 1 mm off where the feet are, and the frame
+  // keeps that offset for the whole run (stairs_noise, seed 1: the soles'
+  // touchdowns 2.5 mm short, every step). So the filter starts as the
+  // running mean of its readings (gain max(K, 1 / n), the Kalman gain from
+  // a prior as wide as one reading), and once that gain has fallen to K
+  // (1/K ticks after the frame was set) the frame is moved by what the
+  // better orientation says the first one got wrong: each first anchor
+  // a = p0 + R0 r0 becomes p0 + R0' r0, R0' the orientation now carried back
+  // to the first tick by the gyro (horizontally; the ground stays at z = 0).
+  // Without orientation noise (K = 1) neither applies: the reading as it is.
+  bool attitude_settles_frame = true;
   // Complementary filter: crossover frequencies (rad/s) at which the leg
   // kinematics take over from integrating the IMU acceleration.
   double position_gain = 2 * M_PI * 5.0;
@@ -174,6 +189,16 @@ class Estimator {
   bool have_attitude_ = false;
   Eigen::Quaterniond q_WI_ = Eigen::Quaterniond::Identity();
   model::Vector3d gyro_prev_ = model::Vector3d::Zero();
+  long attitude_ticks_ = 0;  // readings fused since the filter started
+  // The frame's settling (EstimatorConfig::attitude_settles_frame): ticks
+  // left until it, the orientation the frame was set with, the gyro's turn
+  // since (IMU axes) and the first anchors' mean lever from the pelvis
+  // (world axes, as set).
+  long frame_settle_left_ = 0;
+  Eigen::Quaterniond q_WI_at_frame_ = Eigen::Quaterniond::Identity(),
+                     turn_since_frame_ = Eigen::Quaterniond::Identity();
+  model::Vector3d lever_at_frame_ = model::Vector3d::Zero();
+  void SettleFrame();  // moves p_ and every anchor by the first orientation's error (see above)
 };
 
 // The attitude filter's steady-state gain per tick (EstimatorConfig): 1

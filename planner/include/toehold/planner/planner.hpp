@@ -82,12 +82,17 @@ struct WalkingConfig {
   double swing_speed_max = 1.12;
   // m/s: the swing foot's mean vertical speed at most; a foot rising (or
   // falling) far swings longer, T >= |dz| / swing_lift_speed_max over its
-  // footholds (step over step on stairs: two rises). The paper's 0.45 s over
-  // the two 35 cm rises of its stairs is 1.556 m/s: the knee folds to 2.6
-  // rad and back in a swing, near its 12 rad/s at that pace, and a 0.35 s
-  // swing there lands 5-8 mm off from the first step and falls at the
-  // seventh. 0: no limit.
-  double swing_lift_speed_max = 1.56;
+  // footholds (step over step on stairs: two rises). At the paper's 0.45 s
+  // over the two 35 cm rises of its stairs (1.556 m/s) the knee folds to
+  // 2.6 rad and back in a swing, near its 12 rad/s, and a 0.35 s swing there
+  // lands 5-8 mm off from the first step and falls at the seventh. 1.3 m/s
+  // (the paper's stairs swing 0.538 s, 7.46 s per 10 steps against the
+  // paper's 7.9) lands every seed of stairs_paper within the paper's
+  // bounds (touchdown / ICP at the switch 1.83-2.03 / 1.88-2.36 mm, against
+  // 2.61 / 2.83 mm mean at 1.56) and climbs 19 of the 20 staircases of
+  // tread 0.15-0.30 m x rise 0.15-0.35 m under the paper's ground model, as
+  // 1.56 did (issue 11's note has the grid). 0: no limit.
+  double swing_lift_speed_max = 1.3;
   double transfer_time = 0.3;  // s, nominal ICP move in transfer
   // The walk's first transfer, from standing, lasts at least as long as the CoP can drive its move:
   // its peak ICP speed (15/8 of the mean, quintic) asks a CMP
