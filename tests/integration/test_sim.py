@@ -33,11 +33,13 @@ class SimMatchesStack(unittest.TestCase):
         m = self.check("stairs_paper", pipeline=True)
         self.assertFalse(m["fell"])
         self.assertEqual(m["steps_completed"], CLIMB_STEPS)
-        # The paper's bounds in this mode, said, not asserted: one tick of
-        # actuation delay costs them (see the issue's closing note).
+        # The paper's bounds in this mode too (issue 16): one tick of
+        # actuation delay, the controller predicting the state a tick ahead.
         for key, bound in (("touchdown_error_mm_mean", 3.0), ("icp_error_at_single_support_mm_mean", 2.5),
                            ("com_height_error_max_m", 0.01), ("seconds_per_10_steps", 7.9)):
-            print(f"pipelined {key} = {m[key]} ({'within' if m[key] <= bound else 'OVER'} the paper's {bound})", flush=True)
+            print(f"pipelined {key} = {m[key]} (the paper's {bound})", flush=True)
+            self.assertLessEqual(m[key], bound, m)
+        self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
 
 
 if __name__ == "__main__":
