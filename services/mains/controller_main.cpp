@@ -31,8 +31,10 @@ int main(int argc, char** argv) {
   app.add_option("--limit-deceleration", gains.limit_deceleration,
                  "rad/s^2: swing-leg hips and knees brake at this rate to stop short of their limits (0: off)")
       ->check(CLI::Range(0.0, 1e4));
-  app.add_flag("--dls-at-sole", gains.dls_at_sole,
-               "the legs' damped least squares at the sole, not the world origin (the leg's own singular values)");
+  bool dls_at_origin = false;
+  app.add_flag("--dls-at-origin", dls_at_origin,
+               "the legs' damped least squares at the world origin, as the gait was first tuned, not at the sole "
+               "(the leg's own singular values, the default)");
   app.add_option("--max-reference-age", max_reference_age, "realtime: ticks a planner_reference stays usable");
   bool pipeline = false;
   app.add_flag(
@@ -40,6 +42,7 @@ int main(int argc, char** argv) {
       "the plant runs pipelined (toehold-plant --pipeline): control the state one tick ahead, when the torques act");
   CLI11_PARSE(app, argc, argv);
   if (pipeline) gains.actuation_delay = kPipelineActuationDelay;
+  if (dls_at_origin) gains.dls_at_sole = false;
   SetUpLogging("controller", common.log_level);
   return GuardedMain("controller", [&] {
     const model::Model model = model::Model::FromUrdfFile(urdf);

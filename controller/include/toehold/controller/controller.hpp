@@ -77,15 +77,16 @@ struct Gains {
   double k_u = 100.0, b_u = 20.0;      // upper body PD (27)
   double kp_foot = 400.0, kd_foot = 40.0, kp_foot_rot = 300.0, kd_foot_rot = 35.0;  // SE(3) PD
   double dls_epsilon = 0.04, dls_lambda_max = 0.05;  // damped least squares (smallest singular value)
-  // The damped least squares of a leg's Jacobian taken at its sole (true) or,
-  // as the gait was tuned (false, the default), at the world origin, where
-  // the linear rows grow with the robot's distance from it: 4 m up a
-  // staircase the damping band holds legs the sole's would not (a swing leg
-  // folded on a 35 cm rise: smallest singular value 0.018 there, 0.075 at its
-  // sole), and the swing feet land up to 12 mm off, more with every step.
-  // The default stays while the stair gait is tuned on the leg's own
-  // singular values (README, "Walking and the stair climb").
-  bool dls_at_sole = false;
+  // The damped least squares of a leg's Jacobian taken at its sole (true,
+  // the default since 2026-12-24) or at the world origin (false, as the gait
+  // was first tuned), where the linear rows grow with the robot's distance
+  // from it: 4 m up a staircase the damping band holds legs the sole's would
+  // not (a swing leg folded on a 35 cm rise: smallest singular value 0.018
+  // there, 0.075 at its sole), and the swing feet land up to 12 mm off, more
+  // with every step; a 30-step walk of 0.30 m steps lands its last step
+  // 24.5 mm off (1.4 mm at the sole), and walk_flat started 22 m from the
+  // origin falls at its first step (README, "Walking and the stair climb").
+  bool dls_at_sole = true;
   double escape_gain = 20.0, escape_knee_angle = 0.25;  // singularity escape, rad/s^2 and rad
   // Joint-limit avoidance (the paper lists it as missing): a swing leg's hip
   // and knee joints' accelerations (and, when asked, its ankles' and the
