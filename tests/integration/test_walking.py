@@ -211,8 +211,7 @@ class Walking(unittest.TestCase):
         # 0.03 s into a single support (checked on the recording: the robot
         # was on one foot for the whole push). Over DDS: every step landed,
         # no fall, the walk's height and touchdown bounds; the planner's ICP
-        # step adjustment is what saves it: without it (toehold-sim, the same
-        # run) the robot falls.
+        # step adjustment is what saves it from harder ones (below).
         m, run = run_scenario(self, "walk_push", plots=False)
         self.check_walked(m, "walk_push", 10)
         self.assertLessEqual(m["com_height_error_max_m"], 0.01, m)
@@ -230,7 +229,17 @@ class Walking(unittest.TestCase):
             during = (t >= p["start"]) & (t <= p["start"] + p["duration"])
             self.assertTrue(during.any())
             self.assertTrue((state[during] == 2).all(), f"push {p} not all in single support")
-        off, _ = testkit.run_sim(self, "walk_push", ["walking.step_adjustment=false"], keep_recording=False)
+        # The same four pushes at 200 N (toehold-sim, the same loop): with the
+        # step adjustment every step lands; without it the robot falls (at
+        # 150 N the controller alone takes them since the legs' damping is
+        # taken at the sole).
+        harder = [f"perturbations.{i}.force=[{x}, {y}, 0]"
+                  for i, (x, y) in enumerate(((200, 0), (0, 200), (-200, 0), (0, -200)))]
+        on, off = (r.result()[0] for r in testkit.run_sims(
+            self, [("walk_push", harder + extra, {"keep_recording": False})
+                   for extra in ([], ["walking.step_adjustment=false"])]))
+        self.check_walked(on, "walk_push", 10)
+        self.assertLessEqual(on["touchdown_error_mm_mean"], 3.0, on)
         # Honest about what the robot did: a fall never completes the walk,
         # and the pace needs ten landed steps.
         self.assertTrue(off["fell"], off)
