@@ -104,7 +104,7 @@ void Estimator::Attitude(const SensorInput& s) {
     // EstimatorConfig::attitude_settles_frame), then at the steady gain.
     const Eigen::Quaterniond turn(model::ExpSO3(0.5 * (gyro_prev_ + s.imu_angular_velocity) * cfg_.dt));
     q_WI_ = (q_WI_ * turn).normalized();
-    turn_since_frame_ = (turn_since_frame_ * turn).normalized();
+    if (frame_settle_left_ > 0) turn_since_frame_ = (turn_since_frame_ * turn).normalized();
     ++attitude_ticks_;
     const double gain = cfg_.attitude_settles_frame
                             ? std::max(attitude_gain_, 1.0 / static_cast<double>(attitude_ticks_))
@@ -197,22 +197,21 @@ bool Estimator::PredictOrInitialize(const SensorInput& s) {
       have_world_anchor_ = false;  // once: a Reset later starts from the configuration's frame
     }
     // Velocity: from the loaded points' kinematics (they are taken as still).
+    // And the loaded points' mean lever from the pelvis, for the frame's settling.
     v_.setZero();
+    Vector3d lever = Vector3d::Zero();
     double w0 = 0;
     for (int f = 0; f < 2; ++f)
       for (int c = 0; c < 4; ++c)
         if (s.contact_normal_force[f][c] > cfg_.point_loaded) {
           v_ += s.contact_normal_force[f][c] * (roll_[f][c] - u_[f][c]);
+          lever += s.contact_normal_force[f][c] * r_[f][c];
           w0 += s.contact_normal_force[f][c];
         }
     v_ /= w0;
     // The frame's settling: once the filter's gain is down to K.
     frame_settle_left_ = 0;
     if (cfg_.attitude_settles_frame && attitude_gain_ < 1 && !anchored_to_world) {
-      Vector3d lever = Vector3d::Zero();
-      for (int f = 0; f < 2; ++f)
-        for (int c = 0; c < 4; ++c)
-          if (s.contact_normal_force[f][c] > cfg_.point_loaded) lever += s.contact_normal_force[f][c] * r_[f][c];
       lever_at_frame_ = lever / w0;
       q_WI_at_frame_ = q_WI_;
       turn_since_frame_ = Eigen::Quaterniond::Identity();

@@ -127,6 +127,7 @@ class GaitEnvelope(unittest.TestCase):
         self.check_runs("walk_flat", long, check_long, 30, runs=long_runs)
         self.check_runs("stairs_steep", steep, check, 12, runs=steep_runs)
 
+
 if __name__ == "__main__":
     testkit.main(GaitEnvelope, {"Flat": "test_flat", "FlatLimits": "test_flat_limits", "Stairs": "test_stairs",
                                 "PaperGround": "test_paper_ground", "Elsewhere": "test_elsewhere"})

@@ -16,8 +16,6 @@ import os
 import sys
 import unittest
 
-ROOT = os.environ["TOEHOLD_SOURCE_DIR"]
-sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import testkit  # noqa: E402
 from test_walking import CLIMB_STEPS, run_scenario  # noqa: E402

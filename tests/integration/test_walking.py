@@ -20,7 +20,7 @@ ROOT = os.environ["TOEHOLD_SOURCE_DIR"]
 BIN = os.environ["TOEHOLD_BIN_DIR"]
 os.environ.setdefault("TOEHOLD_BAG", os.path.join(BIN, "toehold-bag"))
 sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
-import analyze  # noqa: E402  (for KEYS and WALL_CLOCK_KEYS)
+import analyze  # noqa: E402  (KEYS, load_topic)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import testkit  # noqa: E402
 
@@ -233,8 +233,7 @@ class Walking(unittest.TestCase):
         # step adjustment every step lands; without it the robot falls (at
         # 150 N the controller alone takes them since the legs' damping is
         # taken at the sole).
-        harder = [f"perturbations.{i}.force=[{x}, {y}, 0]"
-                  for i, (x, y) in enumerate(((200, 0), (0, 200), (-200, 0), (0, -200)))]
+        harder = [f"perturbations.{i}.force={[c * 200 / 150 for c in p['force']]}" for i, p in enumerate(pushes)]
         on, off = (r.result()[0] for r in testkit.run_sims(
             self, [("walk_push", harder + extra, {"keep_recording": False})
                    for extra in ([], ["walking.step_adjustment=false"])]))
