@@ -252,8 +252,9 @@ bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Ei
   const Eigen::Matrix3d R_d = Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix();
   const Vector3d tilt = model::LogSO3(R_d * X_WP.R.transpose());
   const Vector3d k_c = d_.h_c.head<3>();
-  const Vec2 kdot_tilt(G.tilt_inertia * G.k_tilt * tilt.x() - G.b_tilt * k_c.x(),
-                       G.tilt_inertia * G.k_tilt * tilt.y() - G.b_tilt * k_c.y());
+  // The composite inertia about the CoM (Gains::k_tilt, k_yaw).
+  const Eigen::Matrix3d I_c = d_.Ic_W[0].RotationalInertiaAboutCom();
+  const Vec2 kdot_tilt = I_c.topLeftCorner<2, 2>() * (G.k_tilt * tilt.head<2>()) - G.b_tilt * k_c.head<2>();
   if (!have_prev_) {
     z_pcop_prev_ = diag_.support[0] && diag_.support[1] ? 0.5 * (foot_z[0] + foot_z[1])
                                                         : (diag_.support[0] ? foot_z[0] : foot_z[1]);
@@ -286,7 +287,7 @@ bool MomentumController::GroundReactionWrench(const Eigen::VectorXd& q, const Ei
   const double k_i[2] = {w * k_total, (1 - w) * k_total};  // eq. (12)
   const Vector3d delta3(delta.x(), delta.y(), 0);
   // Normal torque: PD on pelvis yaw.
-  const double tau_n = G.yaw_inertia * (G.k_yaw * WrapAngle(ref.pelvis_yaw_d - yaw) - G.b_yaw * v(2));
+  const double tau_n = I_c(2, 2) * (G.k_yaw * WrapAngle(ref.pelvis_yaw_d - yaw) - G.b_yaw * v(2));
   // Split by w (CONTROL-NOTES: (11), (12), (18)), each share within the
   // friction torque about that foot's CoP; the total is what the feet pass.
   double tau_n_sum = 0;

@@ -117,6 +117,62 @@ TEST(MomentumController, VerticalForceCarriesTheVariableHeightPendulumsFeedForwa
   }
 }
 
+// The robot's rotational inertia about its CoM, summed here from the links'
+// own inertias at their poses (independent of the composite-inertia pass).
+Eigen::Matrix3d InertiaAboutCom(const Model& m, const model::Data& d) {
+  Eigen::Matrix3d I = Eigen::Matrix3d::Zero();
+  for (int b = 0; b < m.nb(); ++b) {
+    const model::Body& body = m.bodies()[b];
+    const Transform& X = d.X_WB[b];
+    const Vector3d r = X.R * body.com_B + X.p - d.com;
+    I += X.R * body.I_com_B * X.R.transpose() +
+         body.inertia.m * (r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose());
+  }
+  return I;
+}
+
+TEST(MomentumController, TheTiltAndYawLoopsActOnTheRobotsCompositeInertia) {
+  // Gains::k_tilt and k_yaw are per unit of the robot's own inertia about its
+  // CoM, in whatever posture: standing straight and crouched (and with a leg
+  // swung out) the same pelvis tilt and yaw error ask rates in proportion.
+  const Model& m = Robot();
+  const Gains G;
+  const int hip = Model::PositionIndex(m.FindJoint("l_hip_pitch"));
+  for (const double knee : {0.2, 1.2}) {
+    for (const double swing : {0.0, -0.6}) {
+      MomentumController c(m);
+      Eigen::VectorXd q = Standing(knee);
+      q(hip) += swing;
+      Transform X = model::BasePose(q);
+      X.R = Eigen::AngleAxisd(model::Yaw(X.R), Vector3d::UnitZ()).toRotationMatrix() *
+            Eigen::AngleAxisd(0.012, Vector3d(1, -0.5, 0).normalized()).toRotationMatrix();
+      model::SetBasePose(q, X);
+      const double yaw = model::Yaw(X.R);  // of the tilted pelvis, as the controller reads it
+      const Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+      Reference ref = HaltReference(q);
+      ref.pelvis_yaw_d = yaw + 0.02;
+      // At rest with the ICP on its reference, the pseudo-CMP is the CoM's
+      // ground point; the tilt's CMP offset is the only lever.
+      model::Data d(m);
+      model::CalcForwardKinematics(m, d, q);
+      model::CalcCenterOfMass(m, d, q, v);
+      ref.icp_d = Vector3d(d.com.x(), d.com.y(), 0);
+      for (int k = 0; k < 3; ++k) ASSERT_TRUE(c.Compute(q, v, ref)) << c.diagnostics().reason;
+      const std::string what = "knee " + std::to_string(knee) + ", swing " + std::to_string(swing);
+      const Eigen::Matrix3d I = InertiaAboutCom(m, c.data());
+      const Vector3d tilt =
+          model::LogSO3(Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix() * X.R.transpose());
+      const Eigen::Vector2d kdot = I.topLeftCorner<2, 2>() * (G.k_tilt * tilt.head<2>());
+      const Diagnostics& diag = c.diagnostics();
+      ASSERT_LT(diag.cmp_offset.norm(), G.max_cmp_offset) << what << ": the offset is not clamped";
+      EXPECT_LT((diag.W_gr.head<2>() - kdot).norm(), 0.01 * kdot.norm())
+          << what << ": asked " << diag.W_gr.head<2>().transpose() << ", I_c k theta " << kdot.transpose();
+      const double tau_n = diag.foot_wrench[0](2) + diag.foot_wrench[1](2);
+      EXPECT_NEAR(tau_n, I(2, 2) * G.k_yaw * 0.02, 1e-9) << what << ": the normal torque";
+    }
+  }
+}
+
 TEST(MomentumController, SingleSupportAndToeStance) {
   const Model& m = Robot();
   MomentumController c(m);

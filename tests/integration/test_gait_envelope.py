@@ -14,12 +14,16 @@ the 0.35 s corner swings 0.446 s at 0.25 m, 0.536 s at 0.30 m and 0.625 s
 at 0.35 m, where it is the same run as the 0.6 s corner. FlatLimits: without
 the controller's joint-limit bounds and walking.toe_off_at_reach (both on by
 default) the 0.30 m / 0.35 s corner drives the trailing hip into its stop
-and 0.35 m steps land 5.1 mm off (14 mm with the damping of before); with them no joint meets a limit at any
+and 0.35 m steps land 7.3 mm off (14 mm with the damping of before); with them no joint meets a limit at any
 corner. Stairs: the staircases of
 the rise x tread map that climb today (README, deploy/sweep), every link
 colliding: ten steps, no fall, no non-foot contact, on the toes (30/30, on
 its shin's 0-3 mm edge, left the list when the legs' damping moved to the
-sole: it falls there with solver seeds 1 and 4 and climbs with 2, 3 and 5).
+sole, falling with solver seeds 1 and 4; it came back when the tilt and yaw
+loops took the robot's own composite inertia, and climbs with seeds 1-5).
+PaperGround: three staircases of the map and the paper's stairs with a
+0.35 s swing under the paper's ground model, and 30/35, which fell at its
+second step until the same change.
 """
 import os
 import sys
@@ -66,21 +70,22 @@ class GaitEnvelope(unittest.TestCase):
         # Issue 15 item 4, joint-limit avoidance: at 0.30 m steps with a
         # 0.35 s swing and neither the controller's limit bounds nor the
         # trailing heel rising when its leg runs out of reach, the trailing
-        # hip reaches its extension stop at speed (10.6 rad/s just after
-        # lift-off), and 0.35 m steps land 5.1 mm off, past walk_flat's 3 mm
-        # (14.1 mm with the legs' damping at the world origin, before
-        # 2026-12-24), their hip and spine at their stops. With both (the
-        # defaults) no joint reaches a limit at more than 1 rad/s at any
-        # corner of the flat envelope and every one lands within 3 mm
-        # (test_flat, the same corners).
+        # hip reaches its extension stop (2.9 rad/s just after lift-off;
+        # 10.6 rad/s with the fixed tilt/yaw inertias of before 2026-12-24),
+        # and 0.35 m steps land 7.3 mm off, past walk_flat's 3 mm, their
+        # hips and spine at their stops 12 times, up to 12.7 rad/s. With both
+        # (the defaults) no joint reaches a limit at more than 1 rad/s
+        # (analyze.py's LIMIT_IMPACT_SPEED) at any corner of the flat envelope
+        # and every one lands within 3 mm (test_flat, the same corners).
         off = {"walking.toe_off_at_reach": "false"}
         cases = [dict(off, **{"walking.step_length": length, "walking.swing_time": 0.35}) for length in (0.30, 0.35)]
         hip, long = (r.result()[0] for r in self.start("walk_flat", cases, ("--gain", "limit_deceleration=0")))
         self.assertGreaterEqual(hip["joint_limit_impacts"], 1, hip)
         self.assertIn("l_hip_pitch", hip["joint_limit_impact_joints"], hip)
-        self.assertGreater(hip["joint_limit_impact_speed_max"], 3.0, hip)
         self.assertGreater(long["touchdown_error_mm_mean"], 3.0, long)
         self.assertGreaterEqual(long["joint_limit_impacts"], 1, long)
+        self.assertTrue({"l_hip_pitch", "r_hip_pitch"} & set(long["joint_limit_impact_joints"]), long)
+        self.assertGreater(long["joint_limit_impact_speed_max"], 3.0, long)
 
     def test_stairs(self):
         def check(m, case, what):
@@ -88,7 +93,7 @@ class GaitEnvelope(unittest.TestCase):
             self.assertLessEqual(m["non_foot_penetration_max_mm"], 0.0, what)
         self.check_runs("stairs_steep", [{"world.stairs.tread": tread, "world.stairs.rise": rise}
                                          for tread, rise in ((0.15, 0.15), (0.20, 0.15), (0.20, 0.20), (0.20, 0.25),
-                                                             (0.25, 0.15), (0.30, 0.15), (0.30, 0.25))],
+                                                             (0.25, 0.15), (0.30, 0.15), (0.30, 0.25), (0.30, 0.30))],
                         check, 12)
 
     def test_paper_ground(self):
@@ -100,7 +105,7 @@ class GaitEnvelope(unittest.TestCase):
         # swing stretch it to 0.449 s (walking.swing_lift_speed_max; at
         # 0.35 s the climb fell at its seventh step).
         self.check_runs("stairs_paper", [{"world.stairs.tread": tread, "world.stairs.rise": rise}
-                                         for tread, rise in ((0.15, 0.30), (0.20, 0.35), (0.25, 0.30))]
+                                         for tread, rise in ((0.15, 0.30), (0.20, 0.35), (0.25, 0.30), (0.30, 0.35))]
                         + [{"walking.swing_time": 0.35}], check, 12, collide=False)
 
     def test_elsewhere(self):

@@ -3,10 +3,12 @@
 the leg capsules' clearance to the stairs, rebuilt from the recording (true
 foot poses, encoder angles, the URDF), is at most 0.5 mm wherever the plant
 reports that link touching the stairs, and at least -0.5 mm wherever it
-reports no non-foot contact at all. The run is one that scrapes: the 30 cm
-tread / 30 cm rise staircase with the first transfer paced by the CoP and
-the IMU integrated at its own point (README: the shins meet the risers in
-the third transfer and the robot falls at step 4-5), every link colliding.
+reports no non-foot contact at all. The run is one that scrapes: the 25 cm
+tread / 30 cm rise staircase, every link colliding, outside what climbs (a
+shin meets the next riser and the robot falls at its third footstep). Until
+2026-12-24 it was 30/30 with the first transfer paced by the CoP and the IMU
+integrated at its own point; with the tilt and yaw loops on the robot's own
+composite inertia that climbs clean.
 
     test_leg_clearance.py Plant
 """
@@ -26,15 +28,14 @@ import analyze as A  # noqa: E402
 import leg_clearance as L  # noqa: E402
 
 AGREEMENT = 0.5e-3  # m
-TREAD = RISE = 0.30
+TREAD, RISE = 0.25, 0.30
 
 
 class LegClearance(unittest.TestCase):
     def test_agrees_with_the_plants_contacts(self):
         os.environ["TOEHOLD_BAG"] = os.path.join(testkit.BIN, "toehold-bag")
         m, run = testkit.run_sim(self, "stairs_steep",
-                                 [f"world.stairs.tread={TREAD}", f"world.stairs.rise={RISE}",
-                                  "walking.transfer_cop_reach=1.0"], args=("--imu-at-its-point",))
+                                 [f"world.stairs.tread={TREAD}", f"world.stairs.rise={RISE}"])
         try:
             rec = os.path.join(run, "recording.mcap")
             with tempfile.TemporaryDirectory() as tmp:

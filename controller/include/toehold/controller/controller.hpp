@@ -61,7 +61,11 @@ struct Gains {
   // m: the toe and heel rounding; contact points are the bottoms of spheres of
   // this radius (the estimator's contact_radius, the ODE plant's sphere_radius).
   double contact_radius = model::HumanoidLayout::kContactRadius;
-  double k_yaw = 25.0, b_yaw = 10.0;  // pelvis yaw -> normal torque (per kg m^2)
+  // Pelvis yaw -> normal torque, tau_n = I_zz (k_yaw (yaw_d - yaw) - b_yaw
+  // yaw_rate), I_zz the robot's composite (locked) inertia about the
+  // vertical through its CoM, computed each tick (2.4 kg m^2 standing, up to
+  // 4 with a leg swung out): a loop of 5 rad/s, damping ratio 1.
+  double k_yaw = 25.0, b_yaw = 10.0;  // 1/s^2, 1/s
   // The ground friction coefficient the controller counts on (the plant's
   // is 1.0). Each foot's share of the normal torque is limited to the
   // friction torque its CoP leaves, friction_coefficient x its normal force
@@ -71,10 +75,19 @@ struct Gains {
   // README's measured changes use (a toe stance on one toe was asked
   // 116 N m and spun 7.6 deg).
   double friction_coefficient = 0.0;
-  double yaw_inertia = 8.0;            // kg m^2
-  double k_tilt = 10.0, b_tilt = 6.0;  // pelvis roll/pitch -> CMP offset (low gain, paper VI-C)
-  double tilt_inertia = 12.0;          // kg m^2
-  double k_u = 100.0, b_u = 20.0;      // upper body PD (27)
+  // Pelvis roll/pitch -> CMP offset (low gain, paper VI-C): the horizontal
+  // angular-momentum rate asked is I_c (k_tilt tilt) - b_tilt k_c, I_c the
+  // horizontal block of the composite inertia about the CoM, computed each
+  // tick (21-22 kg m^2 standing, 12 with the legs folded on 35 cm stairs),
+  // k_c the centroidal angular momentum: a loop of 3.2 rad/s, damping ratio
+  // 0.95, whatever the posture. Until 2026-12-24 both loops used fixed
+  // stand-ins (12 kg m^2 for tilt, 8 for yaw): on flat ground the tilt loop
+  // was 1.8x softer than designed and the yaw loop 3x stiffer. Measured with
+  // the composite inertia (toehold-sim, README "The tilt and yaw loops"):
+  // stairs_steep within the paper's bounds for solver seeds 1-5 (two of five
+  // were past them), and 30/35 under the paper's ground model climbs.
+  double k_tilt = 10.0, b_tilt = 6.0;                                               // 1/s^2, 1/s
+  double k_u = 100.0, b_u = 20.0;                                                   // upper body PD (27)
   double kp_foot = 400.0, kd_foot = 40.0, kp_foot_rot = 300.0, kd_foot_rot = 35.0;  // SE(3) PD
   double dls_epsilon = 0.04, dls_lambda_max = 0.05;  // damped least squares (smallest singular value)
   // The damped least squares of a leg's Jacobian taken at its sole (true,
