@@ -22,7 +22,9 @@ int main(int argc, char** argv) {
   app.add_option("--k-ic", gains.k_ic, "ICP feedback gain, 1/s");
   app.add_option("--max-cmp-offset", gains.max_cmp_offset, "m, largest CMP offset from the pseudo-CoP (eq. 19)")
       ->check(CLI::Range(0.0, 0.3));
-  app.add_option("--k-tilt", gains.k_tilt, "pelvis roll/pitch stiffness through the CMP offset (low gain, paper VI-C)")
+  app.add_option("--k-tilt", gains.k_tilt,
+                 "1/s^2: pelvis roll/pitch stiffness through the CMP offset, per unit of the robot's composite "
+                 "inertia (low gain, paper VI-C)")
       ->check(CLI::Range(0.0, 200.0));
   app.add_option(
          "--friction-coefficient", gains.friction_coefficient,
