@@ -21,9 +21,9 @@ colliding: ten steps, no fall, no non-foot contact, on the toes (30/30, on
 its shin's 0-3 mm edge, left the list when the legs' damping moved to the
 sole, falling with solver seeds 1 and 4; it came back when the tilt and yaw
 loops took the robot's own composite inertia, and climbs with seeds 1-5).
-PaperGround: three staircases of the map and the paper's stairs with a
-0.35 s swing under the paper's ground model, and 30/35, which fell at its
-second step until the same change.
+PaperGround: four staircases of the map under the paper's ground model
+(30/35 among them, which fell at its third footstep until the same change)
+and the paper's stairs with a 0.35 s swing.
 """
 import os
 import sys

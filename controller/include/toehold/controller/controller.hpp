@@ -83,7 +83,7 @@ struct Gains {
   // 0.95, whatever the posture. Until 2026-12-24 both loops used fixed
   // stand-ins (12 kg m^2 for tilt, 8 for yaw): on flat ground the tilt loop
   // was 1.8x softer than designed and the yaw loop 3x stiffer. Measured with
-  // the composite inertia (toehold-sim, README "The tilt and yaw loops"):
+  // the composite inertia (toehold-sim, README "Control"):
   // stairs_steep within the paper's bounds for solver seeds 1-5 (two of five
   // were past them), and 30/35 under the paper's ground model climbs.
   double k_tilt = 10.0, b_tilt = 6.0;                                               // 1/s^2, 1/s
