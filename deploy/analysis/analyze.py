@@ -11,7 +11,10 @@ plots/fig6_tracking.png and plots/fig7_overhead.png next to the recording
 missing or unreadable recording.
 
 Wall-clock fields (wall_seconds, realtime_factor, controller_tick_us_*) vary
-from run to run; every other value depends on the simulated run only.
+from run to run, and samples_not_recorded (what the recorder says it lost:
+it never holds the stack back, so a recorder that falls behind loses
+samples) is the recording's, not the run's; every other value depends on the
+simulated run only.
 """
 import argparse
 import csv
@@ -29,6 +32,7 @@ TOPICS = ["ground_truth", "planner_reference", "controller_diagnostics", "joint_
 STATES = {"WALKING_HALT": 0, "WALKING_TRANSFER": 1, "WALKING_SINGLE_SUPPORT": 2, "WALKING_FALLEN": 3}
 CONSTRAINTS = {"FOOT_FREE": 0, "FOOT_FLAT": 1, "FOOT_TOE_LINE": 2}
 WALL_CLOCK_KEYS = ("wall_seconds", "realtime_factor", "controller_tick_us_p50", "controller_tick_us_p99")
+RECORDING_KEYS = ("samples_not_recorded",)  # the recording's losses, not the run's
 KEYS = ["scenario", "fell", "fall_time_s", "fall_step", "fall_state", "steps_planned", "steps_completed",
         "seconds_per_10_steps", "com_height_error_max_m",
         "com_height_error_rms_m", "touchdown_error_mm_mean", "touchdown_error_mm_max",
@@ -38,7 +42,7 @@ KEYS = ["scenario", "fell", "fall_time_s", "fall_step", "fall_state", "steps_pla
         "non_foot_penetration_max_mm", "non_foot_penetration_seconds", "non_foot_penetration_links",
         "joint_limit_impacts", "joint_limit_impact_speed_max", "joint_limit_impact_joints",
         "sim_seconds", "wall_seconds", "realtime_factor", "controller_tick_us_p50",
-        "controller_tick_us_p99", "ticks", "missed_ticks", "runs_in_recording"]
+        "controller_tick_us_p99", "ticks", "missed_ticks", "samples_not_recorded", "runs_in_recording"]
 FELL_HEIGHT_ERROR = 0.25  # m: the true CoM this far from z_d counts as a fall
 FELL_TILT = 1.0           # rad: the true pelvis this far from upright counts as a fall
 LANDED_TOLERANCE = 0.03   # m: a step counts when the true sole lands this close to its target
@@ -82,6 +86,21 @@ def load_topic(recording, topic, tmp):
             else:
                 cols[name] = np.array(raw, dtype=object)
     return cols
+
+
+def recorder_dropped(recording):
+    """{topic: samples} toehold-recorder says it lost (its toehold.recorder metadata, via toehold-bag info):
+    {} when it lost none or the recording has no such record (toehold-sim's loses nothing)."""
+    r = subprocess.run([bag_binary(), "info", recording], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        raise AnalysisError(f"toehold-bag info: {r.stderr.strip() or r.stdout.strip()}")
+    out = {}
+    for line in r.stdout.splitlines():
+        if line.startswith("Dropped:"):
+            for item in line.split(":", 1)[1].split(","):
+                topic, n = item.split()
+                out[topic] = int(n)
+    return out
 
 
 # A plant started again (deploy/launch `restart`) runs its scenario again
@@ -199,6 +218,7 @@ def analyze(recording, scenario):
             if len(data[t]["header.tick"]) == 0:
                 raise AnalysisError(f"{recording}: expected samples on toehold/{t} in its last run "
                                     f"(of {len(starts)}), got none")
+        dropped = recorder_dropped(recording)
         try:  # the encoders (joint-limit impacts); a recording without them has none to count
             robot_state = by_tick(since(load_topic(recording, "robot_state", tmp), starts[-1]))
         except AnalysisError:
@@ -299,9 +319,13 @@ def analyze(recording, scenario):
     tick_us = diag["compute_time_us"]
     # Ticks the plant stepped without the controller's command for them, from
     # the first recorded command on (the last published state is never stepped from).
+    # The recording may lack a command the plant did step with: the recorder
+    # says how many joint_command samples it lost, and each explains at most
+    # one tick, so missed_ticks is then a lower bound (exact when it lost none).
     stepped = gt["header.tick"][:-1]
     stepped = stepped[stepped >= cmd["header.tick"][0]]
-    missed = int(np.sum(~np.isin(stepped, cmd["header.tick"])))
+    unrecorded = int(np.sum(~np.isin(stepped, cmd["header.tick"])))
+    missed = max(0, unrecorded - dropped.get("toehold/joint_command", 0))
 
     metrics = {
         "scenario": scenario,
@@ -340,6 +364,7 @@ def analyze(recording, scenario):
         "controller_tick_us_p99": rounded(float(np.percentile(tick_us, 99)), 4),
         "ticks": int(gt["header.tick"][-1]) + 1,  # states 0..last (a sample the recorder missed still counts)
         "missed_ticks": missed,
+        "samples_not_recorded": sum(dropped.values()),
         "runs_in_recording": len(starts),  # > 1: the plant was started again; the last run is analysed
     }
     assert list(metrics) == KEYS
@@ -508,7 +533,9 @@ def table(m):
         ("controller tick p50 / p99", f"{fmt(m['controller_tick_us_p50'], ' us')} / {fmt(m['controller_tick_us_p99'], ' us')}"),
         ("ticks / missed", f"{m['ticks']} / {m['missed_ticks']}"
                            + (f" (the last of {m['runs_in_recording']} runs in the recording)"
-                              if (m.get("runs_in_recording") or 1) > 1 else "")),
+                              if (m.get("runs_in_recording") or 1) > 1 else "")
+                           + (f"; {m['samples_not_recorded']} samples not recorded (the recorder fell behind)"
+                              if m.get("samples_not_recorded") else "")),
     ]
     w = max(len(r[0]) for r in rows)
     return "\n".join(f"  {k.ljust(w)}  {v}" for k, v in rows)

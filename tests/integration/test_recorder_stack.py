@@ -15,12 +15,14 @@ service runs to the scenario's end and exits cleanly, that the ticks go on at
 their pace with no pause of half a second (a writer the recorder held back
 would wait its max_blocking_time, 1 s, then fail), and what the recorder says
 it lost: in its toehold.recorder record, each topic's dropped samples equal
-the gaps in the recorded header.seq; after a write error, the file reads
+the gaps in the recorded header.seq, and deploy/analyze counts them as the
+recording's losses, not as ticks the plant stepped uncommanded (Slow); after a write error, the file reads
 (toehold-bag) and the recorder reported FAULT in its service_status.
 
     test_recorder_stack.py Stalled | Slow | DiskFull | Killed
 """
 import csv
+import json
 import os
 import re
 import shutil
@@ -232,6 +234,22 @@ class RecorderStack(unittest.TestCase):
             self.assertGreater(dropped.get(topic, 0), 0, f"{topic}: a recorder this slow must drop")
         self.check_status_reports(pid, dropped)
         self.assertRegex(out, r"\[recorder\].*fell behind, \d+ samples not recorded so far")
+        self.check_analysis(os.path.join(self.dir, "recording.mcap"), dropped)
+
+    def check_analysis(self, recording, dropped):
+        """deploy/analyze on a recording that lost samples: the lockstep plant stepped every tick with its
+        command, so a command the recorder lost is not a missed tick; the losses are metrics.json's
+        samples_not_recorded, the recorder's own count."""
+        r = subprocess.run([os.path.join(testkit.ROOT, "deploy", "analyze"), recording, "--out", self.dir,
+                            "--no-plots", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                           timeout=300)
+        self.assertEqual(r.returncode, 0, r.stdout)
+        with open(os.path.join(self.dir, "metrics.json")) as f:
+            m = json.load(f)
+        print(f"deploy/analyze: missed_ticks {m['missed_ticks']}, samples_not_recorded {m['samples_not_recorded']}",
+              flush=True)
+        self.assertEqual(m["samples_not_recorded"], sum(dropped.values()), m)
+        self.assertEqual(m["missed_ticks"], 0, m)
 
     def test_disk_full(self):
         small = os.path.join(self.dir, "small")

@@ -73,10 +73,11 @@ def launch_stack(test, run_dir, scenario, recording, stack=None, sets=(), env=No
 
 
 def assert_same_run(test, got, want):
-    """Two runs' metrics.json equal, apart from the wall-clock fields (deploy/analyze's WALL_CLOCK_KEYS)."""
+    """Two runs' metrics.json equal, apart from the wall-clock fields and what the recorder lost
+    (deploy/analyze's WALL_CLOCK_KEYS and RECORDING_KEYS)."""
     sys.path.insert(0, os.path.join(ROOT, "deploy", "analysis"))
     import analyze
-    strip = lambda m: {k: v for k, v in m.items() if k not in analyze.WALL_CLOCK_KEYS}  # noqa: E731
+    strip = lambda m: {k: v for k, v in m.items() if k not in analyze.WALL_CLOCK_KEYS + analyze.RECORDING_KEYS}  # noqa: E731
     test.assertEqual(json.dumps(strip(got), indent=1), json.dumps(strip(want), indent=1))
 
 
