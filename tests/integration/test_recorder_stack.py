@@ -127,7 +127,8 @@ class RecorderStack(unittest.TestCase):
         got = sorted(first.items())
         ticks = [t for t, _ in got]
         self.assertEqual(ticks, list(range(ticks[0], ticks[0] + len(ticks))), "a tick missing or repeated")
-        self.assertGreaterEqual(len(ticks), TICKS, "the stack did not run to the scenario's end")
+        self.assertGreaterEqual(len(ticks), TICKS, f"the stack did not run to the scenario's end: the watcher got "
+                                                   f"ticks {ticks[0]}..{ticks[-1]}\n{self.output()[-3000:]}")
         return [(w, t) for t, w in got]
 
     def pace(self, ticks, begin_ns, end_ns):
