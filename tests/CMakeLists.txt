@@ -151,6 +151,9 @@ endforeach()
 # deploy/analysis/leg_clearance.py (the legs' margin to the stairs from a recording) against the plant's collisions.
 toehold_mp_test(leg_clearance ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_leg_clearance.py Plant)
 set_tests_properties(leg_clearance PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300)
+# The estimator's contact anchors after a lift (EstimatorConfig::flicker_time) against ground truth, on the paper's stairs.
+toehold_mp_test(estimator_anchors ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_estimator_anchors.py Stairs)
+set_tests_properties(estimator_anchors PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300)
 # The tree is formatted as .clang-format says (STYLE.md): every tracked C++ file, Debian's clang-format.
 find_program(CLANG_FORMAT clang-format REQUIRED)
 add_test(NAME format_check COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/format_check.py ${CLANG_FORMAT}

@@ -271,11 +271,13 @@ void Estimator::CorrectFromContacts(const SensorInput& s) {
       const bool was = loaded_[f][c];
       const bool now = was ? fn > 0.3 * cfg_.point_loaded : fn > cfg_.point_loaded;
       loaded_ticks_[f][c] = now ? (was ? loaded_ticks_[f][c] + 1 : 0) : 0;
+      const bool flickered = unloaded_ticks_[f][c] * dt <= cfg_.flicker_time;
+      unloaded_ticks_[f][c] = now ? 0 : std::min(unloaded_ticks_[f][c] + 1, 1 << 30);
       if (now && !was) {
-        // A point that only flickered (reloads where it was anchored) keeps
-        // its anchor; a new foothold gets one.
+        // A point that only flickered (reloads soon where it was anchored)
+        // keeps its anchor; a new foothold gets one.
         const Vector3d here = p_ + r_[f][c] + sink(fn);
-        if (has_anchor_[f][c] && (here - anchor_[f][c]).norm() < cfg_.reanchor_distance) {
+        if (has_anchor_[f][c] && flickered && (here - anchor_[f][c]).norm() < cfg_.reanchor_distance) {
           loaded_ticks_[f][c] = settle_ticks;
         } else {
           anchor_[f][c] = here;

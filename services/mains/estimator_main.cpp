@@ -85,6 +85,9 @@ int main(int argc, char** argv) {
   app.add_option("--settle-dead-reckoning", cfg.settle_dead_reckoning,
                  "s a landing foot keeps settling on the IMU when the stance foot bounces off (0: off)")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--flicker-time", cfg.flicker_time,
+                 "s: a contact point unloaded at most this long keeps its anchor when it reloads near it (a bounce)")
+      ->check(CLI::Range(0.0, 1e6));
   auto* orientation_noise =
       app.add_option("--imu-orientation-noise", cfg.imu_orientation_noise,
                      "rad: the IMU orientation reading's noise (stddev), for the attitude filter (0: taken as read)")

@@ -42,6 +42,8 @@ int main(int argc, char** argv) {
   app.add_option("--settle-dead-reckoning", opt.settle_dead_reckoning,
                  "s: the estimator's settle_dead_reckoning (as toehold-estimator)")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--flicker-time", opt.flicker_time, "s: the estimator's flicker_time (as toehold-estimator)")
+      ->check(CLI::Range(0.0, 1e6));
   app.add_flag(
       "--pipeline", opt.pipeline,
       "step tick k -> k+1 with the command of tick k-1 (one tick of actuation delay, as toehold-plant --pipeline)");

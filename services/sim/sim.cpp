@@ -176,6 +176,7 @@ SimSummary RunSim(const SimOptions& opt) {
   estimator_config.sole_stiffness = opt.sole_stiffness;
   estimator_config.imu_at_its_point = opt.imu_at_its_point;
   estimator_config.settle_dead_reckoning = opt.settle_dead_reckoning;
+  estimator_config.flicker_time = opt.flicker_time;
   ConfigureEstimator(scenario, estimator_config);
   EstimatorStep estimator(model, estimator_config);
   PlannerStep planner(model, planner_config);

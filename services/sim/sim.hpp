@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "toehold/controller/controller.hpp"
+#include "toehold/estimator/estimator.hpp"
 
 namespace toehold::services {
 
@@ -29,6 +30,7 @@ struct SimOptions {
   double sole_stiffness = 0;           // N/m, the estimator's sole compliance (toehold-estimator --sole-stiffness)
   bool imu_at_its_point = false;       // toehold-estimator --imu-at-its-point
   double settle_dead_reckoning = 0;    // s, toehold-estimator --settle-dead-reckoning
+  double flicker_time = estimator::EstimatorConfig{}.flicker_time;  // s, toehold-estimator --flicker-time
 };
 
 struct SimSummary {

@@ -47,8 +47,14 @@ struct EstimatorConfig {
   // gait's tuning (with it alone the stairs land 3.5-4.5 mm off; the README
   // gives what it takes with it).
   bool imu_at_its_point = false;
-  // A point reloading within this distance (m) of its old anchor keeps it.
+  // A point reloading within reanchor_distance (m) of its old anchor after
+  // at most flicker_time (s) unloaded keeps it: a bounce at touchdown, not a
+  // new foothold. A point off longer has been lifted, and the foot may have
+  // turned about its other points meanwhile (stairs_paper's first
+  // transfer: the left toes lifted 0.13 s came back 1.5 mm aside, kept their
+  // anchors, and the estimate stood 1.2 mm off sideways from then on).
   double reanchor_distance = 0.003;
+  double flicker_time = 0.1;
   // The contact points are the bottoms of spheres of this radius (m) on the
   // soles: the robot's toe and heel rounding (the ODE plant's contact.sphere_radius).
   double contact_radius = model::HumanoidLayout::kContactRadius;
@@ -174,6 +180,7 @@ class Estimator {
   model::Vector3d p_ = model::Vector3d::Zero(), v_ = model::Vector3d::Zero();  // pelvis origin, world
   std::array<std::array<bool, 4>, 2> loaded_{};
   std::array<std::array<int, 4>, 2> loaded_ticks_{};
+  std::array<std::array<int, 4>, 2> unloaded_ticks_{};  // since the point last unloaded
   std::array<std::array<bool, 4>, 2> has_anchor_{};
   int unsettled_ticks_ = 0;  // ticks since a settled point last carried the estimate
   std::array<std::array<model::Vector3d, 4>, 2> anchor_{};
