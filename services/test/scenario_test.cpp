@@ -98,6 +98,22 @@ TEST(Scenario, RefusesUnknownKey) {
   EXPECT_NE(ErrorOf(std::string(kMinimal) + "extra: 1\n").find("unknown key 'extra'"), std::string::npos);
 }
 
+TEST(Scenario, RefusesARepeatedKey) {
+  // A second model_mismatch under an empty first one: yaml-cpp would read the
+  // first (null) and the run would have no mismatch at all.
+  EXPECT_EQ(ErrorOf(std::string(kMinimal) + "model_mismatch:\nmodel_mismatch:\n  - {link: torso, mass_scale: 1.1}\n"),
+            "test.yaml:5: key 'model_mismatch' appears twice in one mapping (expected each key once; yaml-cpp "
+            "would use the first)");
+  EXPECT_NE(ErrorOf("name: t\nduration: 1\nworld: {ground: stairs, stairs: {tread: 0.2, rise: 0.1, count: 3, rise: "
+                    "0.3}}\n")
+                .find("key 'world.stairs.rise' appears twice"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "perturbations: [{body: torso, start: 1, start: 2, duration: 0.1}]\n")
+                .find("key 'perturbations[0].start' appears twice"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf(std::string(kMinimal) + "contact: {stiffness: 1.0e6}\nsolver: {substep: 1.0e-4}\n"), "accepted");
+}
+
 TEST(Scenario, RefusesNegativeTread) {
   const std::string e =
       ErrorOf("name: t\nduration: 1\nworld: {ground: stairs, stairs: {tread: -0.15, rise: 0.35, count: 3}}\n");

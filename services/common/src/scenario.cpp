@@ -174,6 +174,26 @@ std::string ReadFile(const std::string& path, const std::string& what) {
   return ss.str();
 }
 
+// yaml-cpp keeps both entries of a repeated key and every lookup finds the
+// first, so a second `model_mismatch:` below an empty first one would be
+// dropped without a word. YAML 1.2 says keys in a mapping are unique: refuse.
+void RefuseDuplicateKeys(const YAML::Node& node, const std::string& source, const std::string& path) {
+  if (node.IsSequence()) {
+    for (size_t i = 0; i < node.size(); ++i) RefuseDuplicateKeys(node[i], source, path + "[" + std::to_string(i) + "]");
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::set<std::string> seen;
+  for (const auto& kv : node) {
+    const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : "<non-scalar key>";
+    const std::string here = path.empty() ? key : path + "." + key;
+    if (!seen.insert(key).second)
+      throw ScenarioError(source + ":" + std::to_string(kv.first.Mark().line + 1) + ": key '" + here +
+                          "' appears twice in one mapping (expected each key once; yaml-cpp would use the first)");
+    RefuseDuplicateKeys(kv.second, source, here);
+  }
+}
+
 YAML::Node ParseYaml(const std::string& text, const std::string& source, const std::string& what) {
   YAML::Node root;
   try {
@@ -182,6 +202,7 @@ YAML::Node ParseYaml(const std::string& text, const std::string& source, const s
     throw ScenarioError(source + ": not valid YAML: " + e.what());
   }
   if (!root || root.IsNull()) throw ScenarioError(source + ": the " + what + " is empty");
+  RefuseDuplicateKeys(root, source, "");
   return root;
 }
 
