@@ -18,7 +18,12 @@ services:
     optional: true
     command: [toehold-recorder, -o, "{recording}", --realtime]
   - name: bridge
-    # Tick 0 waits for the estimator and the recorder.
+    # Tick 0 waits for the estimator and the recorder. Started again when it
+    # dies: a restarted bridge does not know what the robot did meanwhile, so
+    # it holds joint damping (latched) until the operator resumes
+    # (toehold-operator --resume); the chain follows its new robot_state
+    # once the dead one's DDS lease (10 s) has run out.
+    restart: 1
     command: [toehold-bridge-mock, --realtime, --wait-state-readers, "2", "--duration={duration}", "--rt-priority={rt_priority}",
               "--cpu={bridge_cpu}"]
     ends_launch: true

@@ -7,7 +7,9 @@
 // with --stay the operator keeps serving them to late joiners until a signal.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
+#include <tuple>
 #include <vector>
 
 #include "toehold/services/scenario.hpp"
@@ -36,7 +38,8 @@ int main(int argc, char** argv) {
   app.add_option("--wait-readers", wait_readers,
                  "operator_command readers to wait for before sending (the planner, and a recorder if one runs)")
       ->check(CLI::Range(1, 64));
-  app.add_option("--wait", wait_s, "s to wait for a planner to match")->check(CLI::Range(0.1, 600.0));
+  app.add_option("--wait", wait_s, "s to wait for the readers to match (the planner; for --resume, the robot seam)")
+      ->check(CLI::Range(0.1, 600.0));
   app.add_flag("--resume", resume,
                "release the robot's latched safe mode (toehold-plant/-bridge after a watchdog); torque comes back "
                "with the next valid joint_command (lockstep) or after the re-arming streak (realtime)");
@@ -65,10 +68,32 @@ int main(int argc, char** argv) {
       // Every expected reader matched before the first write: a reader that
       // matches between two writes may miss the earlier one despite the
       // transient-local history (seen with a plan followed by a start).
+      const auto start = std::chrono::steady_clock::now();
       if (!writer.WaitForSubscribers(wait_readers, std::chrono::milliseconds(static_cast<int64_t>(wait_s * 1e3)))) {
         spdlog::error("operator_command: expected {} readers within {:.1f} s, got {}: is the planner running?",
                       wait_readers, wait_s, writer.MatchedSubscriptions());
         return 4;
+      }
+      // And the reader each command is for, whatever matched first: an
+      // operator that wrote once a recorder matched and exited lost its resume
+      // to a robot seam that matched a millisecond later.
+      const auto deadline = start + std::chrono::milliseconds(static_cast<int64_t>(wait_s * 1e3));
+      const auto resumes = [](const auto& c) { return c.action == toehold_msg_OPERATOR_RESUME; };
+      const bool for_robot = std::any_of(commands.begin(), commands.end(), resumes);
+      const bool for_planner = !std::all_of(commands.begin(), commands.end(), resumes);
+      for (const auto& [needed, role, who] :
+           {std::tuple{for_planner, kPlannerRole, "planner"},
+            std::tuple{for_robot, kRobotSeamRole, "robot seam (toehold-plant or a bridge)"}}) {
+        if (!needed) continue;
+        const auto left =
+            std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+        if (!writer.WaitForSubscriberRole(role, std::max(left, std::chrono::milliseconds(0)))) {
+          spdlog::error(
+              "operator_command: expected a reader of the {} (user_data '{}') within {:.1f} s, got {} readers, none "
+              "with that role: is it running?",
+              who, role, wait_s, writer.MatchedSubscriptions());
+          return 4;
+        }
       }
       for (const auto& c : commands) {
         writer.Write(c);

@@ -56,7 +56,8 @@ int main(int argc, char** argv) {
     auto op_topic = MakeTopic<toehold_msg_OperatorCommand>(node.participant(), node.mode());
     auto out_topic = MakeTopic<toehold_msg_PlannerReference>(node.participant(), node.mode());
     SourceReader<toehold_msg_EstimatorState> est_reader(node.participant(), est_topic);
-    dds::Reader<toehold_msg_OperatorCommand> op_reader(node.participant(), op_topic);
+    dds::Reader<toehold_msg_OperatorCommand> op_reader(node.participant(), op_topic,
+                                                       dds::Qos::RoleReader(op_topic.profile(), kPlannerRole));
     // Durable: an estimator started again takes its world frame from the last reference's feet.
     const auto durable = [&] { return dds::Qos::DurableWriter(out_topic.profile()); };
     dds::Writer<toehold_msg_PlannerReference> writer(node.participant(), out_topic, durable());

@@ -25,9 +25,13 @@ reference (the planner's writer keeps it: transient-local), the planner and
 the controller follow the new source, and the estimate is on the true CoM
 to the scenario's end.
 
+Bridge (restart: 1 in bridge_mock.yaml, realtime, the wall clock), killed
+once it applies torque: started again it holds joint damping, latched, until
+the operator's resume, and then re-arms.
+
 Either way the launch exits 1 (a service crashed) and says which.
 
-    test_restart.py Estimator | Planner | Controller | Plant
+    test_restart.py Estimator | Planner | Controller | Plant | Bridge
 """
 import json
 import os
@@ -194,9 +198,57 @@ class Restart(unittest.TestCase):
         at_kill = float(z[t >= 1.5][0])
         self.assertLess(abs(float(z[-1]) - at_kill), 0.01, (at_kill, float(z[-1])))
 
+    def test_a_killed_realtime_bridge_is_started_again_and_holds_damping_until_the_resume(self):
+        # deploy/stacks/bridge_mock.yaml on the wall clock (restart: 1 on the bridge): the bridge dies once it
+        # applies the controller's torque; started again it holds joint damping, latched, while the chain
+        # follows its new robot_state (after the dead one's lease) and until `toehold-operator --realtime
+        # --resume`, run with its defaults, as a user would; then it re-arms and takes torque again. Before the
+        # operator waited for the robot seam's own reader, 6 of 20 such resumes were lost: written once the
+        # recorder matched, the operator gone before the bridge's reader matched a millisecond later.
+        run = tempfile.mkdtemp(prefix="toehold-restart-")
+        self.addCleanup(shutil.rmtree, run, True)
+        p = subprocess.Popen([os.path.join(ROOT, "deploy", "launch"), os.path.join(ROOT, "deploy", "stacks",
+                                                                                   "bridge_mock.yaml"),
+                              "--bin-dir", BIN, "--log", os.path.join(run, "launch.log"), "--set", "duration=16",
+                              "--set", f"recording={os.path.join(run, 'recording.mcap')}"],
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.addCleanup(lambda: p.poll() is not None or (p.kill(), p.wait()))
+        out, pid, killed, resume = [], None, False, None
+        deadline = time.monotonic() + 120
+        for line in p.stdout:
+            out.append(line)
+            m = re.search(r"\[launch\] started bridge \(pid (\d+)\)", line)
+            if m and pid is None:
+                pid = int(m.group(1))
+            if not killed and line.startswith("[bridge]") and "leaving safe mode" in line:
+                os.kill(pid, signal.SIGKILL)
+                killed = True
+            if killed and resume is None and re.search(r"\[controller\].*planner_reference: a new source", line):
+                resume = subprocess.run([os.path.join(BIN, "toehold-operator"), "--realtime", "--resume"],
+                                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=60)
+            self.assertLess(time.monotonic(), deadline, "".join(out[-40:]))
+        p.wait(timeout=30)
+        text = "".join(out)
+        self.assertTrue(killed, text[-4000:])
+        self.assertIsNotNone(resume, "the chain never followed the new bridge: " + text[-4000:])
+        self.assertEqual(resume.returncode, 0, resume.stdout)
+        self.assertIn("ERROR: service 'bridge' exited unexpectedly (killed by SIGKILL); restarting it (1 of 1)", text)
+        after = [line for line in text[text.index("restarting it (1 of 1)"):].splitlines() if line.startswith("[bridge]")]
+        said = lambda what: next((i for i, line in enumerate(after) if what in line), None)  # noqa: E731
+        latched, resumed, armed = (said("safe mode latched (started again after it died (deploy/launch restart 1))"),
+                                   said("operator resume at tick"), said("leaving safe mode"))
+        self.assertIsNotNone(latched, "\n".join(after))
+        self.assertIsNotNone(resumed, "the resume never reached the bridge:\n" + "\n".join(after))
+        self.assertIsNotNone(armed, "\n".join(after))
+        self.assertLess(latched, resumed)
+        self.assertLess(resumed, armed, "torque before the resume")
+        self.assertRegex(after[armed], r"valid joint_command again at tick \d+: leaving safe mode")
+        self.assertEqual(p.returncode, 1, text[-4000:])
+
 
 if __name__ == "__main__":
     testkit.main(Restart, {"Estimator": "test_a_killed_estimator_is_started_again_in_the_planners_world",
                            "Planner": "test_a_killed_planner_is_started_again_and_does_not_replay_the_start",
                            "Controller": "test_a_killed_controller_is_started_again_and_the_chain_resumes",
-                           "Plant": "test_a_killed_plant_is_started_again_and_the_chain_follows_it"})
+                           "Plant": "test_a_killed_plant_is_started_again_and_the_chain_follows_it",
+                           "Bridge": "test_a_killed_realtime_bridge_is_started_again_and_holds_damping_until_the_resume"})

@@ -95,7 +95,8 @@ RobotService::RobotService(ServiceNode& node, plant::RobotInterface& robot, uint
       truth_writer_(node.participant(), truth_topic_),
       command_reader_(node.participant(), command_topic_),
       perturbation_reader_(node.participant(), perturbation_topic_),
-      operator_reader_(node.participant(), operator_topic_),
+      operator_reader_(node.participant(), operator_topic_,
+                       dds::Qos::RoleReader(operator_topic_.profile(), kRobotSeamRole)),
       gate_(options.max_command_age, options.rearm_commands),
       latch_(options.resume_after_watchdog) {
   if (robot.num_joints() != kNumJoints) {

@@ -12,6 +12,7 @@
 #include <iterator>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #ifndef TOEHOLD_CYCLONEDDS_CONFIG
 #define TOEHOLD_CYCLONEDDS_CONFIG ""
@@ -228,6 +229,12 @@ Qos Qos::DurableWriter(QosProfile profile) {
   return q;
 }
 
+Qos Qos::RoleReader(QosProfile profile, std::string_view role) {
+  Qos q(profile);
+  dds_qset_userdata(q.qos_, role.data(), role.size());
+  return q;
+}
+
 Qos Qos::HistoryReader(QosProfile profile, int32_t depth) {
   if (depth < 1) throw std::invalid_argument("history reader depth: expected >= 1, got " + std::to_string(depth));
   Qos q(profile);
@@ -318,7 +325,35 @@ bool RawWriter::WaitForAcks(std::chrono::milliseconds timeout) const {
   return true;
 }
 
+uint32_t RawWriter::MatchedSubscriptionsWithRole(std::string_view role) const {
+  std::vector<dds_instance_handle_t> readers(std::max<uint32_t>(MatchedSubscriptions(), 1) + 8);
+  const dds_return_t n = Check(dds_get_matched_subscriptions(writer_.handle(), readers.data(), readers.size()),
+                               "dds_get_matched_subscriptions", topic_name_);
+  uint32_t count = 0;
+  for (size_t i = 0; i < std::min<size_t>(static_cast<size_t>(n), readers.size()); ++i) {
+    dds_builtintopic_endpoint_t* r = dds_get_matched_subscription_data(writer_.handle(), readers[i]);
+    if (!r) continue;  // unmatched meanwhile
+    void* value = nullptr;
+    size_t size = 0;
+    if (r->qos && dds_qget_userdata(r->qos, &value, &size) &&
+        std::string_view(static_cast<const char*>(value), size) == role)
+      ++count;
+    dds_free(value);
+    dds_builtintopic_free_endpoint(r);
+  }
+  return count;
+}
+
 bool RawWriter::WaitForSubscribers(uint32_t count, std::chrono::milliseconds timeout) const {
+  return WaitMatched([&] { return MatchedSubscriptions() >= count; }, timeout);
+}
+
+bool RawWriter::WaitForSubscriberRole(std::string_view role, std::chrono::milliseconds timeout) const {
+  return WaitMatched([&] { return MatchedSubscriptionsWithRole(role) > 0; }, timeout);
+}
+
+template <class Done>
+bool RawWriter::WaitMatched(Done done, std::chrono::milliseconds timeout) const {
   // A waitset on the writer's publication-matched status: blocks, no polling.
   Check(dds_set_status_mask(writer_.handle(), DDS_PUBLICATION_MATCHED_STATUS), "dds_set_status_mask", topic_name_);
   const dds_entity_t participant = dds_get_participant(writer_.handle());
@@ -326,7 +361,7 @@ bool RawWriter::WaitForSubscribers(uint32_t count, std::chrono::milliseconds tim
   Check(dds_waitset_attach(ws.handle(), writer_.handle(), 0), "dds_waitset_attach", topic_name_);
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {
-    if (MatchedSubscriptions() >= count) return true;
+    if (done()) return true;
     const auto left = deadline - std::chrono::steady_clock::now();
     if (left <= std::chrono::nanoseconds::zero()) return false;
     dds_attach_t x;

@@ -64,6 +64,14 @@ inline constexpr std::array<TopicInfo, 9> kAllTopics{
     TopicOf<toehold_msg_Perturbation>::kInfo,
 };
 
+// Who reads operator_command, in each reader's QoS user_data
+// (dds::Qos::RoleReader): toehold-operator waits for the reader its command
+// is for, not for any reader. A resume sent once the recorder matched, by an
+// operator that exits at once, was lost to a robot seam that matched a
+// millisecond later (6 of 20 restarted realtime bridges never resumed).
+inline constexpr std::string_view kPlannerRole = "toehold.planner";
+inline constexpr std::string_view kRobotSeamRole = "toehold.robot_seam";  // toehold-plant, a robot bridge
+
 // Nullptr when no topic has that name.
 const TopicInfo* FindTopic(std::string_view name);
 

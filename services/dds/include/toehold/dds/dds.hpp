@@ -110,6 +110,12 @@ class Qos {
   static Qos DurableWriter(QosProfile profile);
   // The reader of that history: reliable, transient-local, keep-last `depth`.
   static Qos HistoryReader(QosProfile profile, int32_t depth);
+  // The profile's reader that says which service reads: `role` in its QoS
+  // user_data (what DDS discovery carries of a reader), so a writer can wait
+  // for that reader in particular (RawWriter::WaitForSubscriberRole). It is
+  // a name, not authentication: anyone can claim it (DDS Security decides
+  // who may read and write).
+  static Qos RoleReader(QosProfile profile, std::string_view role);
   Qos(const Qos&) = delete;
   Qos& operator=(const Qos&) = delete;
   Qos(Qos&& o) noexcept : qos_(o.qos_) { o.qos_ = nullptr; }
@@ -178,11 +184,19 @@ class RawWriter {
   uint32_t MatchedSubscriptions() const;
   // Blocks until `count` readers are matched or the timeout passes (returns false).
   bool WaitForSubscribers(uint32_t count, std::chrono::milliseconds timeout) const;
+  // Matched readers whose user_data is `role` (Qos::RoleReader) right now.
+  uint32_t MatchedSubscriptionsWithRole(std::string_view role) const;
+  // Blocks until a reader with that role is matched or the timeout passes (returns false).
+  bool WaitForSubscriberRole(std::string_view role, std::chrono::milliseconds timeout) const;
   // Blocks until every matched reliable reader acknowledged what was written,
   // or the timeout passes (returns false); other failures throw DdsError.
   bool WaitForAcks(std::chrono::milliseconds timeout) const;
 
  private:
+  // Waits on the writer's publication-matched status until `done()`.
+  template <class Done>
+  bool WaitMatched(Done done, std::chrono::milliseconds timeout) const;
+
   Entity writer_;
   std::string topic_name_;
 };
