@@ -144,7 +144,7 @@ foreach(case Flat FlatLimits Stairs PaperGround Elsewhere)
   set_tests_properties(gait_envelope_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
 # A controller, or a plant, killed mid-run and started again by deploy/launch: the chain resumes or follows (issue 13).
-foreach(case Estimator Planner Controller Plant Bridge)
+foreach(case Estimator Planner PlannerOnStairs Controller Plant Bridge)
   toehold_mp_test(restart_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_restart.py ${case})
   set_tests_properties(restart_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 300)
 endforeach()

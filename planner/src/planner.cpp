@@ -16,6 +16,17 @@ constexpr double kFar = 1e6;         // m: the open ends of the height trajector
 constexpr double kStepUp = 0.05;     // m: a leading foot this much higher makes the trailing one rise onto its toes
 constexpr double kPassesToe = 0.05;  // m: a next toe this far ahead of the stance toe needs the CoM to pass over it
 constexpr double kNever = std::numeric_limits<double>::infinity();  // no toe-off pending
+// Taking the robot over mid-walk (TakeOverMidWalk): a foot pitched toes down
+// by more than this stands on its toe line (a stair stance is 0.5-0.8 rad, a
+// flat one 0); a foot in the air is set down at this speed, this far at most,
+// and counts as landed once in contact after the shortest set-down.
+constexpr double kToeStancePitch = 0.15;                 // rad
+constexpr double kSetDownSpeed = 0.3;                    // m/s
+constexpr double kSetDownDepth = 0.6;                    // m
+constexpr double kSetDownMinTime = 0.02;                 // s
+constexpr double kOnTheLine = 0.03;                      // m: a CoM this near a flight\'s pitch line is on it
+constexpr double kTakeOverSwingMin = 0.15;               // s: what is left of a swing taken over, at least
+constexpr double kStandingStill = 0.05;                  // m/s: a CoM slower than this on two flat feet stands
 constexpr const char* kSpinePitchJoint = "spine_pitch";  // the torso lean (torso_lean_fraction) turns this joint
 // s: the reach looks this far ahead along the CoM velocity (the foot's
 // tracking lags its reference by about this much).
@@ -139,6 +150,7 @@ double Planner::OmegaAt(const Vector3d& toe) const {
 std::string Planner::Start() {
   if (ref_.state == WalkingState::kFallen) return "start refused: the robot fell (" + fall_reason_ + ")";
   if (ref_.state != WalkingState::kHalt) return "start: already walking";
+  if (setting_down_ >= 0) return "start refused: a foot taken over in the air is still being set down";
   if (steps_.empty() && cfg_.walking.steps == 0)
     return "start: no footsteps planned (walking.steps is 0 and no plan was sent); staying in halt";
   start_pending_ = true;
@@ -457,8 +469,16 @@ void Planner::PitchLine(const PlannerInput& in) {
   const double x_meet = first.toe.x() + (z0 - line(first.toe.x())) / slope;
   const double blend_start = std::max(x_meet - half, in.com.x() + 0.02);
   const double blend_end = std::max(x_meet + half, blend_start + 0.05);
-  height_.Add(-kFar, blend_start, z0);
-  height_.AddLine(blend_end, last.toe.x(), first.toe.x(), first.toe.z() + z_c, slope);
+  if (take_over_ && std::abs(z0 - line(in.com.x())) < kOnTheLine) {
+    // Taken over mid-flight with the CoM on the line (TakeOverMidWalk): the
+    // line from here, as the planner before had it. (Blended on from ahead
+    // of the CoM like a first start, z_d stood still and then climbed
+    // faster, and the trailing leg ran out of reach in the halt.)
+    height_.AddLine(-kFar, last.toe.x(), first.toe.x(), first.toe.z() + z_c, slope);
+  } else {
+    height_.Add(-kFar, blend_start, z0);
+    height_.AddLine(blend_end, last.toe.x(), first.toe.x(), first.toe.z() + z_c, slope);
+  }
   if (closing) {
     // Level at com_height above the top step from half a tread past its toe:
     // the closing feet land flat and neither leg reaches down a step.
@@ -506,10 +526,12 @@ void Planner::EnterHalt(const PlannerInput& in) {
   toe_off_at_.fill(kNever);
   BeginLean(0, in.time);
   Latch(in);
+  if (setting_down_ >= 0) SetDown(in.time);  // that foot is in the air: not support yet
   // ICP to the centre of the support polygon (its contact points).
   Vector3d centre = Vector3d::Zero();
   int n = 0;
   for (int f = 0; f < 2; ++f) {
+    if (ref_.feet[f].constraint == FootConstraint::kFree) continue;
     for (int c = 0; c < (toes_only_[f] ? 2 : 4); ++c, ++n) centre += ref_.feet[f].X_d.Apply(contact_in_sole_[f][c]);
   }
   icp_from_ = ref_.icp_d;
@@ -517,6 +539,57 @@ void Planner::EnterHalt(const PlannerInput& in) {
   ref_.pcmp_nominal = icp_to_;
   icp_move_time_ = cfg_.walking.transfer_time;
   phase_start_ = in.time;
+}
+
+// The foot taken over in the air, straight down from where it was at a
+// constant speed (its orientation held) until it touches.
+void Planner::SetDown(double time) {
+  FootReference& r = ref_.feet[setting_down_];
+  const double t = std::min(time - set_down_start_, kSetDownDepth / kSetDownSpeed);
+  r.constraint = FootConstraint::kFree;
+  r.X_d = set_down_from_;
+  r.X_d.p.z() -= kSetDownSpeed * t;
+  r.V_d.setZero();
+  if (t < kSetDownDepth / kSetDownSpeed) r.V_d(5) = -kSetDownSpeed;
+  r.A_ff.setZero();
+}
+
+// Taken over in single support on stairs: the step in progress is finished
+// onto the stair footstep ahead of the stance toe, and the walk ends there
+// (a one-step walk, begun in single support). False: no such footstep for
+// the swing foot (the foot is then set down where it is).
+bool Planner::FinishStepTakenOver(const PlannerInput& in) {
+  const int swing = setting_down_, stance = 1 - swing;
+  // The plan from the stance toe: the swing foot counted behind it (it may be past its target already).
+  PlannerInput from = in;
+  from.feet[swing].p.x() -= (ToeCentre(swing, in.feet[swing]) - ToeCentre(stance, in.feet[stance])).x() + kPassesToe;
+  PlanWalk(from);
+  if (steps_.empty() || steps_.front().foot != swing) {
+    steps_.clear();
+    height_ = HeightTrajectory();
+    return false;
+  }
+  // The measured ICP with the flight's omega0 (the pendulum on the pitch line), now that the plan has it.
+  ref_.icp_d = Flat(in.com + in.com_velocity / OmegaOn(stance));
+  // What is left of the swing: the ICP diverges from the nominal pseudo-CMP,
+  // so its distance from it now against at the single-support waypoint
+  // tells how long ago single support began. (A whole swing from here landed
+  // 60 ms late, the ICP past the leading toe line, and the halt fell.)
+  Vector3d pcmp;
+  const Vector3d start = SingleSupportWaypoint(stance, touchdown_icp_.at(0), &pcmp);
+  const double ratio = Flat(ref_.icp_d - pcmp).norm() / std::max(1e-3, Flat(start - pcmp).norm());
+  const double gone = std::log(std::max(1.0, ratio)) / OmegaOn(stance);
+  cfg_.walking.swing_time = std::max(kTakeOverSwingMin, cfg_.walking.swing_time - gone);
+  sm_.emplace(1, cfg_.walking.swing_time, cfg_.walking.orbital_energy_limit, swing);
+  sm_->TakeOverInSingleSupport();
+  ref_.state = WalkingState::kSingleSupport;
+  setting_down_ = -1;
+  // A toe-line stance foot goes on to trailing_pitch as the CoM reaches the target's toe (EnterTransfer's blend,
+  // from where it is now).
+  if (toes_only_[stance]) BeginPitchBlend(stance, Pitch(in.feet[stance].R), in.com, steps_.front().toe);
+  StanceFoot(stance, pitch_from_[stance]);
+  EnterSingleSupport(in);
+  return true;
 }
 
 void Planner::EnterTransfer(const PlannerInput& in) {
@@ -799,13 +872,53 @@ void Planner::UpdateHeight(const PlannerInput& in) {
 const Reference& Planner::Update(const PlannerInput& in) {
   const WalkingConfig& w = cfg_.walking;
   if (!latched_) {
+    // A robot standing still on both flat feet is stood up as at a first start (TakeOverMidWalk).
+    if (take_over_ && in.foot_in_contact[0] && in.foot_in_contact[1] && in.com_velocity.norm() < kStandingStill &&
+        Pitch(in.feet[0].R) <= kToeStancePitch && Pitch(in.feet[1].R) <= kToeStancePitch)
+      take_over_ = false;
+    if (take_over_) {
+      for (int f = 0; f < 2; ++f) toes_only_[f] = Pitch(in.feet[f].R) > kToeStancePitch;
+      if (in.foot_in_contact[0] != in.foot_in_contact[1]) {
+        setting_down_ = in.foot_in_contact[0] ? 1 : 0;
+        set_down_from_ = in.feet[setting_down_];
+        set_down_start_ = in.time;
+      }
+    }
     Latch(in);
-    ref_.z_d = 0.5 * (in.feet[0].p.z() + in.feet[1].p.z()) + cfg_.com_height;
+    ref_.z_d = take_over_ ? in.com.z() : 0.5 * (in.feet[0].p.z() + in.feet[1].p.z()) + cfg_.com_height;
     ref_.icp_d = Vector3d::Zero();
-    EnterHalt(in);
-    ref_.icp_d = icp_to_;  // start at the centre
-    icp_from_ = icp_to_;
+    if (take_over_) {
+      // The measured ICP, above the feet in contact (both if neither is).
+      double z = 0;
+      int n = 0;
+      for (int f = 0; f < 2; ++f)
+        if (f != setting_down_) z += in.feet[f].p.z(), ++n;
+      const double omega = std::sqrt(-model_.gravity().z() / std::max(0.3, in.com.z() - z / n));
+      ref_.icp_d = Flat(in.com + in.com_velocity / omega);
+    }
+    if (take_over_ && spine_pitch_ >= 0 && cfg_.walking.stairs && (toes_only_[0] || toes_only_[1])) {
+      // On a stair: the flight's lean, as the planner before had it (PlanWalk), not upright at once.
+      const StairsGeometry& g = cfg_.walking.stairs_geometry;
+      const double lean = cfg_.walking.torso_lean_fraction * std::atan2(g.rise, g.tread);
+      ref_.q_u_d(spine_pitch_) = lean;
+      lean_ = {lean, lean, in.time, 1.0};
+    }
+    if (!(setting_down_ >= 0 && cfg_.walking.stairs && !custom_plan_ && FinishStepTakenOver(in))) EnterHalt(in);
+    if (!take_over_) {
+      ref_.icp_d = icp_to_;  // start at the centre
+      icp_from_ = icp_to_;
+    }
     latched_ = true;
+  }
+  if (setting_down_ >= 0 && !sm_) {
+    if (in.foot_in_contact[setting_down_] && in.time - set_down_start_ >= kSetDownMinTime) {
+      // Landed: on its toes if it came down pitched; the halt now holds both feet where they are.
+      toes_only_[setting_down_] = Pitch(in.feet[setting_down_].R) > kToeStancePitch;
+      setting_down_ = -1;
+      EnterHalt(in);
+    } else {
+      SetDown(in.time);
+    }
   }
   TickInput tick;
   if (start_pending_ && ref_.state == WalkingState::kHalt) {

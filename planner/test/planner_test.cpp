@@ -61,6 +61,19 @@ Vector3d ToePoint(const model::Model& model, int foot, const Transform& X_ws) {
   return mid;
 }
 
+// The scripted "robot" one tick on: feet on their references (in contact
+// unless free), the CoM converging on the desired ICP at the reference height.
+void FollowReference(const Reference& r, double omega, double dt, PlannerInput& in) {
+  for (int f = 0; f < 2; ++f) {
+    in.feet[f] = r.feet[f].X_d;
+    in.foot_in_contact[f] = r.feet[f].constraint != FootConstraint::kFree;
+  }
+  const Vector3d v(omega * (r.icp_d.x() - in.com.x()), omega * (r.icp_d.y() - in.com.y()), 0);
+  in.com += v * dt;
+  in.com_velocity = v;
+  in.com.z() = r.z_d;
+}
+
 // The "robot"'s pelvis, upright, this far below the CoM (as in a stair climb).
 constexpr double kPelvisBelowCom = 0.09;
 
@@ -151,15 +164,7 @@ WalkLog Walk(const model::Model& model, PlannerConfig cfg, double stop_at = -1, 
       const Vector3d ankle = r.feet[f].X_d.Apply(X_bs.Inverse().Apply(Vector3d::Zero()));
       run.max_stance_leg = std::max(run.max_stance_leg, (hip - ankle).norm());
     }
-    // The "robot": feet on their references, CoM converging on the desired ICP.
-    for (int f = 0; f < 2; ++f) {
-      in.feet[f] = r.feet[f].X_d;
-      in.foot_in_contact[f] = r.feet[f].constraint != FootConstraint::kFree;
-    }
-    const Vector3d v(omega * (r.icp_d.x() - in.com.x()), omega * (r.icp_d.y() - in.com.y()), 0);
-    in.com += v * dt;
-    in.com_velocity = v;
-    in.com.z() = r.z_d;
+    FollowReference(r, omega, dt, in);
     if (tell_pelvis) in.pelvis.p = in.com - Vector3d(0, 0, kPelvisBelowCom);
   }
   return run;
@@ -304,6 +309,81 @@ TEST(Planner, ClimbsThePitchLineWithTheToesOnIt) {
   EXPECT_LT(run.swing_end_toe_error, 1e-6);  // one tick before the swing's end, at rest (the rise is 1.2 mm)
   EXPECT_LT(run.rest_toe_xy_error, 1e-9);
   EXPECT_LT(run.rest_sphere_z_error, 1e-9);
+}
+
+// A planner started again mid-climb (TakeOverMidWalk) on the robot of a
+// planner that died 0.1 s into the second stair's single support: it
+// finishes that step onto the same stair footstep, from the ICP and the
+// height the robot has, with what is left of the swing, and halts there.
+// Started as at a first start, it would stand the robot up where it is
+// (com_height above the soles: half a metre up at once) on both feet, one
+// of them in the air.
+TEST(Planner, APlannerStartedAgainInSingleSupportFinishesTheStepOnTheSameStair) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg = PitchLineStairs();
+  Planner dead(model, cfg);
+  PlannerInput in = StandingInput(0.02);
+  const double dt = 1e-3, omega = std::sqrt(9.81 / cfg.walking.com_height);
+  Reference at_death;
+  Footstep target;
+  double swing_start = -1;
+  for (int k = 0; k < 6000; ++k) {
+    in.time = k * dt;
+    if (k == 500) dead.Start();
+    const Reference& r = dead.Update(in);
+    if (r.state == WalkingState::kSingleSupport && r.steps_completed == 1) {
+      if (swing_start < 0) swing_start = in.time;
+      if (in.time - swing_start >= 0.1) {
+        at_death = r;
+        target = dead.footsteps().at(1);
+        break;
+      }
+    }
+    FollowReference(r, omega, dt, in);
+  }
+  ASSERT_GT(swing_start, 0) << "the scripted climb never reached the second single support";
+  const int swing = target.foot, stance = 1 - swing;
+  ASSERT_FALSE(in.foot_in_contact[swing]);
+  ASSERT_TRUE(target.toes_only);
+
+  const PlannerInput taken = in;
+  Planner again(model, cfg);
+  again.TakeOverMidWalk();
+  const Reference r = again.Update(in);
+  EXPECT_EQ(r.state, WalkingState::kSingleSupport);
+  EXPECT_EQ(r.feet[swing].constraint, FootConstraint::kFree);
+  EXPECT_EQ(r.feet[stance].constraint, FootConstraint::kToeLine);
+  ASSERT_FALSE(again.footsteps().empty());
+  EXPECT_LT((again.footsteps().front().toe - target.toe).norm(), 1e-9) << "the same stair footstep";
+  EXPECT_NEAR(r.z_d, at_death.z_d, 2e-3) << "on the flight's line where the robot is";
+  EXPECT_LT((r.icp_d - in.com - in.com_velocity / omega).head<2>().norm(), 1e-4) << "from the measured ICP";
+  EXPECT_NEAR(r.feet[swing].X_d.p.z(), in.feet[swing].p.z(), 1e-6) << "the swing from where the foot is";
+  EXPECT_NEAR(again.swing_time(), dead.swing_time() - 0.1, 0.03) << "what is left of the swing";
+  EXPECT_LT((r.q_u_d - at_death.q_u_d).norm(), 1e-9) << "the flight's lean kept";
+
+  // The step lands (the swing target reached, contact), and the walk ends in halt on both toe lines.
+  for (int k = 1; k < 2000 && again.state() != WalkingState::kHalt; ++k) {
+    in.time += dt;
+    const Reference& q = again.Update(in);
+    for (int f = 0; f < 2; ++f) {
+      in.feet[f] = q.feet[f].X_d;
+      in.foot_in_contact[f] = q.feet[f].constraint != FootConstraint::kFree ||
+                              (q.state == WalkingState::kSingleSupport && k * dt >= again.swing_time() - 2 * dt);
+    }
+  }
+  EXPECT_EQ(again.state(), WalkingState::kHalt);
+  EXPECT_EQ(again.Update(in).steps_completed, 1u);
+  for (int f = 0; f < 2; ++f) EXPECT_EQ(again.Update(in).feet[f].constraint, FootConstraint::kToeLine) << f;
+
+  // As at a first start instead: halt at once, the foot in the air taken as
+  // support, z_d com_height (1.05 m) above the soles' mean.
+  Planner fresh(model, cfg);
+  const Reference h = fresh.Update(taken);
+  EXPECT_EQ(h.state, WalkingState::kHalt);
+  EXPECT_NE(h.feet[swing].constraint, FootConstraint::kFree);
+  EXPECT_GT(h.z_d - at_death.z_d, 0.1);
+  std::printf("z_d taken over %.3f m, as a first start %.3f m, the dead planner's %.3f m\n", r.z_d, h.z_d,
+              at_death.z_d);
 }
 
 TEST(Planner, AClimbToTheTopClosesWithBothFeetFlatOnTheLanding) {

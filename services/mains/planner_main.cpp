@@ -47,9 +47,15 @@ int main(int argc, char** argv) {
       spdlog::info("started again (TOEHOLD_RESTART={}): operator commands written before now are not replayed",
                    restart);
     }
+    // Started again, or made again for a new source (a restarted estimator, plant or bridge), the planner takes
+    // the robot over as it is: mid-walk the step in progress is finished (Planner::TakeOverMidWalk). A first
+    // start stands the robot up.
+    bool take_over = restart > 0;
     RestartableStep<PlannerStep> step([&](std::optional<PlannerStep>& s) {
       s.emplace(model, cfg, /*lockstep=*/!common.realtime);
       s->RefuseCommandsWrittenBefore(started_ns);
+      if (take_over) s->TakeOverMidWalk();
+      take_over = true;
     });
     ServiceNode node("planner", common);
     auto est_topic = MakeTopic<toehold_msg_EstimatorState>(node.participant(), node.mode());

@@ -19,6 +19,10 @@ steps: started again it refuses the operator's START it gets as the topic's
 history (written before it started: its predecessor's) and holds the robot
 where it stands, to the scenario's end.
 
+Planner on the stairs, killed 0.05 s into stairs_paper's fifth swing:
+started again it takes the robot over as it is, finishes the step onto its
+stair and halts there, standing to the scenario's end.
+
 Estimator (restart: 3 in sim.yaml), killed standing on stairs_paper's top
 landing: started again it takes the world frame from the planner's last
 reference (the planner's writer keeps it: transient-local), the planner and
@@ -31,7 +35,7 @@ the operator's resume, and then re-arms.
 
 Either way the launch exits 1 (a service crashed) and says which.
 
-    test_restart.py Estimator | Planner | Controller | Plant | Bridge
+    test_restart.py Estimator | Planner | PlannerOnStairs | Controller | Plant | Bridge
 """
 import json
 import os
@@ -147,6 +151,25 @@ class Restart(unittest.TestCase):
         self.assertLess(abs(float(z[-1]) - at_kill[1]), 0.01, (at_kill, float(z[-1])))
         self.assertGreater(at_kill[0], 2.0, "the walk was done before the kill")
 
+    def test_a_planner_killed_in_a_stairs_single_support_is_started_again_and_finishes_the_step(self):
+        # stairs_paper's fifth footstep is 0.05 s into its swing at 5 s. Started again, the planner takes the
+        # robot over as it is (Planner::TakeOverMidWalk): the swing foot goes on to its stair, with what is left
+        # of the swing, from the ICP and height the robot has, and the walk ends there in halt, the robot
+        # standing on two stairs to the scenario's end. Started as at a first start, it halted at once on both
+        # feet, one in the air, asking the CoM 31 cm up: the robot fell 0.5 s later.
+        text, run = self.run_and_kill("planner", scenario="stairs_paper", at=5.0)
+        self.assertIn("ERROR: service 'planner' exited unexpectedly (killed by SIGKILL); restarting it (1 of 3)", text)
+        after = text[text.index("restarting it (1 of 3)"):]
+        self.assertRegex(after, r"\[planner\].*progress t = 5\.\d+ s: single support, 0/\d+ steps")
+        self.assertRegex(after, r"\[planner\].*progress t = [0-9.]+ s: halt, 1/\d+ steps")
+        self.assertNotIn("fall detected", after)
+        self.assertIn("stopped at tick 12000 (t = 12.000 s)", text)
+        m = testkit.analyze_run(self, run, "stairs_paper")
+        print(json.dumps(m), flush=True)
+        self.assertFalse(m["fell"], m)
+        self.assertEqual(m["steps_completed"], 5, m)  # four before the kill, the fifth finished after it
+        self.assertLessEqual(m["com_height_error_max_m"], 0.01, m)
+
     def test_a_killed_estimator_is_started_again_in_the_planners_world(self):
         # stairs_paper's climb is done by 10 s: the estimator dies at 11 s, the robot standing on the top
         # landing 3.5 m up. Started again it takes the world frame from the planner's last reference (the
@@ -249,6 +272,8 @@ class Restart(unittest.TestCase):
 if __name__ == "__main__":
     testkit.main(Restart, {"Estimator": "test_a_killed_estimator_is_started_again_in_the_planners_world",
                            "Planner": "test_a_killed_planner_is_started_again_and_does_not_replay_the_start",
+                           "PlannerOnStairs":
+                               "test_a_planner_killed_in_a_stairs_single_support_is_started_again_and_finishes_the_step",
                            "Controller": "test_a_killed_controller_is_started_again_and_the_chain_resumes",
                            "Plant": "test_a_killed_plant_is_started_again_and_the_chain_follows_it",
                            "Bridge": "test_a_killed_realtime_bridge_is_started_again_and_holds_damping_until_the_resume"})

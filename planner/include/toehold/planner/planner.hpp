@@ -200,6 +200,20 @@ class Planner {
  public:
   Planner(const model::Model& model, PlannerConfig config = {});
   const Reference& Update(const PlannerInput& in);
+  // Before the first Update of a planner started again while the robot may
+  // be walking (deploy/launch's TOEHOLD_RESTART): the first tick takes the
+  // robot over as it is, not as a first start stands it up (unless it stands
+  // still on both feet, flat: that it stands up as a first start). The CoM height
+  // is held where it is (com_height above the soles asked a robot on a
+  // stair 31 cm up at once), the ICP reference starts at the measured ICP,
+  // a foot pitched toes down stays on its toe line, and a foot in the air
+  // (in single support) lands before the halt moves the ICP between both
+  // feet: on stairs on the stair footstep it was swinging to (they are fixed
+  // in the world the estimator keeps), the walk then ending as after an
+  // operator's stop; elsewhere straight below where it is (until it touches
+  // the ICP stays on the stance foot, and a start is refused). On a stair
+  // the torso keeps the flight's lean until the halt straightens it.
+  void TakeOverMidWalk() { take_over_ = true; }
   // Operator commands, applied at the next Update; return a note for the log.
   std::string Start();
   std::string Stop();
@@ -231,6 +245,8 @@ class Planner {
   void EnterTransfer(const PlannerInput& in);
   void EnterSingleSupport(const PlannerInput& in);
   void EnterHalt(const PlannerInput& in);
+  void SetDown(double time);
+  bool FinishStepTakenOver(const PlannerInput& in);
   void StanceFoot(int foot, double pitch);
   size_t FlightSteps() const;
   void StancePitch(const PlannerInput& in);
@@ -304,6 +320,12 @@ class Planner {
   std::array<Quintic, 2> adjust_path_{};
   bool adjusting_ = false;
   std::string fall_reason_;
+  // TakeOverMidWalk, and the foot it found in the air (-1: none) being set
+  // down from its pose then.
+  bool take_over_ = false;
+  int setting_down_ = -1;
+  Transform set_down_from_;
+  double set_down_start_ = 0;
   // Torso lean (torso_lean_fraction): the spine pitch's index in q_u_d (-1:
   // the model has none) and its blend from `from` at t0 to `to` over T.
   int spine_pitch_ = -1;

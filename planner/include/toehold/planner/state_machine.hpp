@@ -42,6 +42,9 @@ class WalkingStateMachine {
 
   // Advances one tick; returns true when the state changed.
   bool Step(const TickInput& in);
+  // A planner taking over a robot in single support: the walk begins in the
+  // step it finds in progress (Planner::TakeOverMidWalk).
+  void TakeOverInSingleSupport() { state_ = WalkingState::kSingleSupport; }
   WalkingState state() const { return state_; }
   // Foot that swings next (in transfer) or swings now (single support): 0 left, 1 right.
   int swing_foot() const { return swing_foot_; }

@@ -80,6 +80,8 @@ class PlannerStep {
   // replayed (a START would walk the scenario's footsteps again from where
   // the robot stands). 0: every command taken (a first start).
   void RefuseCommandsWrittenBefore(int64_t wall_ns) { written_before_ns_ = wall_ns; }
+  // The robot may be mid-walk: planner::Planner::TakeOverMidWalk.
+  void TakeOverMidWalk() { planner_.TakeOverMidWalk(); }
   StepOutcome Process(const toehold_msg_EstimatorState& s);
   const toehold_msg_PlannerReference& output() const { return out_; }
   const planner::Planner& planner() const { return planner_; }
