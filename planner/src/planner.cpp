@@ -903,6 +903,14 @@ const Reference& Planner::Update(const PlannerInput& in) {
       ref_.q_u_d(spine_pitch_) = lean;
       lean_ = {lean, lean, in.time, 1.0};
     }
+    const bool on_flight = take_over_ && cfg_.walking.stairs && !custom_plan_ && (toes_only_[0] || toes_only_[1]);
+    if (on_flight && setting_down_ < 0) {
+      // Halted on two stairs: z_d goes on following the flight's line as the
+      // CoM settles between the toe lines (held where it was, it stood 12 cm
+      // above the line once the CoM had moved back 5 cm, and the trailing
+      // leg ran out of reach 1.3 s later). A start continues the climb.
+      PlanWalk(in);
+    }
     if (!(setting_down_ >= 0 && cfg_.walking.stairs && !custom_plan_ && FinishStepTakenOver(in))) EnterHalt(in);
     if (!take_over_) {
       ref_.icp_d = icp_to_;  // start at the centre
