@@ -203,9 +203,10 @@ class Planner {
   // Before the first Update of a planner started again while the robot may
   // be walking (deploy/launch's TOEHOLD_RESTART): the first tick takes the
   // robot over as it is, not as a first start stands it up (unless it stands
-  // still on both feet, flat: that it stands up as a first start). The CoM height
-  // is held where it is (com_height above the soles asked a robot on a
-  // stair 31 cm up at once), the ICP reference starts at the measured ICP,
+  // still on both feet, flat: that it stands up as a first start). The CoM
+  // height is held where it is, on a flight the flight's line from there
+  // (com_height above the soles asked a robot on a stair 31 cm up at once),
+  // the ICP reference starts at the measured ICP,
   // a foot pitched toes down stays on its toe line, and a foot in the air
   // (in single support) lands before the halt moves the ICP between both
   // feet: on stairs on the stair footstep it was swinging to (they are fixed
