@@ -63,16 +63,21 @@ def analysis():
 
 
 class Restart(unittest.TestCase):
+    @staticmethod
+    def launch(stack, run, *sets):
+        """deploy/launch `stack` recording into `run`, with these --set values; the Popen, output piped."""
+        args = [os.path.join(ROOT, "deploy", "launch"), stack, "--bin-dir", BIN, "--log", os.path.join(run, "launch.log"),
+                "--set", f"recording={os.path.join(run, 'recording.mcap')}"]
+        for v in sets:
+            args += ["--set", v]
+        return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
     def run_and_kill(self, service, stack=None, scenario="stand", at=1.5):
         """Launches `scenario`, SIGKILLs `service` `at` s (simulated) into it; (launch output, run dir)."""
         run = tempfile.mkdtemp(prefix="toehold-restart-")
         self.addCleanup(shutil.rmtree, run, True)
-        recording = os.path.join(run, "recording.mcap")
-        p = subprocess.Popen([os.path.join(ROOT, "deploy", "launch"),
-                              stack or os.path.join(ROOT, "deploy", "stacks", "sim.yaml"),
-                              "--bin-dir", BIN, "--log", os.path.join(run, "launch.log"), "--set", f"scenario={scenario}",
-                              "--set", "mode=", "--set", f"recording={recording}"],
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        p = self.launch(stack or os.path.join(ROOT, "deploy", "stacks", "sim.yaml"), run, f"scenario={scenario}",
+                        "mode=")
         out, pid, killed = [], None, None
         deadline = time.monotonic() + 240
         for line in p.stdout:
@@ -230,11 +235,7 @@ class Restart(unittest.TestCase):
         # recorder matched, the operator gone before the bridge's reader matched a millisecond later.
         run = tempfile.mkdtemp(prefix="toehold-restart-")
         self.addCleanup(shutil.rmtree, run, True)
-        p = subprocess.Popen([os.path.join(ROOT, "deploy", "launch"), os.path.join(ROOT, "deploy", "stacks",
-                                                                                   "bridge_mock.yaml"),
-                              "--bin-dir", BIN, "--log", os.path.join(run, "launch.log"), "--set", "duration=16",
-                              "--set", f"recording={os.path.join(run, 'recording.mcap')}"],
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        p = self.launch(os.path.join(ROOT, "deploy", "stacks", "bridge_mock.yaml"), run, "duration=16")
         self.addCleanup(lambda: p.poll() is not None or (p.kill(), p.wait()))
         out, pid, killed, resume = [], None, False, None
         deadline = time.monotonic() + 120
