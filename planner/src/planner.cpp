@@ -24,7 +24,7 @@ constexpr double kToeStancePitch = 0.15;                 // rad
 constexpr double kSetDownSpeed = 0.3;                    // m/s
 constexpr double kSetDownDepth = 0.6;                    // m
 constexpr double kSetDownMinTime = 0.02;                 // s
-constexpr double kOnTheLine = 0.03;                      // m: a CoM this near a flight\'s pitch line is on it
+constexpr double kOnTheLine = 0.03;                      // m: a CoM this near a flight's pitch line is on it
 constexpr double kTakeOverSwingMin = 0.15;               // s: what is left of a swing taken over, at least
 constexpr double kStandingStill = 0.05;                  // m/s: a CoM slower than this on two flat feet stands
 constexpr const char* kSpinePitchJoint = "spine_pitch";  // the torso lean (torso_lean_fraction) turns this joint
@@ -56,6 +56,8 @@ bool ClosesAtTop(const WalkingConfig& w) {
 
 // Pitch of R = Rz(yaw) Ry(pitch) Rx(roll) (toes down +).
 double Pitch(const Eigen::Matrix3d& R) { return std::atan2(-R(2, 0), std::hypot(R(0, 0), R(1, 0))); }
+// A foot taken over (TakeOverMidWalk) pitched this way stands on its toe line.
+bool PitchedOntoToes(const Transform& sole) { return Pitch(sole.R) > kToeStancePitch; }
 
 }  // namespace
 
@@ -874,10 +876,10 @@ const Reference& Planner::Update(const PlannerInput& in) {
   if (!latched_) {
     // A robot standing still on both flat feet is stood up as at a first start (TakeOverMidWalk).
     if (take_over_ && in.foot_in_contact[0] && in.foot_in_contact[1] && in.com_velocity.norm() < kStandingStill &&
-        Pitch(in.feet[0].R) <= kToeStancePitch && Pitch(in.feet[1].R) <= kToeStancePitch)
+        !PitchedOntoToes(in.feet[0]) && !PitchedOntoToes(in.feet[1]))
       take_over_ = false;
     if (take_over_) {
-      for (int f = 0; f < 2; ++f) toes_only_[f] = Pitch(in.feet[f].R) > kToeStancePitch;
+      for (int f = 0; f < 2; ++f) toes_only_[f] = PitchedOntoToes(in.feet[f]);
       if (in.foot_in_contact[0] != in.foot_in_contact[1]) {
         setting_down_ = in.foot_in_contact[0] ? 1 : 0;
         set_down_from_ = in.feet[setting_down_];
@@ -903,15 +905,16 @@ const Reference& Planner::Update(const PlannerInput& in) {
       ref_.q_u_d(spine_pitch_) = lean;
       lean_ = {lean, lean, in.time, 1.0};
     }
-    const bool on_flight = take_over_ && cfg_.walking.stairs && !custom_plan_ && (toes_only_[0] || toes_only_[1]);
-    if (on_flight && setting_down_ < 0) {
+    // The scenario's stairs: their footsteps are fixed in the world, so a take-over can plan from them.
+    const bool stair_plan = take_over_ && cfg_.walking.stairs && !custom_plan_;
+    if (stair_plan && setting_down_ < 0 && (toes_only_[0] || toes_only_[1])) {
       // Halted on two stairs: z_d goes on following the flight's line as the
       // CoM settles between the toe lines (held where it was, it stood 12 cm
       // above the line once the CoM had moved back 5 cm, and the trailing
       // leg ran out of reach 1.3 s later). A start continues the climb.
       PlanWalk(in);
     }
-    if (!(setting_down_ >= 0 && cfg_.walking.stairs && !custom_plan_ && FinishStepTakenOver(in))) EnterHalt(in);
+    if (!(stair_plan && setting_down_ >= 0 && FinishStepTakenOver(in))) EnterHalt(in);
     if (!take_over_) {
       ref_.icp_d = icp_to_;  // start at the centre
       icp_from_ = icp_to_;
@@ -921,7 +924,7 @@ const Reference& Planner::Update(const PlannerInput& in) {
   if (setting_down_ >= 0 && !sm_) {
     if (in.foot_in_contact[setting_down_] && in.time - set_down_start_ >= kSetDownMinTime) {
       // Landed: on its toes if it came down pitched; the halt now holds both feet where they are.
-      toes_only_[setting_down_] = Pitch(in.feet[setting_down_].R) > kToeStancePitch;
+      toes_only_[setting_down_] = PitchedOntoToes(in.feet[setting_down_]);
       setting_down_ = -1;
       EnterHalt(in);
     } else {
