@@ -8,7 +8,7 @@
 # only (FOOT_TOE_LINE), the toes 2 cm past the nosing.
 name: stairs_long
 description: Climb 10 stairs (tread 30 cm, rise 20 cm, swing from the stride), every link colliding; start command at 1.72 s.
-duration: 12.0
+duration: auto                # the walk to its end, then 2 s standing (Scenario::walk_end)
 world:
   ground: stairs
   stairs:

@@ -6,7 +6,7 @@
 # a stair is on the toes only (FOOT_TOE_LINE), the toes 2 cm past the nosing.
 name: stairs_low
 description: Climb 10 stairs (tread 25 cm, rise 20 cm, swing 0.45 s), every link colliding; start command at 1.72 s.
-duration: 12.0
+duration: auto                # the walk to its end, then 2 s standing (Scenario::walk_end)
 world:
   ground: stairs
   stairs:

@@ -9,7 +9,7 @@
 # and height errors (k 4-10 /s^2, 100-400 /s^3) did not help.
 name: stairs_mismatch
 description: "stairs_paper with the plant off the controller's model (torso +10 %, thighs -10 %, foot contact points 5 mm off)"
-duration: 12.0
+duration: auto                # the walk to its end, then 2 s standing (Scenario::walk_end)
 world:
   ground: stairs
   stairs:

@@ -7,7 +7,7 @@
 # without sensor noise" (its section VII).
 name: stairs_noise
 description: The paper's stair climb with realistic sensor noise; start command at 1.72 s.
-duration: 12.0
+duration: auto                # the walk to its end, then 2 s standing (Scenario::walk_end)
 world:
   ground: stairs
   stairs:

@@ -9,7 +9,7 @@
 # the leading shin meets the next riser: deploy/analysis/stair_clearance.py).
 name: stairs_paper
 description: Climb 10 stairs (tread 15 cm, rise 35 cm, swing 0.45 s); start command at 1.72 s.
-duration: 12.0
+duration: auto                # the walk to its end, then 2 s standing (Scenario::walk_end)
 world:
   ground: stairs
   stairs:

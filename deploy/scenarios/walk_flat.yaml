@@ -3,7 +3,7 @@
 # Feet stay flat in stance; the swing foot lifts 6 cm.
 name: walk_flat
 description: Ten steps of 25 cm on flat ground after settling; start command at 1.72 s.
-duration: 12.0
+duration: auto                # the walk to its end, then 2 s standing (Scenario::walk_end)
 world:
   ground: flat
 contact:

@@ -3,7 +3,7 @@
 # sideways toward the swing foot. The planner steps where the ICP says.
 name: walk_push
 description: walk_flat pushed at the pelvis in four single supports, 150 N for 0.1 s forward, sideways toward the stance foot, backward, sideways toward the swing foot; ICP-based step adjustment recovers.
-duration: 12.0
+duration: auto                # the walk to its end, then 2 s standing (Scenario::walk_end)
 world:
   ground: flat
 contact:

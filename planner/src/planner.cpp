@@ -302,7 +302,7 @@ bool Planner::IcpConverged(const PlannerInput& in, int stance) const {
   return a * a + b * b < 1;
 }
 
-void Planner::PlanWalk(const PlannerInput& in) {
+void Planner::PlanFootsteps(const PlannerInput& in) {
   const WalkingConfig& w = cfg_.walking;
   const Vector3d mid = 0.5 * (in.feet[0].p + in.feet[1].p);
   const double width = w.step_width > 0 ? w.step_width : std::abs(in.feet[0].p.y() - in.feet[1].p.y());
@@ -344,6 +344,18 @@ void Planner::PlanWalk(const PlannerInput& in) {
   if (w.swing_speed_max > 0) swing_time = std::max(swing_time, stride / w.swing_speed_max);
   if (w.swing_lift_speed_max > 0) swing_time = std::max(swing_time, lift / w.swing_lift_speed_max);
   cfg_.walking.swing_time = swing_time;
+}
+
+double Planner::NominalWalkTime(const PlannerInput& in) const {
+  Planner p(*this);
+  p.PlanFootsteps(in);
+  const WalkingConfig& w = p.cfg_.walking;
+  return static_cast<double>(p.steps_.size()) * (w.transfer_time + w.swing_time);
+}
+
+void Planner::PlanWalk(const PlannerInput& in) {
+  const WalkingConfig& w = cfg_.walking;
+  PlanFootsteps(in);
   if (steps_.empty()) return;
   // Along the walk: on stairs the tread, on flat ground the step length.
   const Vector3d heading(std::cos(steps_[0].yaw), std::sin(steps_[0].yaw), 0);

@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
         scenario.name, scenario.plant.stairs ? "stairs" : "flat", opt.duration_s, scenario.plant.contact.stiffness,
         scenario.plant.contact.damping, sim.soft_erp(), sim.soft_cfm(), scenario.plant.solver.quickstep_iterations,
         scenario.plant.solver.substep * 1e3);
+    if (const std::string w = DurationWarning(scenario, opt.duration_s); !w.empty()) spdlog::warn("{}", w);
     ServiceNode node("plant", common);
     RobotService service(node, sim, model.joint_name_hash(), opt, &sim);
     service.Run();

@@ -191,6 +191,7 @@ SimSummary RunSim(const SimOptions& opt) {
   };
   spdlog::info("scenario '{}': {} ground, {:.2f} s, {} steps, controller gains {} overridden", scenario.name,
                scenario.plant.stairs ? "stairs" : "flat", duration, scenario.walking.steps, opt.gain_overrides.size());
+  if (const std::string w = DurationWarning(scenario, duration); !w.empty()) spdlog::warn("{}", w);
 
   // The operator's commands, as toehold-operator sends them.
   FootstepPlan plan;

@@ -285,3 +285,44 @@ TEST(FootstepPlan, ReadsAlternatingStepsAndRefusesMalformedOnes) {
 
 }  // namespace
 }  // namespace toehold::services
+
+namespace toehold::services {
+namespace {
+
+// `duration: auto` runs the walk to its end: the planner's footsteps, each a
+// transfer and a swing at their nominal times, then kSettleAfterWalk.
+TEST(Scenario, AutoDurationRunsTheWalkToItsEnd) {
+  // stairs_paper: 10 stairs and two closing footsteps, each a 0.25 s
+  // transfer and a swing lifting the foot two 0.35 m rises at 1.3 m/s
+  // (swing_lift_speed_max): 0.70 / 1.3 = 0.538 s, longer than the 0.45 s
+  // swing_time and than 2 x 0.15 m at 1.12 m/s.
+  const double step = 0.25 + 0.70 / 1.3;
+  const Scenario paper = LoadScenario(ScenarioPath("stairs_paper"), Robot());
+  EXPECT_NEAR(paper.walk_end, 1.72 + 12 * step, 1e-9);
+  EXPECT_NEAR(paper.duration, paper.walk_end + kSettleAfterWalk, 1e-9);
+  EXPECT_EQ(DurationWarning(paper, paper.duration), "");
+  // A longer flight runs longer; an explicit duration that ends before the walk does is warned about.
+  const Scenario longer =
+      LoadScenario(ScenarioPath("stairs_paper"), Robot(), {"world.stairs.count=14", "walking.steps=14"});
+  EXPECT_NEAR(longer.walk_end, 1.72 + 16 * step, 1e-9);
+  EXPECT_NEAR(longer.duration, longer.walk_end + kSettleAfterWalk, 1e-9);
+  const std::string w = DurationWarning(longer, 12.0);
+  EXPECT_NE(w.find("the run ends at 12.00 s, before the walk's nominal end at 14.34 s"), std::string::npos) << w;
+  EXPECT_NE(w.find("expected a duration of at least 16.34 s"), std::string::npos) << w;
+  const Scenario fixed =
+      LoadScenario(ScenarioPath("stairs_paper"), Robot(), {"world.stairs.count=14", "walking.steps=14", "duration=12"});
+  EXPECT_DOUBLE_EQ(fixed.duration, 12.0);
+  EXPECT_NE(DurationWarning(fixed, fixed.duration), "");
+  // Flat ground: 10 steps of 0.25 m, a 0.3 s transfer and a 0.45 s swing each (2 x 0.25 m at 1.12 m/s is 0.446 s).
+  const Scenario flat = LoadScenario(ScenarioPath("walk_flat"), Robot());
+  EXPECT_NEAR(flat.walk_end, 1.72 + 10 * (0.3 + 0.45), 1e-9);
+  // No walk to run to its end.
+  EXPECT_EQ(ErrorOf("name: t\nduration: auto\nworld: {ground: flat}\n"),
+            "test.yaml: duration: expected a number ('auto' runs a walk to its end: walking.steps > 0, a start_time), "
+            "got 'auto'");
+  EXPECT_NE(ErrorOf("name: t\nduration: soon\nworld: {ground: flat}\n").find("duration: expected a number"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace toehold::services

@@ -72,12 +72,13 @@ class Restart(unittest.TestCase):
             args += ["--set", v]
         return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
-    def run_and_kill(self, service, stack=None, scenario="stand", at=1.5):
-        """Launches `scenario`, SIGKILLs `service` `at` s (simulated) into it; (launch output, run dir)."""
+    def run_and_kill(self, service, stack=None, scenario="stand", at=1.5, duration=-1):
+        """Launches `scenario` (`duration` s, -1: the scenario's), SIGKILLs `service` `at` s (simulated) into it;
+        (launch output, run dir)."""
         run = tempfile.mkdtemp(prefix="toehold-restart-")
         self.addCleanup(shutil.rmtree, run, True)
         p = self.launch(stack or os.path.join(ROOT, "deploy", "stacks", "sim.yaml"), run, f"scenario={scenario}",
-                        "mode=")
+                        "mode=", f"duration={duration:g}")
         out, pid, killed = [], None, None
         deadline = time.monotonic() + 240
         for line in p.stdout:
@@ -137,7 +138,7 @@ class Restart(unittest.TestCase):
         # walk_flat's ten steps are done by 9 s; the planner dies at 10 s, standing. Started again it loads
         # the scenario's footsteps, and the operator's START reaches it as the topic's history: replayed, it
         # would walk them again from the world origin's first step, 2.5 m behind the robot.
-        text, run = self.run_and_kill("planner", scenario="walk_flat", at=10.0)
+        text, run = self.run_and_kill("planner", scenario="walk_flat", at=10.0, duration=12)
         self.assertIn("ERROR: service 'planner' exited unexpectedly (killed by SIGKILL); restarting it (1 of 3)", text)
         self.assertIn("started again (TOEHOLD_RESTART=1): operator commands written before now are not replayed", text)
         self.assertRegex(text, r"\[planner\].*operator command: start \(seq \d+\) written [0-9.]+ s before this "
@@ -162,7 +163,7 @@ class Restart(unittest.TestCase):
         # of the swing, from the ICP and height the robot has, and the walk ends there in halt, the robot
         # standing on two stairs to the scenario's end. Started as at a first start, it halted at once on both
         # feet, one in the air, asking the CoM 31 cm up: the robot fell 0.5 s later.
-        text, run = self.run_and_kill("planner", scenario="stairs_paper", at=5.0)
+        text, run = self.run_and_kill("planner", scenario="stairs_paper", at=5.0, duration=12)
         self.assertIn("ERROR: service 'planner' exited unexpectedly (killed by SIGKILL); restarting it (1 of 3)", text)
         after = text[text.index("restarting it (1 of 3)"):]
         self.assertRegex(after, r"\[planner\].*progress t = 5\.\d+ s: single support, 0/\d+ steps")
@@ -180,7 +181,7 @@ class Restart(unittest.TestCase):
         # landing 3.5 m up. Started again it takes the world frame from the planner's last reference (the
         # scenario's start would put the ground under the feet at z = 0, the robot 1.6 m back); the planner
         # and the controller follow the new source, and the estimate stays on the true CoM.
-        text, run = self.run_and_kill("estimator", scenario="stairs_paper", at=11.0)
+        text, run = self.run_and_kill("estimator", scenario="stairs_paper", at=11.0, duration=12)
         self.assertIn("ERROR: service 'estimator' exited unexpectedly (killed by SIGKILL); restarting it (1 of 3)",
                       text)
         self.assertRegex(text, r"\[estimator\].*started again: the world frame from the planner's reference of tick "

@@ -1,5 +1,6 @@
 #include "toehold/services/scenario.hpp"
 
+#include <fmt/format.h>
 #include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
@@ -313,7 +314,15 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
   Scenario sc;
   sc.name = top.String("name", std::nullopt);
   sc.description = top.String("description", std::string());
-  sc.duration = top.Number("duration", std::nullopt, 0.001, 3600);
+  // `duration: auto`: until the walk has ended (Scenario::walk_end) and the
+  // robot has stood kSettleAfterWalk on its last footsteps.
+  const bool auto_duration =
+      top.Has("duration") && top.node()["duration"].IsScalar() && top.node()["duration"].Scalar() == "auto";
+  if (auto_duration) {
+    top.Raw("duration");
+  } else {
+    sc.duration = top.Number("duration", std::nullopt, 0.001, 3600);
+  }
   plant::PlantConfig& pc = sc.plant;
 
   {
@@ -497,7 +506,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
                std::to_string(wc.steps));
       }
       sc.start_time = w.Number("start_time", std::nullopt, 0, 3600);
-      if (sc.start_time >= sc.duration)
+      if (!auto_duration && sc.start_time >= sc.duration)
         w.Fail(w.KeyPath("start_time"), "less than duration", std::to_string(sc.start_time));
       wc.swing_time = w.Number("swing_time", wc.swing_time, 0.1, 5);
       wc.swing_speed_max = w.Number("swing_speed_max", wc.swing_speed_max, 0.0, 10.0);
@@ -562,7 +571,36 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
   }
   top.Done(
       "name, description, duration, world, contact, solver, robot, sensors, perturbations, model_mismatch, walking");
+  if (sc.start_time >= 0 && sc.walking.steps > 0 && model.has_humanoid_layout()) {
+    // The walk the planner will plan at the start command, from the feet where the robot starts.
+    model::Data d(model);
+    model::CalcForwardKinematics(model, d, pc.initial_q);
+    planner::PlannerInput in;
+    for (int f = 0; f < 2; ++f) in.feet[f] = model::FramePose(model, d, model.humanoid().sole_frame[f]);
+    in.pelvis = model::BasePose(pc.initial_q);
+    planner::PlannerConfig config;
+    config.walking = sc.walking;
+    try {
+      sc.walk_end = sc.start_time + planner::Planner(model, config).NominalWalkTime(in);
+    } catch (const std::invalid_argument& e) {
+      top.Fail("walking", "a walk the planner takes", e.what());
+    }
+  }
+  if (auto_duration) {
+    if (!(sc.walk_end > 0))
+      top.Fail("duration", "a number ('auto' runs a walk to its end: walking.steps > 0, a start_time)", "'auto'");
+    sc.duration = std::min(sc.walk_end + kSettleAfterWalk, 3600.0);
+  }
   return sc;
+}
+
+std::string DurationWarning(const Scenario& scenario, double duration) {
+  if (!(scenario.walk_end > duration)) return {};
+  return fmt::format(
+      "the run ends at {:.2f} s, before the walk's nominal end at {:.2f} s: it may stop mid-walk, and its metrics "
+      "then count the steps landed by then (expected a duration of at least {:.2f} s; `duration: auto` runs the walk "
+      "to its end)",
+      duration, scenario.walk_end, scenario.walk_end + kSettleAfterWalk);
 }
 
 }  // namespace toehold::services

@@ -221,6 +221,12 @@ class Planner {
   // Replaces the plan (sole poses, alternating feet) and, if > 0, the swing
   // time; only in halt.
   std::string SetFootsteps(std::vector<Footstep> plan, double swing_time = 0);
+  // s: how long the walk a start command would plan from `in` lasts
+  // nominally, from the start to its last touchdown: each footstep a
+  // transfer and a swing at their nominal times (the swing as the walk plans
+  // it: longer for long or high strides). The ICP gate can hold a transfer
+  // up to icp_gate_wait longer; a single support begun early shortens it.
+  double NominalWalkTime(const PlannerInput& in) const;
   // This walk's swing time (swing_time, longer for long strides: swing_speed_max).
   double swing_time() const { return cfg_.walking.swing_time; }
   // s: the current transfer's nominal ICP move (transfer_time, longer when
@@ -239,6 +245,7 @@ class Planner {
  private:
   void Latch(const PlannerInput& in);
   void PlanWalk(const PlannerInput& in);
+  void PlanFootsteps(const PlannerInput& in);  // steps_ and this walk's swing time
   void PitchLine(const PlannerInput& in);
   void PaperHeight(const PlannerInput& in);
   void PlanTouchdownIcp();

@@ -31,7 +31,19 @@ struct Scenario {
   // world.stairs) and when the operator's start command comes (< 0: never).
   planner::WalkingConfig walking;
   double start_time = -1;  // s of simulated time
+  // s of simulated time: when the walk the start command begins ends
+  // nominally (Planner::NominalWalkTime after start_time; 0: no walk).
+  // `duration: auto` is this and kSettleAfterWalk; a duration that ends
+  // before it may stop the run mid-walk (DurationWarning).
+  double walk_end = 0;
 };
+
+// s the robot stands on its last footsteps in a `duration: auto` run.
+inline constexpr double kSettleAfterWalk = 2.0;
+
+// "" when the run of `duration` s lets the scenario's walk end; else a
+// warning that it stops mid-walk, with both times.
+std::string DurationWarning(const Scenario& scenario, double duration);
 
 // Where the robot starts, horizontally (robot.pelvis_position x, y): the
 // estimator's world frame is set there, so that the footsteps and the stairs,
