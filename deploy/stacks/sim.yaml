@@ -4,7 +4,8 @@
 # --pipeline: the plant steps tick k+1 with tick k-1's command, the
 # controller controls the state one tick ahead); without the recorder
 # (deploy/run --no-record): record=0, state_readers=1, truth_readers=0,
-# operator_readers=2, estimator_readers=2, reference_readers=1.
+# operator_readers=2, estimator_readers=2, reference_readers=1,
+# command_readers=1, diagnostics_readers=0.
 sigint_timeout: 3.0
 sigterm_timeout: 2.0
 defaults:
@@ -19,6 +20,8 @@ defaults:
   operator_readers: "3"   # operator_command readers: planner, recorder, plant (OPERATOR_RESUME)
   estimator_readers: "3"  # estimator_state readers its first sample waits for: planner, controller, recorder
   reference_readers: "2"  # planner_reference readers: controller, recorder
+  command_readers: "2"    # joint_command readers the first command waits for: plant, recorder
+  diagnostics_readers: "1"  # controller_diagnostics readers: the recorder
 services:
   - name: recorder
     when: "{record}"
@@ -58,4 +61,5 @@ services:
     # The plant is not restarted: it would start its scenario over (the chain follows a new plant,
     # ctest -R restart_Plant, but the recording would hold two runs; issue 13: restarts).
     restart: 3
-    command: [toehold-controller, "{mode}", "{pipeline}", "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]
+    command: [toehold-controller, "{mode}", "{pipeline}", --wait-readers, "{command_readers}",
+              --wait-diagnostics-readers, "{diagnostics_readers}", "--rt-priority={rt_priority}", "--cpu={chain_cpu}"]

@@ -38,6 +38,11 @@ int main(int argc, char** argv) {
                "the legs' damped least squares at the world origin, as the gait was first tuned, not at the sole "
                "(the leg's own singular values, the default)");
   app.add_option("--max-reference-age", max_reference_age, "realtime: ticks a planner_reference stays usable");
+  uint32_t wait_readers = 0, wait_diagnostics_readers = 0;
+  app.add_option("--wait-readers", wait_readers,
+                 "before the first joint_command, wait for this many readers (the robot seam, the recorder)");
+  app.add_option("--wait-diagnostics-readers", wait_diagnostics_readers,
+                 "before the first controller_diagnostics, wait for this many readers (the recorder)");
   bool pipeline = false;
   app.add_flag(
       "--pipeline", pipeline,
@@ -68,10 +73,16 @@ int main(int argc, char** argv) {
     toehold_msg_EstimatorState s;
     toehold_msg_PlannerReference r;
     bool was_safe = true;
+    // The recorder's readers match in any order, and lockstep QoS is
+    // volatile: a command written before its reader matched is never
+    // recorded (seen under DDS Security on a loaded machine: the first 36
+    // ticks' commands missing, counted as stepped without one).
+    bool waited = false, diag_waited = false;
     auto new_session = [&] {
       step.Restart();
       cmd_writer = dds::Writer<toehold_msg_JointCommand>(node.participant(), cmd_topic);
       diag_writer = dds::Writer<toehold_msg_ControllerDiagnostics>(node.participant(), diag_topic);
+      waited = diag_waited = false;
     };
     node.Run([&](dds_attach_t token) {
       if (token == 1) {
@@ -86,8 +97,10 @@ int main(int argc, char** argv) {
         }
       }
       step->Process([&](const ControllerStep::Output& out) {
+        WaitForReadersOnce(cmd_writer, wait_readers, waited, "joint_command");
         cmd_writer.Write(*out.command);
         if (!out.diagnostics) return;  // a re-sent answer
+        WaitForReadersOnce(diag_writer, wait_diagnostics_readers, diag_waited, "controller_diagnostics");
         diag_writer.Write(*out.diagnostics);
         if (step->safe() != was_safe) {
           node.SetState(step->safe() ? toehold_msg_SERVICE_SAFE : toehold_msg_SERVICE_RUNNING, step->safe_reason());
