@@ -13,6 +13,13 @@
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
       <MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>
+      <!-- How long a participant that stopped talking counts as there: a service
+           killed with SIGKILL holds its writers this long, and its restarted
+           successor's samples are refused as a second writer's until then.
+           Cyclone's default is 10 s; 3 s is above the 2 s the stalled-recorder
+           test stops the recorder for (restart_Controller: 11.3 s against
+           18.2 s with the default). multihost.xml keeps 10 s for real links. -->
+      <LeaseDuration>3s</LeaseDuration>
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>

@@ -22,7 +22,7 @@ services:
     # dies: a restarted bridge does not know what the robot did meanwhile, so
     # it holds joint damping (latched) until the operator resumes
     # (toehold-operator --resume); the chain follows its new robot_state
-    # once the dead one's DDS lease (10 s) has run out.
+    # once the dead one's DDS lease (3 s on loopback) has run out.
     restart: 1
     command: [toehold-bridge-mock, --realtime, --wait-state-readers, "2", "--duration={duration}", "--rt-priority={rt_priority}",
               "--cpu={bridge_cpu}"]

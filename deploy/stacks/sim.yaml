@@ -57,7 +57,7 @@ services:
   - name: controller
     # A crashed controller is started again and the chain resumes: it keeps no state the robot needs
     # (its tick gates start fresh and take the next tick; lockstep, the plant waits for it). Its commands
-    # are refused as a second writer's until the dead one's DDS lease runs out (Cyclone's default, 10 s).
+    # are refused as a second writer's until the dead one's DDS lease runs out (3 s: loopback.xml).
     # The plant is not restarted: it would start its scenario over (the chain follows a new plant,
     # ctest -R restart_Plant, but the recording would hold two runs; issue 13: restarts).
     restart: 3
