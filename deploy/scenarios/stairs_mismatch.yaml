@@ -3,10 +3,14 @@
 # URDF says, and each foot's four contact points 5 mm off where the
 # controller and estimator think they are (the left foot's 5 mm back, the
 # right's 5 mm inward). Everything else is stairs_paper.
-# Today this falls at step 2 (toehold-sim; each part alone: the masses climb
-# with 16 mm of height error, the contact offsets together fall at step 9):
-# the controller does not absorb it yet (issue 15). An integral on the ICP
-# and height errors (k 4-10 /s^2, 100-400 /s^3) did not help.
+# Today this falls in the third footstep's single support (toehold-sim,
+# 2026-12-24: two footsteps landed). Each part alone climbs, outside the
+# paper's bounds: the masses with the true CoM 16 mm off z_d (the plant's
+# CoM 14 mm above the model's; touchdown 2.85 mm, ICP 3.58 mm), the contact
+# offsets with touchdown 7.50 mm and ICP 4.80 mm. Together a toe-line
+# single support needs a sustained CMP offset of about 20 mm, paid back at
+# -50 mm in transfer: the controller does not absorb it yet (issue 15). An
+# integral on the ICP and height errors (k 4-10 /s^2, 100-400 /s^3) did not help.
 name: stairs_mismatch
 description: "stairs_paper with the plant off the controller's model (torso +10 %, thighs -10 %, foot contact points 5 mm off)"
 duration: auto                # the walk to its end, then 2 s standing (Scenario::walk_end)

@@ -124,7 +124,7 @@ class GaitEnvelope(unittest.TestCase):
             check(m, case, what)
             self.assertLessEqual(m["touchdown_error_mm_max"], 3.0, what)  # the last steps too
         flat = [{"robot.pelvis_position": "[20.0, 10.0, auto]"}]
-        long = [{"walking.steps": 30, "walking.step_length": 0.30, "duration": 25}]
+        long = [{"walking.steps": 30, "walking.step_length": 0.30}]  # duration: auto, the walk's nominal end + 2 s
         steep = [{"robot.pelvis_position": "[9.0, 0.0, auto]", "world.stairs.start_x": 9.2}]
         flat_runs, long_runs, steep_runs = self.start("walk_flat", flat), self.start("walk_flat", long), \
             self.start("stairs_steep", steep)
