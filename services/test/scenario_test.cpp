@@ -233,6 +233,9 @@ TEST(Scenario, WalkingSectionIsReadAndChecked) {
   EXPECT_NE(ErrorOf(std::string(kMinimal) + "walking: {steps: 2, start_time: 0.5, swing_time: -1}\n")
                 .find("walking.swing_time: expected a finite number in [0.1, 5]"),
             std::string::npos);
+  EXPECT_EQ(ErrorOf(std::string(kMinimal) + "walking: {steps: 2, start_time: 0.5, step_length: -0.2}\n"),
+            "test.yaml: walking.step_length: expected a forward step, 0 to 0.6 m (walking backward is not supported: "
+            "toe-off, pseudo-CMP and touchdown ICP are planned for forward steps), got -0.2");
   EXPECT_NE(ErrorOf(std::string(kMinimal) + "contact: {non_foot: ghost}\n")
                 .find("contact.non_foot: expected 'collide' or 'detect', got 'ghost'"),
             std::string::npos);
