@@ -83,6 +83,12 @@ class Walking(unittest.TestCase):
         self.assertIsNone(m["toe_only_stance_fraction"], "no toes-only stance on flat ground")
         # toehold-sim, the same loop in one process without DDS: the same run.
         testkit.assert_sim_matches(self, "walk_flat", m, run)
+        # Every command recorded from tick 0: the controller's first waits for the recorder's reader (sim.yaml's
+        # command_readers; written before it matched, a command is never recorded and counts as a missed tick).
+        with tempfile.TemporaryDirectory() as tmp:
+            for topic in ("joint_command", "controller_diagnostics"):
+                ticks = analyze.load_topic(os.path.join(run, "recording.mcap"), topic, tmp)["header.tick"]
+                self.assertEqual(int(min(ticks)), 0, topic)
         for png in ("fig6_tracking.png", "fig7_overhead.png"):
             with open(os.path.join(run, "plots", png), "rb") as f:
                 self.assertEqual(f.read(8), PNG, png)
