@@ -514,7 +514,9 @@ def table(m):
     rows = [
         ("scenario", m["scenario"]),
         ("fell", fmt(m["fell"]) + (f" (t = {m['fall_time_s']} s, {fall_step_text(m)}, {m['fall_state']})" if m["fell"] else "")),
-        ("steps", f"{m['steps_completed']}/{m['steps_planned']}"),
+        ("steps", f"{m['steps_completed']}/{m['steps_planned']}"
+                  + (" (the run ended mid-walk, not fallen: see its duration)"
+                     if not m["fell"] and m["steps_completed"] < m["steps_planned"] else "")),
         ("s per 10 steps", fmt(m["seconds_per_10_steps"], " s")),
         ("CoM height error max / rms", f"{fmt(m['com_height_error_max_m'], ' m')} / {fmt(m['com_height_error_rms_m'], ' m')}"),
         ("touchdown error mean / max", f"{fmt(m['touchdown_error_mm_mean'], ' mm')} / {fmt(m['touchdown_error_mm_max'], ' mm')}"),
