@@ -59,7 +59,6 @@ Recorder::Recorder(ServiceNode& node, const RecorderOptions& options)
   }
   writer_.Open(options.output, options.mcap);
   if (!options.scenario_metadata.empty()) writer_.AddMetadata(kScenarioMetadataName, options.scenario_metadata);
-  RecordingChannels channels;
   for (const TopicInfo& info : kAllTopics) {
     if (!options.topics.empty() &&
         std::find(options.topics.begin(), options.topics.end(), info.name) == options.topics.end()) {
@@ -70,7 +69,8 @@ Recorder::Recorder(ServiceNode& node, const RecorderOptions& options)
     s.topic = std::make_unique<dds::Topic>(MakeTopic(node.participant(), info, node.mode()));
     s.reader = std::make_unique<dds::RawReader>(node.participant(), *s.topic,
                                                 dds::Qos::RecorderReader(s.topic->profile(), history_depth_));
-    s.channel = channels.Add(writer_, info, node.mode());
+    s.channel = channels_.Add(writer_, info, node.mode());
+    if (info.kind == TopicKind::kStream) s.source.emplace();
     streams_.push_back(std::move(s));
   }
   for (size_t i = 0; i < streams_.size(); ++i) node_.Attach(*streams_[i].reader, static_cast<dds_attach_t>(i + 1));
@@ -112,17 +112,26 @@ size_t Recorder::Drain(dds_attach_t token) {
       const uint32_t size = ddsi_serdata_size(batch[k]);
       buffer_.resize(size);
       ddsi_serdata_to_ser(batch[k], 0, size, buffer_.data());  // the CDR as received
-      NoteSeq(s, infos[k].publication_handle,
-              std::string_view(reinterpret_cast<const char*>(buffer_.data()), buffer_.size()));
+      const dds_instance_handle_t from = infos[k].publication_handle;
+      const bool admitted = !s.source || s.source->Admit(from, [&](uint64_t w) { return s.reader->IsMatched(w); });
+      // A second writer's numbering says nothing of what the source's lost.
+      if (admitted) NoteSeq(s, from, std::string_view(reinterpret_cast<const char*>(buffer_.data()), buffer_.size()));
       if (!writer_.is_open()) {
         ++s.unwritten;  // the recording ended on a write error
       } else {
         if (write_delay_.count() > 0) std::this_thread::sleep_for(write_delay_);
-        ++s.count;
+        uint16_t channel = s.channel;
+        uint64_t& count = admitted ? s.count : s.second_writer;
+        ++count;
         ++recorded_;
         try {
-          writer_.Write(s.channel, static_cast<uint32_t>(s.count), now,
-                        static_cast<uint64_t>(infos[k].source_timestamp), buffer_.data(), size);
+          if (!admitted) {
+            if (s.second_writer_channel == 0)
+              s.second_writer_channel = channels_.AddSecondWriter(writer_, *s.info, node_.mode());
+            channel = s.second_writer_channel;
+          }
+          writer_.Write(channel, static_cast<uint32_t>(count), now, static_cast<uint64_t>(infos[k].source_timestamp),
+                        buffer_.data(), size);
         } catch (const mcap::WriteError& e) {
           OnWriteError(e, false);  // the sample was in the chunk that failed: taken out of the counts again
         }
@@ -206,6 +215,7 @@ std::map<std::string, std::string> Recorder::Record(const std::string& ended) co
     const std::string topic(s.info->name);
     r[topic + ".recorded"] = std::to_string(s.count);
     r[topic + ".dropped"] = std::to_string(s.dropped);
+    if (s.second_writer) r[topic + std::string(kSecondWriterSuffix) + ".recorded"] = std::to_string(s.second_writer);
     dropped += s.dropped;
   }
   r["recorded"] = std::to_string(recorded_);
@@ -271,8 +281,11 @@ void Recorder::Close() {
   }
   for (const Stream& s : streams_) {
     if (s.count || s.dropped || s.unwritten) {
-      spdlog::info("  {:<34} {:>8} samples, {} dropped{}", s.info->name, s.count, s.dropped,
-                   s.unwritten ? fmt::format(", {} not written", s.unwritten) : std::string());
+      spdlog::info("  {:<34} {:>8} samples, {} dropped{}{}", s.info->name, s.count, s.dropped,
+                   s.unwritten ? fmt::format(", {} not written", s.unwritten) : std::string(),
+                   s.second_writer ? fmt::format(", {} of a second writer (on {}{})", s.second_writer, s.info->name,
+                                                 kSecondWriterSuffix)
+                                   : std::string());
     }
   }
   spdlog::info("recorded {} samples to {} ({} not recorded, {} lost in transport){}", recorded_, output_,

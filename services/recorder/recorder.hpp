@@ -32,11 +32,14 @@
 #include <chrono>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "toehold/mcap/mcap.hpp"
+#include "toehold/services/recording.hpp"
 #include "toehold/services/service.hpp"
+#include "toehold/services/tick.hpp"
 
 namespace toehold::services {
 
@@ -86,6 +89,14 @@ class Recorder {
     uint64_t dropped = 0;                                // missing by seq
     uint64_t unwritten = 0;                              // taken but not in the file (a write error)
     std::map<dds_instance_handle_t, uint64_t> last_seq;  // per writer
+    // A per-tick stream has one source (StreamSource, as the services take
+    // it): another writer's samples (a forger, a replay, a second stack, a
+    // restarted writer while the dead one's lease lasts) go to
+    // "<topic>/second_writer", kept but apart, so that what the recording
+    // says the robot did is what the services took.
+    std::optional<StreamSource> source;
+    uint16_t second_writer_channel = 0;  // 0: not yet made
+    uint64_t second_writer = 0;          // samples recorded there
   };
   void NoteSeq(Stream& s, dds_instance_handle_t writer, std::string_view cdr);
   void OnWriteError(const mcap::WriteError& e, bool record_written);
@@ -95,6 +106,7 @@ class Recorder {
 
   ServiceNode& node_;
   mcap::Writer writer_;
+  RecordingChannels channels_;
   std::vector<Stream> streams_;
   std::vector<uint8_t> buffer_;
   uint64_t recorded_ = 0;

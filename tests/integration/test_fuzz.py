@@ -137,6 +137,14 @@ class Fuzz(unittest.TestCase):
             rows = export(recording, topic, os.path.join(self.dir, topic.replace("/", "_") + ".csv"))
             fuzzed[topic] = sum(int(r["publish_time_ns"]) < FUZZ_STAMP_LIMIT for r in rows)
         print("fuzz samples past Cyclone's deserializer (recorded): " + json.dumps(fuzzed), flush=True)
+        # A per-tick stream's topic holds its source's samples only, as the services took them: the fuzzer's, a
+        # second writer's, are on "<topic>/second_writer" (so deploy/analyze reads what the robot did).
+        for topic in ("robot_state", "estimator_state", "planner_reference", "joint_command"):
+            self.assertEqual(fuzzed[topic], 0, f"{topic}: a second writer's samples among the source's")
+            second = export(recording, topic + "/second_writer", os.path.join(self.dir, topic + "_second.csv"))
+            self.assertGreater(len(second), SAMPLES // 2, f"{topic}/second_writer")
+            self.assertEqual(sum(int(r["publish_time_ns"]) >= FUZZ_STAMP_LIMIT for r in second), 0,
+                             f"{topic}/second_writer: the stack's own samples there")
 
         # No NaN or Inf on any output of the stack's own services; every tick answered.
         for topic in OUTPUTS:

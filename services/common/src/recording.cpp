@@ -10,15 +10,26 @@
 
 namespace toehold::services {
 
-uint16_t RecordingChannels::Add(mcap::Writer& writer, const TopicInfo& info, TimeMode mode) {
+uint16_t RecordingChannels::Schema(mcap::Writer& writer, const TopicInfo& info) {
   auto it = schema_of_.find(info.type_name);
   if (it == schema_of_.end()) {
     const std::string name(info.type_name);
     it = schema_of_.emplace(info.type_name, writer.AddSchema(name, "omgidl", IdlSchema::Builtin().Flattened(name)))
              .first;
   }
-  return writer.AddChannel(it->second, std::string(info.name), "cdr",
+  return it->second;
+}
+
+uint16_t RecordingChannels::Add(mcap::Writer& writer, const TopicInfo& info, TimeMode mode) {
+  return writer.AddChannel(Schema(writer, info), std::string(info.name), "cdr",
                            {{"qos_profile", dds::ToString(ProfileFor(info.kind, mode))}});
+}
+
+uint16_t RecordingChannels::AddSecondWriter(mcap::Writer& writer, const TopicInfo& info, TimeMode mode) {
+  return writer.AddChannel(
+      Schema(writer, info), std::string(info.name) + std::string(kSecondWriterSuffix), "cdr",
+      {{"qos_profile", dds::ToString(ProfileFor(info.kind, mode))},
+       {"toehold.second_writer", "samples of a writer other than the stream's source, refused by the services"}});
 }
 
 std::optional<uint64_t> HeaderSeq(const TopicInfo& info, std::string_view cdr) {

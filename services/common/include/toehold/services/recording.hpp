@@ -16,12 +16,19 @@
 
 namespace toehold::services {
 
+// A per-tick stream's second writers are recorded on "<topic>" this suffix.
+inline constexpr std::string_view kSecondWriterSuffix = "/second_writer";
+
 class RecordingChannels {
  public:
   // Adds the topic's schema (once per type) and its channel to `writer`.
   uint16_t Add(mcap::Writer& writer, const TopicInfo& info, TimeMode mode);
+  // The channel "<topic>/second_writer" of the same schema: the samples of a
+  // writer other than the stream's source (the recorder's StreamSource).
+  uint16_t AddSecondWriter(mcap::Writer& writer, const TopicInfo& info, TimeMode mode);
 
  private:
+  uint16_t Schema(mcap::Writer& writer, const TopicInfo& info);
   std::map<std::string_view, uint16_t> schema_of_;
 };
 
