@@ -230,8 +230,8 @@ void Recorder::OnWriteError(const mcap::WriteError& e, bool record_written) {
   // The chunk that did not fit leaves the file: its samples are not recorded.
   for (const auto& [channel, n] : writer_.DiscardOpenChunk()) {
     for (Stream& s : streams_) {
-      if (s.channel != channel) continue;
-      s.count -= n;
+      if (channel != s.channel && channel != s.second_writer_channel) continue;  // channel ids start at 1
+      (s.channel == channel ? s.count : s.second_writer) -= n;
       s.unwritten += n;
       recorded_ -= n;
     }
