@@ -330,7 +330,6 @@ void Planner::PlanFootsteps(const PlannerInput& in) {
       f.toe.y() += mid.y();
     }
   }
-  height_ = HeightTrajectory();
   // The swing time of this walk: long strides swing longer (swing_speed_max),
   // and so do high ones (swing_lift_speed_max).
   double stride = 0, lift = 0;
@@ -356,6 +355,7 @@ double Planner::NominalWalkTime(const PlannerInput& in) const {
 void Planner::PlanWalk(const PlannerInput& in) {
   const WalkingConfig& w = cfg_.walking;
   PlanFootsteps(in);
+  height_ = HeightTrajectory();
   if (steps_.empty()) return;
   // Along the walk: on stairs the tread, on flat ground the step length.
   const Vector3d heading(std::cos(steps_[0].yaw), std::sin(steps_[0].yaw), 0);
@@ -368,9 +368,13 @@ void Planner::PlanWalk(const PlannerInput& in) {
   PlanTouchdownIcp();
   // Climbing a flight: the torso leans toward it over the first step.
   if (w.stairs && FlightSteps() > 0 && steps_.front().toes_only) {
-    const StairsGeometry& g = w.stairs_geometry;
-    BeginLean(w.torso_lean_fraction * std::atan2(g.rise, g.tread), in.time);
+    BeginLean(FlightLean(), in.time);
   }
+}
+
+double Planner::FlightLean() const {
+  const StairsGeometry& g = cfg_.walking.stairs_geometry;
+  return cfg_.walking.torso_lean_fraction * std::atan2(g.rise, g.tread);
 }
 
 void Planner::BeginLean(double to, double time) {
@@ -912,8 +916,7 @@ const Reference& Planner::Update(const PlannerInput& in) {
     }
     if (take_over_ && spine_pitch_ >= 0 && cfg_.walking.stairs && (toes_only_[0] || toes_only_[1])) {
       // On a stair: the flight's lean, as the planner before had it (PlanWalk), not upright at once.
-      const StairsGeometry& g = cfg_.walking.stairs_geometry;
-      const double lean = cfg_.walking.torso_lean_fraction * std::atan2(g.rise, g.tread);
+      const double lean = FlightLean();
       ref_.q_u_d(spine_pitch_) = lean;
       lean_ = {lean, lean, in.time, 1.0};
     }

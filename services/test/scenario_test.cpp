@@ -236,6 +236,9 @@ TEST(Scenario, WalkingSectionIsReadAndChecked) {
   EXPECT_EQ(ErrorOf(std::string(kMinimal) + "walking: {steps: 2, start_time: 0.5, step_length: -0.2}\n"),
             "test.yaml: walking.step_length: expected a forward step, 0 to 0.6 m (walking backward is not supported: "
             "toe-off, pseudo-CMP and touchdown ICP are planned for forward steps), got -0.2");
+  EXPECT_NE(ErrorOf(std::string(kMinimal) + "walking: {steps: 2, start_time: 0.5, step_length: -0.8}\n")
+                .find("walking.step_length: expected a forward step, 0 to 0.6 m"),
+            std::string::npos);
   EXPECT_NE(ErrorOf(std::string(kMinimal) + "contact: {non_foot: ghost}\n")
                 .find("contact.non_foot: expected 'collide' or 'detect', got 'ghost'"),
             std::string::npos);

@@ -513,12 +513,12 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.swing_lift_speed_max = w.Number("swing_lift_speed_max", wc.swing_lift_speed_max, 0.0, 10.0);
       wc.transfer_time = w.Number("transfer_time", wc.transfer_time, 0.05, 5);
       wc.transfer_cop_reach = w.Number("transfer_cop_reach", wc.transfer_cop_reach, 0, 1);
-      wc.step_length = w.Number("step_length", wc.step_length, -0.6, 0.6);
       // Backward steps plan the toe-off, the pseudo-CMP and the touchdown ICP
       // as forward ones (measured: -0.2 m steps fell at the third footstep,
       // -0.15 m ones without toe-off at reach at the fifth): refused, not
-      // walked into a fall.
-      if (wc.step_length < 0)
+      // walked into a fall. One range check, so that -0.8 and -0.2 get the same answer.
+      wc.step_length = w.Number("step_length", wc.step_length);
+      if (!(wc.step_length >= 0 && wc.step_length <= 0.6))
         w.Fail(w.KeyPath("step_length"),
                "a forward step, 0 to 0.6 m (walking backward is not supported: toe-off, pseudo-CMP and touchdown ICP "
                "are planned for forward steps)",

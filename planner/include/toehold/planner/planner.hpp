@@ -274,6 +274,7 @@ class Planner {
   void FollowIcp(const IcpPingPong& p, double t);
   void UpdateHeight(const PlannerInput& in);
   void BeginLean(double to, double time);
+  double FlightLean() const;  // rad: the torso's lean on a flight (torso_lean_fraction of its slope)
   void UpdateLean(double time);
   double Omega() const;
 

@@ -42,7 +42,7 @@ struct Scenario {
 inline constexpr double kSettleAfterWalk = 2.0;
 
 // "" when the run of `duration` s lets the scenario's walk end; else a
-// warning that it stops mid-walk, with both times.
+// warning that it may stop mid-walk, with both times.
 std::string DurationWarning(const Scenario& scenario, double duration);
 
 // Where the robot starts, horizontally (robot.pelvis_position x, y): the
