@@ -2,15 +2,25 @@
 # (issue 15): the torso 10 % heavier and both thighs 10 % lighter than the
 # URDF says, and each foot's four contact points 5 mm off where the
 # controller and estimator think they are (the left foot's 5 mm back, the
-# right's 5 mm inward). Everything else is stairs_paper.
-# Today this falls in the third footstep's single support (toehold-sim,
-# 2026-12-24: two footsteps landed). Each part alone climbs, outside the
-# paper's bounds: the masses with the true CoM 16 mm off z_d (the plant's
-# CoM 14 mm above the model's; touchdown 2.85 mm, ICP 3.58 mm), the contact
-# offsets with touchdown 7.50 mm and ICP 4.80 mm. Together a toe-line
-# single support needs a sustained CMP offset of about 20 mm, paid back at
-# -50 mm in transfer: the controller does not absorb it yet (issue 15). An
-# integral on the ICP and height errors (k 4-10 /s^2, 100-400 /s^3) did not help.
+# right's 5 mm inward). Everything else is stairs_paper, but for one line:
+# walking.step_timing (the planner's step timing from the ICP).
+# Why: on the left foot's toes the real CoP is 5 mm behind where the
+# controller puts it, with no sagittal room to move it, and single support
+# starts with the ICP only 1-2 cm ahead of the toes, so the ICP runs ahead
+# of its reference (10 mm by the swing's end). Without step timing the
+# step then lands on time with the ICP past the new toes, the trailing
+# foot unloads at once, its knee straightens into its stop (12 rad/s) and
+# the robot falls in the third footstep (toehold-sim, 2026-12-24: two
+# footsteps landed; an integral on the ICP and height errors, k 4-10 /s^2
+# and 100-400 /s^3, did not help). With it, the swing comes sooner by what
+# the ICP has gained and the climb lands all twelve footsteps, outside the
+# paper's bounds: touchdown 8.0 mm, ICP at the switch 5.1 mm, the true CoM
+# 15 mm off z_d (the plant's CoM is 14 mm above the model's), on every
+# solver seed 1-5; on seeds 2-5 the head dips into the stairs for 0.25 s
+# in the third footstep (the pelvis pitched forward), which with every link
+# colliding would be a blow. It is off in the other scenarios: stairs_paper keeps its
+# bounds with it (1.90 / 2.12 mm), stairs_steep (every link colliding)
+# falls at its third step.
 name: stairs_mismatch
 description: "stairs_paper with the plant off the controller's model (torso +10 %, thighs -10 %, foot contact points 5 mm off)"
 duration: auto                # the walk to its end, then 2 s standing (Scenario::walk_end)
@@ -66,6 +76,7 @@ walking:
   trailing_pitch: 0.8         # rad, toes down: the heel rises as the trailing leg stretches
   toe_margin: 0.02            # m past the nosing
   close_at_top: true          # the climb ends with both feet flat on the top landing (two closing footsteps)
+  step_timing: true           # an ICP ahead of its reference on a toe line brings the touchdown sooner
 model_mismatch:
   - {link: torso, mass_scale: 1.1}
   - {link: l_thigh, mass_scale: 0.9}

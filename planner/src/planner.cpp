@@ -866,6 +866,45 @@ void Planner::AdjustStep(const PlannerInput& in, double tau) {
   adjusting_ = true;
 }
 
+// The single support's phase: time since lift-off, unless step timing
+// (WalkingConfig::step_timing) is on and the stance stands on its toes.
+// There the CoP has no sagittal room, so an ICP ahead of its reference
+// (a CoP that is not where the model puts it, a push) cannot be brought
+// back by the CoP: the step comes sooner instead. The phase at which the reference, diverging from the
+// nominal pseudo-CMP c, would be where the measured ICP is along the walk,
+// phi = ln(((xi - c) . fwd) / ((r_j - c) . fwd)) / omega0, pulls the phase
+// (rate 1 + step_timing_gain (phi - phase), within the rate limits), and the
+// swing, its touchdown and the ICP reference follow the phase.
+void Planner::AdvancePhase(const PlannerInput& in) {
+  const WalkingConfig& w = cfg_.walking;
+  if (phase_epoch_ != phase_start_) {
+    phase_epoch_ = phase_start_;
+    phase_ahead_ = 0;
+    phase_ = in.time - phase_start_;
+    phase_rate_ = 1;
+    phase_time_ = in.time;
+    return;
+  }
+  const double dt = in.time - phase_time_;
+  phase_time_ = in.time;
+  double rate = 1;
+  const int stance = 1 - sm_->swing_foot();
+  if (w.step_timing && toes_only_[stance]) {
+    const double omega = ping_pong_.omega0;
+    const Eigen::Vector2d fwd = Flat(stance_[stance].R.col(0)).normalized().head<2>();
+    const Eigen::Vector2d c = ref_.pcmp_nominal.head<2>(), xi = (in.com + in.com_velocity / omega).head<2>();
+    const double a0 = (ping_pong_.r_j - c).dot(fwd), a = (xi - c).dot(fwd);
+    constexpr double kMin = 1e-3;  // m: ahead of the pseudo-CMP, or the phase says nothing
+    if (a0 > kMin && a > kMin) {
+      const double phi = std::log(a / a0) / omega;
+      rate = std::clamp(1 + w.step_timing_gain * (phi - phase_), w.step_timing_rate_min, w.step_timing_rate_max);
+    }
+  }
+  phase_rate_ = rate;
+  phase_ahead_ += (rate - 1) * dt;  // the phase is the time since lift-off plus what it has gained
+  phase_ = in.time - phase_start_ + phase_ahead_;
+}
+
 void Planner::FollowIcp(const IcpPingPong& p, double t) {
   const Eigen::Vector2d r = p.Position(t), v = p.Velocity(t);
   ref_.icp_d = Vector3d(r.x(), r.y(), 0);
@@ -1005,8 +1044,9 @@ const Reference& Planner::Update(const PlannerInput& in) {
                                std::to_string(w.fall_pelvis_tilt) + " rad)";
     }
     if (ref_.state == WalkingState::kSingleSupport) {
-      tick.swing_elapsed = t;
-      tick.swing_touchdown = in.foot_in_contact[swing] && t >= w.touchdown_min_fraction * w.swing_time;
+      AdvancePhase(in);
+      tick.swing_elapsed = phase_;
+      tick.swing_touchdown = in.foot_in_contact[swing] && phase_ >= w.touchdown_min_fraction * w.swing_time;
     }
     if (sm_->Step(tick)) {
       ref_.state = sm_->state();
@@ -1020,8 +1060,13 @@ const Reference& Planner::Update(const PlannerInput& in) {
     ref_.steps_planned = static_cast<uint32_t>(steps_.size());
     ref_.steps_completed = static_cast<uint32_t>(sm_->steps_completed());
   }
-  const double tau = in.time - phase_start_;
+  double tau = in.time - phase_start_;
   if (ref_.state == WalkingState::kSingleSupport) {
+    // The swing and the ICP reference run on the step's phase (AdvancePhase):
+    // its rate scales their velocities, its square their accelerations.
+    if (phase_epoch_ != phase_start_) AdvancePhase(in);  // entered this tick
+    tau = phase_;
+    const double rate = phase_rate_, rate2 = rate * rate;
     const int swing = sm_->swing_foot();
     FootReference& r = ref_.feet[swing];
     r.constraint = FootConstraint::kFree;
@@ -1032,19 +1077,20 @@ const Reference& Planner::Update(const PlannerInput& in) {
     const double t_path = down ? tau - swing_->duration() : tau;
     r.X_d.p = path.Position(t_path);
     r.X_d.R = model::ExpSO3(b.s * swing_rotation_) * swing_R0_;
-    r.V_d << b.ds / T_turn * swing_rotation_, path.Velocity(t_path);
-    r.A_ff << b.dds / (T_turn * T_turn) * swing_rotation_, path.Acceleration(t_path);
+    r.V_d << rate * b.ds / T_turn * swing_rotation_, rate * path.Velocity(t_path);
+    r.A_ff << rate2 * b.dds / (T_turn * T_turn) * swing_rotation_, rate2 * path.Acceleration(t_path);
     AdjustStep(in, tau);
     if (adjusting_) {
       for (int i = 0; i < 2; ++i) {
         const Quintic& q = adjust_path_[static_cast<size_t>(i)];
         const double u = std::min(tau, q.x1);
         r.X_d.p(i) += q.F(u);
-        r.V_d(3 + i) += tau < q.x1 ? q.dF(u) : 0.0;
-        r.A_ff(3 + i) += tau < q.x1 ? q.ddF(u) : 0.0;
+        r.V_d(3 + i) += tau < q.x1 ? rate * q.dF(u) : 0.0;
+        r.A_ff(3 + i) += tau < q.x1 ? rate2 * q.ddF(u) : 0.0;
       }
     }
     FollowIcp(ping_pong_, tau);
+    ref_.icp_velocity_d *= rate;
     if (adjusting_) {
       // Sideways, the error handed to the step leaves the ICP reference: it
       // diverges from the same pseudo-CMP, offset so that it reaches the
@@ -1060,7 +1106,7 @@ const Reference& Planner::Update(const PlannerInput& in) {
       const Eigen::Vector2d fwd = Flat(stance_[1 - swing].R.col(0)).normalized().head<2>();
       const Eigen::Vector2d shift = adjust_ - adjust_.dot(fwd) * fwd;
       ref_.icp_d.head<2>() += k * shift;
-      if (tau < w.swing_time) ref_.icp_velocity_d.head<2>() += omega * k * shift;
+      if (tau < w.swing_time) ref_.icp_velocity_d.head<2>() += rate * omega * k * shift;
     }
   } else if (ref_.state == WalkingState::kTransfer && transfer_ping_pong_) {
     FollowIcp(transfer_icp_, tau);

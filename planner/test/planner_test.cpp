@@ -596,6 +596,73 @@ TEST(Planner, HighStepsSwingLongerAtTheSwingFootsLiftSpeedLimit) {
   EXPECT_DOUBLE_EQ(SwingTimeOfWalk(model, cfg), 0.35);
 }
 
+// The single supports' durations of a climb on scripted state whose ICP
+// runs `ahead` m ahead of its reference along the walk (+x) in every single
+// support (the CoM converging on that point instead of the reference), the
+// swing foot reported down when its swing has ended.
+std::vector<double> SingleSupportDurations(const model::Model& model, PlannerConfig cfg, double ahead) {
+  Planner planner(model, cfg);
+  PlannerInput in = StandingInput(0.02);
+  const double dt = 1e-3, omega = std::sqrt(9.81 / cfg.walking.com_height);
+  std::vector<double> out;
+  double start = -1;
+  for (int k = 0; k < 12000; ++k) {
+    in.time = k * dt;
+    if (k == 500) planner.Start();
+    Reference r = planner.Update(in);
+    const bool single = r.state == WalkingState::kSingleSupport;
+    if (single && start < 0) start = in.time;
+    if (!single && start >= 0) {
+      out.push_back(in.time - start);
+      start = -1;
+    }
+    // In single support at the planner's omega0 of the stance, so that the
+    // ICP it measures is the one scripted.
+    const int stance = r.feet[0].constraint == FootConstraint::kFree ? 1 : 0;
+    if (single) r.icp_d.x() += ahead;
+    FollowReference(r, single ? planner.OmegaOn(stance) : omega, dt, in);
+  }
+  EXPECT_EQ(planner.state(), WalkingState::kHalt);
+  return out;
+}
+
+// Step timing (WalkingConfig::step_timing): on a toes-only stance, where
+// the CoP has no room along the walk, an ICP ahead of its reference brings
+// the touchdown sooner, by about the time the reference needs to get where
+// the ICP is (ln(1 + e / (xi_d - c)) / omega0 grows the shorter the step);
+// one behind its reference does not hold the step back (rate_min 1); the
+// first stance, flat on the ground, keeps its time; and off, every single
+// support lasts the swing time.
+TEST(Planner, AnIcpAheadOnAToeLineBringsTheTouchdownSooner) {
+  const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
+  PlannerConfig cfg = PitchLineStairs();
+  const std::vector<double> plain = SingleSupportDurations(model, cfg, 0.005);
+  cfg.walking.step_timing = true;
+  const std::vector<double> on_plan = SingleSupportDurations(model, cfg, 0.0);
+  const std::vector<double> ahead = SingleSupportDurations(model, cfg, 0.005);
+  const std::vector<double> behind = SingleSupportDurations(model, cfg, -0.005);
+  ASSERT_EQ(plain.size(), 4u);
+  ASSERT_EQ(ahead.size(), 4u);
+  ASSERT_EQ(on_plan.size(), 4u);
+  ASSERT_EQ(behind.size(), 4u);
+  const double T = SwingTimeOfWalk(model, PitchLineStairs());
+  for (size_t j = 0; j < 4; ++j) {
+    std::printf("single support %zu: %.3f s plain, %.3f on plan, %.3f ICP 5 mm ahead, %.3f 5 mm behind\n", j, plain[j],
+                on_plan[j], ahead[j], behind[j]);
+    EXPECT_NEAR(plain[j], T, 1.5e-3) << j;
+    // An ICP on its reference: the phase is the time (the scripted CoM,
+    // moved after the planner's tick, leads the reference by one tick: 4 ms
+    // sooner over a step).
+    EXPECT_NEAR(on_plan[j], T, 5e-3) << j;
+    EXPECT_NEAR(behind[j], T, 1.5e-3) << j;
+  }
+  EXPECT_NEAR(ahead[0], T, 1.5e-3) << "the first stance is flat on the ground";
+  for (size_t j = 1; j < 4; ++j) {
+    EXPECT_LT(ahead[j], T - 0.02) << j;
+    EXPECT_GE(ahead[j], T / cfg.walking.step_timing_rate_max - 1.5e-3) << j;  // at most the rate limit
+  }
+}
+
 // A pushed walk on scripted state: the "robot"'s ICP xi follows the linear
 // inverted pendulum about its CMP (xi_dot = omega0 (xi - CMP)), the CMP the
 // reference's plus a proportional ICP feedback that saturates (a CoP can

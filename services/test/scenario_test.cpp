@@ -214,6 +214,16 @@ TEST(Scenario, WalkingSectionIsReadAndChecked) {
   EXPECT_DOUBLE_EQ(s.start_time, 1.5);
   EXPECT_DOUBLE_EQ(s.walking.stairs_geometry.rise, 0.35);
   EXPECT_LT(ParseScenario(kMinimal, "t.yaml", Robot()).start_time, 0) << "no walking section: no start command";
+  EXPECT_FALSE(s.walking.step_timing) << "step timing is off unless asked for";
+  const Scenario timed =
+      ParseScenario(stairs + "walking: {steps: 4, start_time: 1.5, step_timing: true, step_timing_rate_max: 1.3}\n",
+                    "t.yaml", Robot());
+  EXPECT_TRUE(timed.walking.step_timing);
+  EXPECT_DOUBLE_EQ(timed.walking.step_timing_rate_max, 1.3);
+  EXPECT_DOUBLE_EQ(timed.walking.step_timing_rate_min, 1.0);
+  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2, start_time: 1, step_timing_rate_min: 1.5}\n")
+                .find("walking.step_timing_rate_min: expected a finite number in [0.1, 1]"),
+            std::string::npos);
   // Each refusal names the key and what was expected.
   EXPECT_NE(ErrorOf(stairs + "walking: {steps: 5, start_time: 1}\n")
                 .find("walking.steps: expected at most world.stairs.count (4), got 5"),

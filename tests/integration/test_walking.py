@@ -4,7 +4,7 @@ deploy/launch starts plant, estimator, planner, controller, operator and
 recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
 the plots from the recording alone, and the metrics are checked.
 
-    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsNoise | StairsSteep | StairsLowClimbs |
+    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsNoise | StairsMismatch | StairsSteep | StairsLowClimbs |
                     StairsLong | WalkPush
 """
 import json
@@ -181,6 +181,46 @@ class Walking(unittest.TestCase):
                 m, _ = run.result()
                 self.check_noisy_climb(m, quiet)
 
+    def test_stairs_mismatch(self):
+        # Issue 15: the paper's climb with the plant off the controller's
+        # model (torso +10 %, thighs -10 %, contact points 5 mm off), over
+        # DDS: every footstep landed, no fall, at the paper's pace, on the
+        # toes; touchdown within 10 mm and the ICP at the switch within
+        # 7 mm (8.0 / 5.1 mm measured; the paper's 3 / 2.5 mm are for a
+        # model that is the robot), the true CoM within 2 cm of z_d. Then,
+        # on toehold-sim, solver seeds 2-5 climb too, and without the
+        # planner's step timing the robot falls. Not hidden: under the
+        # paper's ground model the legs pass through the stairs as in
+        # stairs_paper, and on seeds 2-5 the head too, for 0.25 s in the
+        # third footstep (the pelvis pitched forward: the controller does
+        # not absorb the mismatch there, issue 15).
+        m, _ = run_scenario(self, "stairs_mismatch", plots=False)
+        self.check_mismatched_climb(m)
+        seeds = (2, 3, 4, 5)
+        runs = testkit.run_sims(self, [("stairs_mismatch", [f"solver.seed={seed}"], {"keep_recording": False})
+                                       for seed in seeds] +
+                                [("stairs_mismatch", ["walking.step_timing=false"], {"keep_recording": False})])
+        for seed, run in zip(seeds, runs):
+            with self.subTest(seed=seed):
+                self.check_mismatched_climb(run.result()[0])
+        off = runs[-1].result()[0]
+        self.assertTrue(off["fell"], off)
+        self.assertLess(off["steps_completed"], CLIMB_STEPS, off)
+
+    def check_mismatched_climb(self, m):
+        self.assertEqual(m["scenario"], "stairs_mismatch")
+        self.assertFalse(m["fell"], m)
+        self.assertEqual(m["steps_planned"], CLIMB_STEPS, m)
+        self.assertEqual(m["steps_completed"], CLIMB_STEPS, m)
+        self.assertEqual(m["missed_ticks"], 0, m)
+        self.assertLessEqual(m["seconds_per_10_steps"], 7.9, m)
+        self.assertLessEqual(m["com_height_error_max_m"], 0.02, m)
+        self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
+        self.assertLessEqual(m["touchdown_error_mm_mean"], 10.0, m)
+        self.assertLessEqual(m["icp_error_at_single_support_mm_mean"], 7.0, m)
+        self.assertLessEqual(set(m["non_foot_penetration_links"]),
+                             {"l_shin", "r_shin", "l_thigh", "r_thigh", "head"}, m)
+
     def test_stairs_steep(self):
         # A staircase the robot can physically climb (25 cm / 25 cm), every
         # link colliding: the climb, no non-foot contact, the paper's bounds.
@@ -255,6 +295,6 @@ class Walking(unittest.TestCase):
 
 if __name__ == "__main__":
     testkit.main(Walking, {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
-                           "StairsNoise": "test_stairs_noise",
+                           "StairsNoise": "test_stairs_noise", "StairsMismatch": "test_stairs_mismatch",
                            "StairsSteep": "test_stairs_steep", "StairsLowClimbs": "test_stairs_low_climbs", "StairsLong": "test_stairs_long",
                            "WalkPush": "test_walk_push"})

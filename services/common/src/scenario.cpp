@@ -538,6 +538,10 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.trailing_pitch = w.Number("trailing_pitch", wc.trailing_pitch, -0.8, 1.2);
       wc.toe_margin = w.Number("toe_margin", wc.toe_margin, 0, 0.1);
       wc.touchdown_min_fraction = w.Number("touchdown_min_fraction", wc.touchdown_min_fraction, 0, 1);
+      wc.step_timing = w.Bool("step_timing", wc.step_timing);
+      wc.step_timing_gain = w.Number("step_timing_gain", wc.step_timing_gain, 0, 100);
+      wc.step_timing_rate_min = w.Number("step_timing_rate_min", wc.step_timing_rate_min, 0.1, 1);
+      wc.step_timing_rate_max = w.Number("step_timing_rate_max", wc.step_timing_rate_max, 1, 5);
       wc.toes_only_on_stairs = w.Bool("toes_only_on_stairs", wc.toes_only_on_stairs);
       wc.close_at_top = w.Bool("close_at_top", wc.close_at_top);
       const std::string profile = w.String("height_profile", "paper");
@@ -567,7 +571,8 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
           "height_start_fraction, "
           "com_behind_toe, orbital_energy_limit, pcmp_back, pcmp_back_flat, swing_clearance, swing_waypoint_back, "
           "swing_pitch, "
-          "trailing_pitch, toe_margin, touchdown_min_fraction, toes_only_on_stairs, close_at_top, height_profile, "
+          "trailing_pitch, toe_margin, touchdown_min_fraction, step_timing, step_timing_gain, step_timing_rate_min, "
+          "step_timing_rate_max, toes_only_on_stairs, close_at_top, height_profile, "
           "icp_gate_along, "
           "icp_gate_across, icp_gate_wait, toe_off_fraction, toe_off_at_reach, stance_knee_min, toe_pitch_max, "
           "fall_height_error, "

@@ -120,7 +120,19 @@ struct WalkingConfig {
   double trailing_pitch = 0;
   double toe_margin = 0.02;             // m, toes past the nosing
   double touchdown_min_fraction = 0.5;  // of the swing time before contact counts as touchdown
-  bool toes_only_on_stairs = true;      // stance on a stair footstep is on the toes (FOOT_TOE_LINE)
+  // Step timing: on a toes-only stance the single support runs on a phase
+  // that follows the measured ICP along the walk (Planner::AdvancePhase):
+  // an ICP ahead of its reference brings the touchdown sooner. The phase's
+  // rate stays within [rate_min, rate_max]: with rate_min 1 a step never
+  // comes later than planned (slowed down to wait for an ICP behind its
+  // reference, stairs_paper's steps landed 3.3 mm off instead of 1.9 mm).
+  // Off by default: with every link colliding it makes stairs_steep fall
+  // at its third step (README, "Model mismatch"); stairs_mismatch has it on.
+  bool step_timing = false;
+  double step_timing_gain = 10.0;     // 1/s
+  double step_timing_rate_min = 1.0;  // the phase's rate bounds
+  double step_timing_rate_max = 1.2;
+  bool toes_only_on_stairs = true;  // stance on a stair footstep is on the toes (FOOT_TOE_LINE)
   // A climb that reaches the top step ends with two more footsteps, both
   // feet flat on the top landing (ClosingFootsteps): the robot halts as on
   // flat ground, no leg stretched down to the step below.
@@ -246,6 +258,7 @@ class Planner {
   void Latch(const PlannerInput& in);
   void PlanWalk(const PlannerInput& in);
   void PlanFootsteps(const PlannerInput& in);  // steps_ and this walk's swing time
+  void AdvancePhase(const PlannerInput& in);   // phase_, phase_rate_ (WalkingConfig::step_timing)
   void PitchLine(const PlannerInput& in);
   void PaperHeight(const PlannerInput& in);
   void PlanTouchdownIcp();
@@ -309,6 +322,10 @@ class Planner {
   // A flat trailing foot rises onto its toes when the CoM is this far past its toe (infinity: not pending).
   std::array<double, 2> toe_off_at_{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
   double phase_start_ = 0, energy_ = 0;
+  // Single support's phase (AdvancePhase): s, what it has gained on the
+  // time since lift-off, its rate, the tick it was advanced at, and the
+  // phase_start_ it belongs to.
+  double phase_ = 0, phase_ahead_ = 0, phase_rate_ = 1, phase_time_ = 0, phase_epoch_ = -1;
   // ICP: a smooth move (transfer, halt) or the ping-pong (single support).
   Vector3d icp_from_ = Vector3d::Zero(), icp_to_ = Vector3d::Zero();
   double icp_move_time_ = 0.3;
