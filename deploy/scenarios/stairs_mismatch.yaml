@@ -13,14 +13,15 @@
 # the robot falls in the third footstep (toehold-sim, 2026-12-24: two
 # footsteps landed; an integral on the ICP and height errors, k 4-10 /s^2
 # and 100-400 /s^3, did not help). With it, the swing comes sooner by what
-# the ICP has gained and the climb lands all twelve footsteps, outside the
-# paper's bounds: touchdown 8.0 mm, ICP at the switch 5.1 mm, the true CoM
-# 15 mm off z_d (the plant's CoM is 14 mm above the model's), on every
-# solver seed 1-5; on seeds 2-5 the head dips into the stairs for 0.25 s
-# in the third footstep (the pelvis pitched forward), which with every link
-# colliding would be a blow. It is off in the other scenarios: stairs_paper keeps its
-# bounds with it (1.90 / 2.12 mm), stairs_steep (every link colliding)
-# falls at its third step.
+# the ICP has gained (and an ICP ahead passes the transfer's gate), and the
+# climb lands all twelve footsteps, outside the paper's bounds: touchdown
+# 6.7 mm, ICP at the switch 4.4 mm, the true CoM 15 mm off z_d (the plant's
+# CoM is 14 mm above the model's), on every solver seed 1-5 (6.2-7.4 /
+# 3.8-4.9 mm); on seeds 2-5 the head dips into the stairs for 0.25 s in the
+# third footstep (the pelvis pitched forward), which with every link
+# colliding would be a blow. It is off in the other scenarios: stairs_paper
+# keeps its bounds with it (1.90 / 2.12 mm), but two staircases of the
+# collide map (20/25, 30/30) fall with it.
 name: stairs_mismatch
 description: "stairs_paper with the plant off the controller's model (torso +10 %, thighs -10 %, foot contact points 5 mm off)"
 duration: auto                # the walk to its end, then 2 s standing (Scenario::walk_end)

@@ -298,7 +298,14 @@ bool Planner::IcpConverged(const PlannerInput& in, int stance) const {
   const Vector3d forward = Flat(stance_[stance].R.col(0)).normalized();
   const Vector3d left(-forward.y(), forward.x(), 0);
   const Vector3d e = Flat(in.com + in.com_velocity / OmegaOn(stance) - ref_.icp_d);
-  const double a = e.dot(forward) / w.icp_gate_along, b = e.dot(left) / w.icp_gate_across;
+  double a = e.dot(forward) / w.icp_gate_along;
+  const double b = e.dot(left) / w.icp_gate_across;
+  // With step timing an ICP ahead along the walk does not hold a toes-only
+  // stance's transfer: waiting, it only runs further ahead (on a toe line
+  // nothing holds it), and the single support's phase takes it on
+  // (AdvancePhase). stairs_steep with step timing fell at its third step
+  // for a gate missed by 1-2 mm ahead, and climbs with this.
+  if (w.step_timing && toes_only_[stance]) a = std::min(a, 0.0);
   return a * a + b * b < 1;
 }
 

@@ -186,7 +186,7 @@ class Walking(unittest.TestCase):
         # model (torso +10 %, thighs -10 %, contact points 5 mm off), over
         # DDS: every footstep landed, no fall, at the paper's pace, on the
         # toes; touchdown within 10 mm and the ICP at the switch within
-        # 7 mm (8.0 / 5.1 mm measured; the paper's 3 / 2.5 mm are for a
+        # 7 mm (6.7 / 4.4 mm measured; the paper's 3 / 2.5 mm are for a
         # model that is the robot), the true CoM within 2 cm of z_d. Then,
         # on toehold-sim, solver seeds 2-5 climb too, and without the
         # planner's step timing the robot falls. Not hidden: under the

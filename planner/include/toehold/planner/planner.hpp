@@ -126,8 +126,10 @@ struct WalkingConfig {
   // rate stays within [rate_min, rate_max]: with rate_min 1 a step never
   // comes later than planned (slowed down to wait for an ICP behind its
   // reference, stairs_paper's steps landed 3.3 mm off instead of 1.9 mm).
-  // Off by default: with every link colliding it makes stairs_steep fall
-  // at its third step (README, "Model mismatch"); stairs_mismatch has it on.
+  // An ICP ahead of its reference then passes the transfer's ICP gate too
+  // (IcpConverged). Off by default: with every link colliding it makes the
+  // collide map's 20/25 and 30/30 staircases fall (README, "Pushes while
+  // walking"); stairs_mismatch has it on.
   bool step_timing = false;
   double step_timing_gain = 10.0;     // 1/s
   double step_timing_rate_min = 1.0;  // the phase's rate bounds
