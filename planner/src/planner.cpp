@@ -877,11 +877,12 @@ void Planner::AdjustStep(const PlannerInput& in, double tau) {
 // (WalkingConfig::step_timing) is on and the stance stands on its toes.
 // There the CoP has no sagittal room, so an ICP ahead of its reference
 // (a CoP that is not where the model puts it, a push) cannot be brought
-// back by the CoP: the step comes sooner instead. The phase at which the reference, diverging from the
-// nominal pseudo-CMP c, would be where the measured ICP is along the walk,
-// phi = ln(((xi - c) . fwd) / ((r_j - c) . fwd)) / omega0, pulls the phase
-// (rate 1 + step_timing_gain (phi - phase), within the rate limits), and the
-// swing, its touchdown and the ICP reference follow the phase.
+// back by the CoP: the step comes sooner instead. The phase at which the
+// reference, diverging from the nominal pseudo-CMP c, would be where the
+// measured ICP is along the walk,
+//   phi = ln(((xi - c) . fwd) / ((r_j - c) . fwd)) / omega0,
+// pulls the phase (rate 1 + step_timing_gain (phi - phase), within the rate
+// limits), and the swing, its touchdown and the ICP reference follow it.
 void Planner::AdvancePhase(const PlannerInput& in) {
   const WalkingConfig& w = cfg_.walking;
   if (phase_epoch_ != phase_start_) {

@@ -64,6 +64,10 @@ def run_scenario(test, scenario, plots=True, operator_args=(), sets=()):
 # A climb of the ten stairs: ten footsteps up and two closing ones, both feet
 # flat on the top landing (walking.close_at_top).
 CLIMB_STEPS = 12
+# The links that pass through the paper's stairs under its ground model
+# (contact.non_foot: detect): with these proportions the leading shin
+# meets the next riser (deploy/analysis/stair_clearance.py).
+LEGS = frozenset({"l_shin", "r_shin", "l_thigh", "r_thigh"})
 
 
 class Walking(unittest.TestCase):
@@ -119,14 +123,18 @@ class Walking(unittest.TestCase):
     def check_paper_climb(self, m):
         # The paper's stairs under the paper's ground model: all ten steps
         # and the two closing ones, no fall, every tick answered. Only the
-        # legs pass through the stairs (with these proportions the leading
-        # shin meets the next riser: deploy/analysis/stair_clearance.py).
+        # legs pass through the stairs (LEGS).
         self.assertEqual(m["scenario"], "stairs_paper")
-        self.assertFalse(m["fell"], m)
-        self.assertEqual(m["steps_planned"], CLIMB_STEPS, m)
-        self.assertEqual(m["steps_completed"], CLIMB_STEPS, m)
-        self.assertEqual(m["missed_ticks"], 0, m)
-        self.assertLessEqual(set(m["non_foot_penetration_links"]), {"l_shin", "r_shin", "l_thigh", "r_thigh"}, m)
+        self.check_landed_climb(m, m)
+
+    def check_landed_climb(self, m, msg, in_stairs=LEGS):
+        # A climb under the paper's ground model that landed every footstep:
+        # no fall, every tick answered, no link but `in_stairs` in the stairs.
+        self.assertFalse(m["fell"], msg)
+        self.assertEqual(m["steps_planned"], CLIMB_STEPS, msg)
+        self.assertEqual(m["steps_completed"], CLIMB_STEPS, msg)
+        self.assertEqual(m["missed_ticks"], 0, msg)
+        self.assertLessEqual(set(m["non_foot_penetration_links"]), in_stairs, msg)
 
     def test_stairs_paper(self):
         # The paper's figures (section VI) as bounds, under the paper's ground
@@ -144,14 +152,10 @@ class Walking(unittest.TestCase):
 
     def check_noisy_climb(self, m, quiet):
         both = {"noisy": m, "noise-free": quiet}
-        self.assertFalse(m["fell"], both)
-        self.assertEqual(m["steps_planned"], CLIMB_STEPS, both)
-        self.assertEqual(m["steps_completed"], CLIMB_STEPS, both)
-        self.assertEqual(m["missed_ticks"], 0, both)
+        self.check_landed_climb(m, both)
         self.assertLessEqual(m["seconds_per_10_steps"], 7.9, both)
         self.assertLessEqual(m["com_height_error_max_m"], 0.01, both)
         self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, both)
-        self.assertLessEqual(set(m["non_foot_penetration_links"]), {"l_shin", "r_shin", "l_thigh", "r_thigh"}, both)
         # Issue 15: touchdown and ICP at the switch within twice the noise-free run's.
         self.assertLessEqual(m["touchdown_error_mm_mean"], 2 * quiet["touchdown_error_mm_mean"], both)
         self.assertLessEqual(m["icp_error_at_single_support_mm_mean"],
@@ -209,17 +213,12 @@ class Walking(unittest.TestCase):
 
     def check_mismatched_climb(self, m):
         self.assertEqual(m["scenario"], "stairs_mismatch")
-        self.assertFalse(m["fell"], m)
-        self.assertEqual(m["steps_planned"], CLIMB_STEPS, m)
-        self.assertEqual(m["steps_completed"], CLIMB_STEPS, m)
-        self.assertEqual(m["missed_ticks"], 0, m)
+        self.check_landed_climb(m, m, in_stairs=LEGS | {"head"})
         self.assertLessEqual(m["seconds_per_10_steps"], 7.9, m)
         self.assertLessEqual(m["com_height_error_max_m"], 0.02, m)
         self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
         self.assertLessEqual(m["touchdown_error_mm_mean"], 10.0, m)
         self.assertLessEqual(m["icp_error_at_single_support_mm_mean"], 7.0, m)
-        self.assertLessEqual(set(m["non_foot_penetration_links"]),
-                             {"l_shin", "r_shin", "l_thigh", "r_thigh", "head"}, m)
 
     def test_stairs_steep(self):
         # A staircase the robot can physically climb (25 cm / 25 cm), every
