@@ -134,7 +134,7 @@ set_target_properties(controller-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TOE
 
 # The stack walking, end to end (launch -> recording -> deploy/analyze): one
 # stack at a time (each is a chain of six processes on these two cores).
-foreach(case WalkFlat WalkPlan StairsPaper StairsNoise StairsMismatch StairsSteep StairsLowClimbs StairsLong WalkPush)
+foreach(case WalkFlat WalkPlan StairsPaper StairsNoise StairsMismatch StairsPush StairsSteep StairsLowClimbs StairsLong WalkPush)
   toehold_mp_test(walking_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_walking.py ${case})
   set_tests_properties(walking_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()

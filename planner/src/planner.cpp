@@ -888,6 +888,7 @@ void Planner::AdvancePhase(const PlannerInput& in) {
   if (phase_epoch_ != phase_start_) {
     phase_epoch_ = phase_start_;
     phase_ahead_ = 0;
+    phase_waiting_ = false;
     phase_ = in.time - phase_start_;
     phase_rate_ = 1;
     phase_time_ = in.time;
@@ -905,7 +906,16 @@ void Planner::AdvancePhase(const PlannerInput& in) {
     constexpr double kMin = 1e-3;  // m: ahead of the pseudo-CMP, or the phase says nothing
     if (a0 > kMin && a > kMin) {
       const double phi = std::log(a / a0) / omega;
-      rate = std::clamp(1 + w.step_timing_gain * (phi - phase_), w.step_timing_rate_min, w.step_timing_rate_max);
+      // Ahead of its reference the phase follows the ICP at once; behind it
+      // the step waits only for an ICP that lags it by more than
+      // step_timing_wait_lag along the walk, and then until the ICP has
+      // caught up (early in a single support the ICP is a centimetre or two
+      // ahead of c and every climb has a few mm of transient there: followed
+      // both ways, those slow steps down and they land short).
+      const double lead = phi - phase_, lag = a0 * std::exp(omega * phase_) - a;
+      phase_waiting_ = lag > w.step_timing_wait_lag || (phase_waiting_ && lead < 0);
+      const double pull = lead >= 0 || phase_waiting_ ? lead : 0.0;
+      rate = std::clamp(1 + w.step_timing_gain * pull, w.step_timing_rate_min, w.step_timing_rate_max);
     }
   }
   phase_rate_ = rate;

@@ -630,10 +630,11 @@ std::vector<double> SingleSupportDurations(const model::Model& model, PlannerCon
 // the CoP has no room along the walk, an ICP ahead of its reference brings
 // the touchdown sooner, by about the time the reference needs to get where
 // the ICP is (ln(1 + e / (xi_d - c)) / omega0 grows the shorter the step);
-// one behind its reference does not hold the step back (rate_min 1); the
-// first stance, flat on the ground, keeps its time; and off, every single
-// support lasts the swing time.
-TEST(Planner, AnIcpAheadOnAToeLineBringsTheTouchdownSooner) {
+// one a little behind its reference does not hold the step back (within
+// step_timing_wait_lag, 15 mm), one far behind it (a push back) makes the
+// step wait, at most down to rate_min; the first stance, flat on the
+// ground, keeps its time; and off, every single support lasts the swing time.
+TEST(Planner, AnIcpAheadOnAToeLineBringsTheTouchdownSoonerAndOneFarBehindWaits) {
   const model::Model model = model::Model::FromUrdfFile(TOEHOLD_URDF_PATH);
   PlannerConfig cfg = PitchLineStairs();
   const std::vector<double> plain = SingleSupportDurations(model, cfg, 0.005);
@@ -641,7 +642,9 @@ TEST(Planner, AnIcpAheadOnAToeLineBringsTheTouchdownSooner) {
   const std::vector<double> on_plan = SingleSupportDurations(model, cfg, 0.0);
   const std::vector<double> ahead = SingleSupportDurations(model, cfg, 0.005);
   const std::vector<double> behind = SingleSupportDurations(model, cfg, -0.005);
+  const std::vector<double> far_behind = SingleSupportDurations(model, cfg, -0.02);
   ASSERT_EQ(plain.size(), 4u);
+  ASSERT_EQ(far_behind.size(), 4u);
   ASSERT_EQ(ahead.size(), 4u);
   ASSERT_EQ(on_plan.size(), 4u);
   ASSERT_EQ(behind.size(), 4u);
@@ -660,7 +663,11 @@ TEST(Planner, AnIcpAheadOnAToeLineBringsTheTouchdownSooner) {
   for (size_t j = 1; j < 4; ++j) {
     EXPECT_LT(ahead[j], T - 0.02) << j;
     EXPECT_GE(ahead[j], T / cfg.walking.step_timing_rate_max - 1.5e-3) << j;  // at most the rate limit
+    std::printf("single support %zu, ICP 20 mm behind: %.3f s\n", j, far_behind[j]);
+    EXPECT_GT(far_behind[j], T + 0.05) << j;
+    EXPECT_LE(far_behind[j], T / cfg.walking.step_timing_rate_min + 1.5e-3) << j;  // at least the rate limit
   }
+  EXPECT_NEAR(far_behind[0], T, 1.5e-3) << "the first stance is flat on the ground";
 }
 
 // A pushed walk on scripted state: the "robot"'s ICP xi follows the linear

@@ -216,11 +216,17 @@ TEST(Scenario, WalkingSectionIsReadAndChecked) {
   EXPECT_LT(ParseScenario(kMinimal, "t.yaml", Robot()).start_time, 0) << "no walking section: no start command";
   EXPECT_FALSE(s.walking.step_timing) << "step timing is off unless asked for";
   const Scenario timed =
-      ParseScenario(stairs + "walking: {steps: 4, start_time: 1.5, step_timing: true, step_timing_rate_max: 1.3}\n",
+      ParseScenario(stairs +
+                        "walking: {steps: 4, start_time: 1.5, step_timing: true, step_timing_rate_max: 1.3, "
+                        "step_timing_wait_lag: 0.02}\n",
                     "t.yaml", Robot());
   EXPECT_TRUE(timed.walking.step_timing);
   EXPECT_DOUBLE_EQ(timed.walking.step_timing_rate_max, 1.3);
-  EXPECT_DOUBLE_EQ(timed.walking.step_timing_rate_min, 1.0);
+  EXPECT_DOUBLE_EQ(timed.walking.step_timing_rate_min, 0.3);
+  EXPECT_DOUBLE_EQ(timed.walking.step_timing_wait_lag, 0.02);
+  EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2, start_time: 1, step_timing_wait_lag: -0.01}\n")
+                .find("walking.step_timing_wait_lag: expected a finite number in [0, 0.1]"),
+            std::string::npos);
   EXPECT_NE(ErrorOf(stairs + "walking: {steps: 2, start_time: 1, step_timing_rate_min: 1.5}\n")
                 .find("walking.step_timing_rate_min: expected a finite number in [0.1, 1]"),
             std::string::npos);

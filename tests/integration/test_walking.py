@@ -4,8 +4,8 @@ deploy/launch starts plant, estimator, planner, controller, operator and
 recorder (deploy/stacks/sim.yaml), deploy/analyze computes metrics.json and
 the plots from the recording alone, and the metrics are checked.
 
-    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsNoise | StairsMismatch | StairsSteep | StairsLowClimbs |
-                    StairsLong | WalkPush
+    test_walking.py WalkFlat | WalkPlan | StairsPaper | StairsNoise | StairsMismatch | StairsPush | StairsSteep |
+                    StairsLowClimbs | StairsLong | WalkPush
 """
 import json
 import os
@@ -220,6 +220,51 @@ class Walking(unittest.TestCase):
         self.assertLessEqual(m["touchdown_error_mm_mean"], 10.0, m)
         self.assertLessEqual(m["icp_error_at_single_support_mm_mean"], 7.0, m)
 
+    def check_pushes_in_single_support(self, run, scenario, force):
+        """The scenario's four pushes are `force` N forward, backward and to either side, and the
+        recording of `run` has the robot on one foot for the whole of each. Returns the pushes."""
+        with tempfile.TemporaryDirectory() as tmp:
+            ref = analyze.load_topic(os.path.join(run, "recording.mcap"), "planner_reference", tmp)
+        t = ref["header.stamp_ns"] * 1e-9
+        state = ref["state"].astype(int)
+        with open(os.path.join(ROOT, "deploy", "scenarios", scenario + ".yaml")) as f:
+            pushes = yaml.safe_load(f)["perturbations"]
+        self.assertEqual(sorted(tuple(p["force"]) for p in pushes),
+                         [(-force, 0, 0), (0, -force, 0), (0, force, 0), (force, 0, 0)])
+        for p in pushes:
+            during = (t >= p["start"]) & (t <= p["start"] + p["duration"])
+            self.assertTrue(during.any())
+            self.assertTrue((state[during] == 2).all(), f"push {p} not all in single support")
+        return pushes
+
+    def test_stairs_push(self):
+        # Issue 15 item 2 on the stairs: the paper's climb pushed at the pelvis,
+        # 80 N for 0.1 s, forward, toward the swing foot, backward and toward
+        # the stance foot, each 0.03 s into a toe-line single support (checked
+        # on the recording: the robot was on one foot for the whole push).
+        # Over DDS: every footstep landed, no fall, the paper's pace, height
+        # and toes-only bounds; touchdown within 4 mm and the ICP at the
+        # switch within 3.5 mm (2.5 / 2.6 mm measured, 2.5-3.1 / 2.5-2.8 on
+        # solver seeds 2-5; the paper's 3 / 2.5 mm are for an unpushed climb).
+        # On toehold-sim: without the planner's step timing the robot falls,
+        # and with a step that never waits for an ICP pushed behind its
+        # reference (step_timing_wait_lag 0.1 m) it falls too.
+        m, run = run_scenario(self, "stairs_push", plots=False)
+        self.assertEqual(m["scenario"], "stairs_push")
+        self.check_landed_climb(m, m)
+        self.assertLessEqual(m["seconds_per_10_steps"], 7.9, m)
+        self.assertLessEqual(m["com_height_error_max_m"], 0.01, m)
+        self.assertGreaterEqual(m["toe_only_stance_fraction"], 0.99, m)
+        self.assertLessEqual(m["touchdown_error_mm_mean"], 4.0, m)
+        self.assertLessEqual(m["icp_error_at_single_support_mm_mean"], 3.5, m)
+        self.check_pushes_in_single_support(run, "stairs_push", 80)
+        off, no_wait = (r.result()[0] for r in testkit.run_sims(
+            self, [("stairs_push", extra, {"keep_recording": False})
+                   for extra in (["walking.step_timing=false"], ["walking.step_timing_wait_lag=0.1"])]))
+        for what in (off, no_wait):
+            self.assertTrue(what["fell"], what)
+            self.assertLess(what["steps_completed"], CLIMB_STEPS, what)
+
     def test_stairs_steep(self):
         # A staircase the robot can physically climb (25 cm / 25 cm), every
         # link colliding: the climb, no non-foot contact, the paper's bounds.
@@ -261,19 +306,7 @@ class Walking(unittest.TestCase):
         self.check_walked(m, "walk_push", 10)
         self.assertLessEqual(m["com_height_error_max_m"], 0.01, m)
         self.assertLessEqual(m["touchdown_error_mm_mean"], 3.0, m)
-        with tempfile.TemporaryDirectory() as tmp:
-            ref = analyze.load_topic(os.path.join(run, "recording.mcap"), "planner_reference", tmp)
-        t = ref["header.stamp_ns"] * 1e-9
-        state = ref["state"].astype(int)
-        with open(os.path.join(ROOT, "deploy", "scenarios", "walk_push.yaml")) as f:
-            pushes = yaml.safe_load(f)["perturbations"]
-        self.assertEqual(len(pushes), 4)
-        forces = sorted(tuple(p["force"]) for p in pushes)
-        self.assertEqual(forces, [(-150, 0, 0), (0, -150, 0), (0, 150, 0), (150, 0, 0)])
-        for p in pushes:
-            during = (t >= p["start"]) & (t <= p["start"] + p["duration"])
-            self.assertTrue(during.any())
-            self.assertTrue((state[during] == 2).all(), f"push {p} not all in single support")
+        pushes = self.check_pushes_in_single_support(run, "walk_push", 150)
         # The same four pushes at 200 N (toehold-sim, the same loop): with the
         # step adjustment every step lands; without it the robot falls (at
         # 150 N the controller alone takes them since the legs' damping is
@@ -295,5 +328,6 @@ class Walking(unittest.TestCase):
 if __name__ == "__main__":
     testkit.main(Walking, {"WalkFlat": "test_walk_flat", "WalkPlan": "test_walk_plan", "StairsPaper": "test_stairs_paper",
                            "StairsNoise": "test_stairs_noise", "StairsMismatch": "test_stairs_mismatch",
+                           "StairsPush": "test_stairs_push",
                            "StairsSteep": "test_stairs_steep", "StairsLowClimbs": "test_stairs_low_climbs", "StairsLong": "test_stairs_long",
                            "WalkPush": "test_walk_push"})

@@ -541,6 +541,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
       wc.step_timing = w.Bool("step_timing", wc.step_timing);
       wc.step_timing_gain = w.Number("step_timing_gain", wc.step_timing_gain, 0, 100);
       wc.step_timing_rate_min = w.Number("step_timing_rate_min", wc.step_timing_rate_min, 0.1, 1);
+      wc.step_timing_wait_lag = w.Number("step_timing_wait_lag", wc.step_timing_wait_lag, 0, 0.1);
       wc.step_timing_rate_max = w.Number("step_timing_rate_max", wc.step_timing_rate_max, 1, 5);
       wc.toes_only_on_stairs = w.Bool("toes_only_on_stairs", wc.toes_only_on_stairs);
       wc.close_at_top = w.Bool("close_at_top", wc.close_at_top);
@@ -572,6 +573,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source, const
           "com_behind_toe, orbital_energy_limit, pcmp_back, pcmp_back_flat, swing_clearance, swing_waypoint_back, "
           "swing_pitch, "
           "trailing_pitch, toe_margin, touchdown_min_fraction, step_timing, step_timing_gain, step_timing_rate_min, "
+          "step_timing_wait_lag, "
           "step_timing_rate_max, toes_only_on_stairs, close_at_top, height_profile, "
           "icp_gate_along, "
           "icp_gate_across, icp_gate_wait, toe_off_fraction, toe_off_at_reach, stance_knee_min, toe_pitch_max, "

@@ -122,19 +122,19 @@ struct WalkingConfig {
   double touchdown_min_fraction = 0.5;  // of the swing time before contact counts as touchdown
   // Step timing: on a toes-only stance the single support runs on a phase
   // that follows the measured ICP along the walk (Planner::AdvancePhase):
-  // an ICP ahead of its reference brings the touchdown sooner. The phase's
-  // rate stays within [rate_min, rate_max]: with rate_min 1 a step never
-  // comes later than planned (slowed down to wait for an ICP behind its
-  // reference, stairs_paper's steps landed 3.3 mm off instead of 1.9 mm).
-  // An ICP ahead of its reference then passes the transfer's ICP gate too
-  // (IcpConverged). Off by default: with every link colliding it makes the
-  // collide map's 20/25 and 30/30 staircases fall (README, "Pushes while
-  // walking"); stairs_mismatch has it on.
+  // an ICP ahead of its reference brings the touchdown sooner, one lagging
+  // it by more than step_timing_wait_lag (a push back) makes the step wait
+  // until the ICP has caught up. The phase's rate stays within [rate_min,
+  // rate_max]. An ICP ahead of its reference then passes the transfer's ICP
+  // gate too (IcpConverged). Off by default: with every link colliding it
+  // makes the collide map's 20/25 and 30/30 staircases touch or fall
+  // (README, "Pushes while walking"); stairs_mismatch and stairs_push have it on.
   bool step_timing = false;
   double step_timing_gain = 10.0;     // 1/s
-  double step_timing_rate_min = 1.0;  // the phase's rate bounds
+  double step_timing_rate_min = 0.3;  // the phase's rate bounds
   double step_timing_rate_max = 1.2;
-  bool toes_only_on_stairs = true;  // stance on a stair footstep is on the toes (FOOT_TOE_LINE)
+  double step_timing_wait_lag = 0.015;  // m: an ICP this far behind its reference along the walk is waited for
+  bool toes_only_on_stairs = true;      // stance on a stair footstep is on the toes (FOOT_TOE_LINE)
   // A climb that reaches the top step ends with two more footsteps, both
   // feet flat on the top landing (ClosingFootsteps): the robot halts as on
   // flat ground, no leg stretched down to the step below.
@@ -328,6 +328,7 @@ class Planner {
   // time since lift-off, its rate, the tick it was advanced at, and the
   // phase_start_ it belongs to.
   double phase_ = 0, phase_ahead_ = 0, phase_rate_ = 1, phase_time_ = 0, phase_epoch_ = -1;
+  bool phase_waiting_ = false;  // the step waits for an ICP that lagged past step_timing_wait_lag, until caught up
   // ICP: a smooth move (transfer, halt) or the ping-pong (single support).
   Vector3d icp_from_ = Vector3d::Zero(), icp_to_ = Vector3d::Zero();
   double icp_move_time_ = 0.3;
