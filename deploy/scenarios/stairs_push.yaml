@@ -11,7 +11,7 @@
 # but the angular momentum it builds (11 N m s) pitches the pelvis back
 # until the trailing hip reaches its extension stop (0.6 rad at 7 rad/s) in
 # the next transfer, and the robot falls: with step timing the step waits
-# for an ICP more than 15 mm behind its reference (walking.step_timing_wait_lag)
+# for an ICP more than 6 mm behind its reference (walking.step_timing_wait_lag)
 # until it has caught up. Sideways the step-adjustment moves the footstep.
 name: stairs_push
 description: "stairs_paper pushed at the pelvis in four toe-line single supports, 80 N for 0.1 s forward, toward the swing foot, backward, toward the stance foot; the planner's step timing takes them"

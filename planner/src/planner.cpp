@@ -877,7 +877,9 @@ void Planner::AdjustStep(const PlannerInput& in, double tau) {
 // (WalkingConfig::step_timing) is on and the stance stands on its toes.
 // There the CoP has no sagittal room, so an ICP ahead of its reference
 // (a CoP that is not where the model puts it, a push) cannot be brought
-// back by the CoP: the step comes sooner instead. The phase at which the
+// back by the CoP: the step comes sooner instead; and one far behind it (a
+// push back) is waited for rather than brought back by the CMP offset,
+// whose angular momentum would pitch the pelvis back. The phase at which the
 // reference, diverging from the nominal pseudo-CMP c, would be where the
 // measured ICP is along the walk,
 //   phi = ln(((xi - c) . fwd) / ((r_j - c) . fwd)) / omega0,

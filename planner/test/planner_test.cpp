@@ -631,7 +631,7 @@ std::vector<double> SingleSupportDurations(const model::Model& model, PlannerCon
 // the touchdown sooner, by about the time the reference needs to get where
 // the ICP is (ln(1 + e / (xi_d - c)) / omega0 grows the shorter the step);
 // one a little behind its reference does not hold the step back (within
-// step_timing_wait_lag, 15 mm), one far behind it (a push back) makes the
+// step_timing_wait_lag, 6 mm), one far behind it (a push back) makes the
 // step wait, at most down to rate_min; the first stance, flat on the
 // ground, keeps its time; and off, every single support lasts the swing time.
 TEST(Planner, AnIcpAheadOnAToeLineBringsTheTouchdownSoonerAndOneFarBehindWaits) {
@@ -641,7 +641,7 @@ TEST(Planner, AnIcpAheadOnAToeLineBringsTheTouchdownSoonerAndOneFarBehindWaits) 
   cfg.walking.step_timing = true;
   const std::vector<double> on_plan = SingleSupportDurations(model, cfg, 0.0);
   const std::vector<double> ahead = SingleSupportDurations(model, cfg, 0.005);
-  const std::vector<double> behind = SingleSupportDurations(model, cfg, -0.005);
+  const std::vector<double> behind = SingleSupportDurations(model, cfg, -0.003);
   const std::vector<double> far_behind = SingleSupportDurations(model, cfg, -0.02);
   ASSERT_EQ(plain.size(), 4u);
   ASSERT_EQ(far_behind.size(), 4u);
@@ -650,7 +650,7 @@ TEST(Planner, AnIcpAheadOnAToeLineBringsTheTouchdownSoonerAndOneFarBehindWaits) 
   ASSERT_EQ(behind.size(), 4u);
   const double T = SwingTimeOfWalk(model, PitchLineStairs());
   for (size_t j = 0; j < 4; ++j) {
-    std::printf("single support %zu: %.3f s plain, %.3f on plan, %.3f ICP 5 mm ahead, %.3f 5 mm behind\n", j, plain[j],
+    std::printf("single support %zu: %.3f s plain, %.3f on plan, %.3f ICP 5 mm ahead, %.3f 3 mm behind\n", j, plain[j],
                 on_plan[j], ahead[j], behind[j]);
     EXPECT_NEAR(plain[j], T, 1.5e-3) << j;
     // An ICP on its reference: the phase is the time (the scripted CoM,

@@ -244,7 +244,7 @@ class Walking(unittest.TestCase):
         # on the recording: the robot was on one foot for the whole push).
         # Over DDS: every footstep landed, no fall, the paper's pace, height
         # and toes-only bounds; touchdown within 4 mm and the ICP at the
-        # switch within 3.5 mm (2.5 / 2.6 mm measured, 2.5-3.1 / 2.5-2.8 on
+        # switch within 3.5 mm (2.6 / 2.5 mm measured, 2.7-3.2 / 2.3-2.7 on
         # solver seeds 2-5; the paper's 3 / 2.5 mm are for an unpushed climb).
         # On toehold-sim: without the planner's step timing the robot falls,
         # and with a step that never waits for an ICP pushed behind its

@@ -133,7 +133,7 @@ struct WalkingConfig {
   double step_timing_gain = 10.0;     // 1/s
   double step_timing_rate_min = 0.3;  // the phase's rate bounds
   double step_timing_rate_max = 1.2;
-  double step_timing_wait_lag = 0.015;  // m: an ICP this far behind its reference along the walk is waited for
+  double step_timing_wait_lag = 0.006;  // m: an ICP this far behind its reference along the walk is waited for
   bool toes_only_on_stairs = true;      // stance on a stair footstep is on the toes (FOOT_TOE_LINE)
   // A climb that reaches the top step ends with two more footsteps, both
   // feet flat on the top landing (ClosingFootsteps): the robot halts as on
