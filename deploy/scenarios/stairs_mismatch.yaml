@@ -20,8 +20,9 @@
 # 3.8-4.9 mm); on seeds 2-5 the head dips into the stairs for 0.25 s in the
 # third footstep (the pelvis pitched forward), which with every link
 # colliding would be a blow. It is off in the other scenarios: stairs_paper
-# keeps its bounds with it (1.90 / 2.12 mm), but two staircases of the
-# collide map (20/25, 30/30) fall with it.
+# keeps its bounds with it (1.92 / 2.10 mm), but the collide map's 20/25
+# staircase falls with it (30/30 climbs since the step also waits for an
+# ICP far behind, 2026-12-25).
 name: stairs_mismatch
 description: "stairs_paper with the plant off the controller's model (torso +10 %, thighs -10 %, foot contact points 5 mm off)"
 duration: auto                # the walk to its end, then 2 s standing (Scenario::walk_end)

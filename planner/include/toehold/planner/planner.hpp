@@ -127,8 +127,8 @@ struct WalkingConfig {
   // until the ICP has caught up. The phase's rate stays within [rate_min,
   // rate_max]. An ICP ahead of its reference then passes the transfer's ICP
   // gate too (IcpConverged). Off by default: with every link colliding it
-  // makes the collide map's 20/25 and 30/30 staircases touch or fall
-  // (README, "Pushes while walking"); stairs_mismatch and stairs_push have it on.
+  // makes the collide map's 20/25 staircase fall (README, "Pushes while
+  // walking"); stairs_mismatch and stairs_push have it on.
   bool step_timing = false;
   double step_timing_gain = 10.0;     // 1/s
   double step_timing_rate_min = 0.3;  // the phase's rate bounds
