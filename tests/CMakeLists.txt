@@ -139,7 +139,7 @@ foreach(case WalkFlat WalkPlan StairsPaper StairsNoise StairsMismatch StairsPush
   set_tests_properties(walking_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()
 # The gait off its tuned point (other step lengths, swing times, staircases, the paper's ground model), on toehold-sim.
-foreach(case Flat FlatLimits Stairs PaperGround Elsewhere)
+foreach(case Flat FlatLimits Stairs PaperGround Elsewhere FarFromTheOrigin)
   toehold_mp_test(gait_envelope_${case} ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_gait_envelope.py ${case})
   set_tests_properties(gait_envelope_${case} PROPERTIES RESOURCE_LOCK toehold_stack TIMEOUT 600)
 endforeach()

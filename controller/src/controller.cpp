@@ -214,7 +214,7 @@ MomentumController::CopSplit MomentumController::DistributeOverFeet(const Vec2& 
   Vec2 cop[2];
   CopSplit out;
   if (diag_.support[0] && diag_.support[1]) {
-    const CopDistribution dist = DistributeCop(support_.foot[0], support_.foot[1], r_pcop_2d);
+    const CopDistribution dist = DistributeCop(support_.foot[0], support_.foot[1], r_pcop_2d, gains_.cop_on_edge);
     cop[0] = dist.cop0;
     cop[1] = dist.cop1;
     out.w = dist.w;

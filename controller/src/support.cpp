@@ -5,7 +5,7 @@
 
 namespace toehold::controller {
 
-CopDistribution DistributeCop(const Polygon& foot0, const Polygon& foot1, const Vec2& desired) {
+CopDistribution DistributeCop(const Polygon& foot0, const Polygon& foot1, const Vec2& desired, double on_edge) {
   CopDistribution out;
   // The support polygon and its two edges that join the feet (L1, L2).
   Polygon all;
@@ -23,6 +23,22 @@ CopDistribution DistributeCop(const Polygon& foot0, const Polygon& foot1, const 
     const Vec2 a = hull[i], b = hull[(i + 1) % hull.n];
     const bool a0 = in_foot(foot0, a), b0 = in_foot(foot0, b);
     if (a0 != b0) bridges[static_cast<size_t>(nb++)] = a0 ? std::make_pair(a, b) : std::make_pair(b, a);
+  }
+  // on_edge > 0: a desired CoP on a bridge (where the support polygon's
+  // projection puts one the ICP asks beyond it between the feet) gets the
+  // limit of L_CoP from inside, the bridge itself: its two ends are the
+  // feet's CoPs. (Along the edge L_CoP touches each foot at a corner or
+  // misses it by rounding, and which one followed the robot's distance from
+  // the world origin: Gains::cop_on_edge.)
+  for (int i = 0; on_edge > 0 && i < nb; ++i) {
+    const auto& [a, b] = bridges[static_cast<size_t>(i)];
+    if ((model::ClosestOnSegment(a, b, desired) - desired).norm() > on_edge) continue;
+    out.cop0 = a;
+    out.cop1 = b;
+    out.ok = true;
+    const Vec2 ab = a - b;
+    out.w = ab.squaredNorm() > 1e-18 ? std::clamp((desired - b).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.5;
+    return out;
   }
   Vec2 dir;
   if (nb == 2) {
@@ -59,12 +75,15 @@ CopDistribution DistributeCop(const Polygon& foot0, const Polygon& foot1, const 
     double t0 = 0.5 * (a0 + b0), t1 = 0.5 * (a1 + b1);  // centres along L_CoP (desired CoP at t = 0)
     // A CoP beyond a foot's centre, towards that foot's outer edge, is used as is.
     // (Foot 0's outer edge is at larger t when t0 > t1, else at smaller t.)
+    // With on_edge, a desired CoP on a foot's edge counts as on that foot: its
+    // chord's end lies at t = 0 up to rounding, either side.
+    const double e = std::max(on_edge, 0.0);
     if (t0 > t1) {
-      if (t0 < 0 && b0 >= 0) t0 = 0;
-      if (t1 > 0 && a1 <= 0) t1 = 0;
+      if (t0 < 0 && b0 >= -e) t0 = 0;
+      if (t1 > 0 && a1 <= e) t1 = 0;
     } else {
-      if (t0 > 0 && a0 <= 0) t0 = 0;
-      if (t1 < 0 && b1 >= 0) t1 = 0;
+      if (t0 > 0 && a0 <= e) t0 = 0;
+      if (t1 < 0 && b1 >= -e) t1 = 0;
     }
     out.cop0 = desired + t0 * dir;
     out.cop1 = desired + t1 * dir;

@@ -578,5 +578,97 @@ TEST(Support, HullProjectionAndFig3Distribution) {
   EXPECT_TRUE(Contains(r, d.cop1, 1e-9));
 }
 
+// A desired CoP on a bridge between the feet (where the support polygon's
+// projection puts one whenever the ICP asks for more than the feet give
+// there): with Gains::cop_on_edge the split is that bridge's ends, the same
+// wherever the feet are; with exact comparisons (the default) L_CoP runs
+// along the bridge and touches or misses each foot's corner by rounding.
+TEST(DistributeCop, ADesiredCopOnABridgeSplitsTheSameWhereverTheFeetAre) {
+  std::srand(5);
+  int differs_exact = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    Polygon f0, f1;
+    const Vec2 c0 = 0.02 * Vec2::Random() + Vec2(0, 0.1), c1 = 0.02 * Vec2::Random() - Vec2(0, 0.1);
+    const double a0 = 0.05 * Eigen::Matrix<double, 1, 1>::Random()(0),
+                 a1 = 0.05 * Eigen::Matrix<double, 1, 1>::Random()(0);
+    for (const Vec2& corner : {Vec2(0.15, 0.05), Vec2(0.15, -0.05), Vec2(-0.1, 0.05), Vec2(-0.1, -0.05)}) {
+      f0.Add(c0 + Eigen::Rotation2Dd(a0) * corner);
+      f1.Add(c1 + Eigen::Rotation2Dd(a1) * corner);
+    }
+    Polygon all;
+    for (int k = 0; k < 4; ++k) {
+      all.Add(f0[k]);
+      all.Add(f1[k]);
+    }
+    // Asked for far ahead between the feet: the support polygon's projection puts it on the front bridge.
+    const Vec2 desired = Project(ConvexHull(all), Vec2(0.5, 0.2 * Eigen::Matrix<double, 1, 1>::Random()(0)));
+    for (const double on_edge : {1e-9, 0.0}) {
+      const CopDistribution d = DistributeCop(ConvexHull(f0), ConvexHull(f1), desired, on_edge);
+      for (const double shift : {2.0, 3.0, 8.0, 9.0, -9.0}) {
+        Polygon g0, g1;
+        const Vec2 s(shift, 0.5 * shift);
+        for (int k = 0; k < 4; ++k) {
+          g0.Add(f0[k] + s);
+          g1.Add(f1[k] + s);
+        }
+        const CopDistribution e = DistributeCop(ConvexHull(g0), ConvexHull(g1), desired + s, on_edge);
+        const double err = (e.cop0 - s - d.cop0).norm() + (e.cop1 - s - d.cop1).norm() + std::abs(e.w - d.w);
+        if (on_edge > 0) {
+          ASSERT_LT(err, 1e-9) << "trial " << trial << " shift " << shift;
+          // The feet's CoPs reproduce the desired one (eq. 18), each on its foot.
+          EXPECT_LT((e.w * e.cop0 + (1 - e.w) * e.cop1 - desired - s).norm(), 1e-9) << trial;
+          EXPECT_TRUE(Contains(ConvexHull(g0), e.cop0, 1e-9)) << trial;
+          EXPECT_TRUE(Contains(ConvexHull(g1), e.cop1, 1e-9)) << trial;
+        } else if (err > 1e-6) {
+          ++differs_exact;
+        }
+      }
+    }
+  }
+  EXPECT_GT(differs_exact, 0) << "exact comparisons: some split follows the rounding of the position";
+}
+
+// The whole controller: random stances (joints within 0.05 rad of standing,
+// random velocities) and the same stance with the robot and its references
+// moved 2-9 m: with Gains::cop_on_edge the same torques to 1e-6 N m; with
+// exact comparisons one of these stances does not get them.
+TEST(MomentumController, WithCopOnEdgeTheSameStanceFarFromTheOriginGetsTheSameTorques) {
+  const Model& m = Robot();
+  std::srand(3);
+  double worst[2] = {0, 0};  // {cop_on_edge, exact}
+  for (int trial = 0; trial < 5; ++trial) {
+    Eigen::VectorXd q0 = Standing(0.4, 0.0);
+    Eigen::VectorXd dq = 0.05 * Eigen::VectorXd::Random(m.nq());
+    dq.head<3>().setZero();
+    q0 += dq;
+    q0.segment<4>(3).normalize();
+    const Eigen::VectorXd v0 = 0.2 * Eigen::VectorXd::Random(m.nv());
+    const Reference ref0 = HaltReference(Standing(0.4, 0.0));
+    for (const bool on_edge : {true, false}) {
+      Gains g;
+      g.cop_on_edge = on_edge ? 1e-9 : 0.0;
+      Eigen::VectorXd tau0;
+      for (const double x : {0.0, 2.0, 3.0, 8.0, 9.0}) {
+        Eigen::VectorXd q = q0, v = v0;
+        q(0) += x;
+        // The base twist is spatial at the world origin: the same motion there moved by x.
+        v.segment<3>(3) -= v0.head<3>().cross(Vector3d(x, 0, 0));
+        Reference ref = ref0;
+        ref.icp_d.x() += x;
+        for (int f = 0; f < 2; ++f) ref.feet[f].X_d.p.x() += x;
+        MomentumController c(m, g);
+        ASSERT_TRUE(c.Compute(q, v, ref)) << c.diagnostics().reason;
+        if (x == 0.0) {
+          tau0 = c.tau();
+        } else {
+          worst[on_edge ? 0 : 1] = std::max(worst[on_edge ? 0 : 1], (c.tau() - tau0).norm());
+        }
+      }
+    }
+  }
+  EXPECT_LT(worst[0], 1e-6) << "N m";
+  EXPECT_GT(worst[1], 1.0) << "N m: exact comparisons";
+}
+
 }  // namespace
 }  // namespace toehold::controller

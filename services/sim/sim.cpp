@@ -53,6 +53,7 @@ constexpr auto kGainFields = std::to_array<GainField>({
     {"dls_epsilon", &controller::Gains::dls_epsilon},
     {"dls_lambda_max", &controller::Gains::dls_lambda_max},
     {"dls_at_sole", nullptr, &controller::Gains::dls_at_sole},
+    {"cop_on_edge", &controller::Gains::cop_on_edge},
     {"limit_swing_ankles", nullptr, &controller::Gains::limit_swing_ankles},
     {"limit_upper_body", nullptr, &controller::Gains::limit_upper_body},
     {"escape_gain", &controller::Gains::escape_gain},

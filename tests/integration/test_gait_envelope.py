@@ -3,7 +3,7 @@
 process: sim_matches_stack): the scenario's walking section unchanged but
 for the varied key, metrics from the recording (deploy/analyze).
 
-    test_gait_envelope.py Flat | FlatLimits | Stairs | PaperGround | Elsewhere
+    test_gait_envelope.py Flat | FlatLimits | Stairs | PaperGround | Elsewhere | FarFromTheOrigin
 
 Flat: step lengths 0.15-0.35 m and swing times 0.35-0.6 s (the corners and
 the middle) walk ten steps with walk_flat's bounds, every touchdown within
@@ -23,13 +23,19 @@ sole, falling with solver seeds 1 and 4; it came back when the tilt and yaw
 loops took the robot's own composite inertia, and climbs with seeds 1-5).
 PaperGround: four staircases of the map under the paper's ground model
 (30/35 among them, which fell at its third footstep until the same change)
-and the paper's stairs with a 0.35 s swing.
+and the paper's stairs with a 0.35 s swing. FarFromTheOrigin: stairs_steep
+9 m from the world origin and at it, on toehold-sim: with --gain
+cop_on_edge=1e-9 every metric the same, with the default (exact comparisons
+in the CoP distribution) not.
 """
 import os
 import sys
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                                "deploy", "analysis"))
+import analyze as A  # noqa: E402
 import testkit  # noqa: E402
 
 
@@ -132,7 +138,31 @@ class GaitEnvelope(unittest.TestCase):
         self.check_runs("walk_flat", long, check_long, 30, runs=long_runs)
         self.check_runs("stairs_steep", steep, check, 12, runs=steep_runs)
 
+    def test_far_from_the_origin(self):
+        # The climb 9 m from the world origin against the climb at it, on
+        # toehold-sim: with the controller's CoP distribution taking a desired
+        # CoP on a bridge between the feet as on it (--gain cop_on_edge=1e-9)
+        # every metric is the same (the plant, estimator, planner and
+        # controller are translation invariant). With exact comparisons (the
+        # default) the split of such a CoP follows the rounding of the
+        # position: the first tick's command differs by 30 N m and the climbs
+        # differ (Gains::cop_on_edge).
+        moved = ["robot.pelvis_position=[9.0, 0.0, auto]", "world.stairs.start_x=9.2"]
+        on = ["--gain", "cop_on_edge=1e-9"]
+        runs = testkit.run_sims(self, [("stairs_steep", [], {"args": on, "keep_recording": False}),
+                                       ("stairs_steep", moved, {"args": on, "keep_recording": False}),
+                                       ("stairs_steep", [], {"keep_recording": False}),
+                                       ("stairs_steep", moved, {"keep_recording": False})])
+        here, there, exact_here, exact_there = (r.result()[0] for r in runs)
+        ignore = set(A.WALL_CLOCK_KEYS) | set(A.RECORDING_KEYS) | {"scenario"}
+        self.assertFalse(here["fell"], here)
+        self.assertEqual(here["steps_completed"], 12, here)
+        self.assertEqual({k: v for k, v in here.items() if k not in ignore},
+                         {k: v for k, v in there.items() if k not in ignore})
+        self.assertNotEqual(exact_here["touchdown_error_mm_mean"], exact_there["touchdown_error_mm_mean"])
+
 
 if __name__ == "__main__":
     testkit.main(GaitEnvelope, {"Flat": "test_flat", "FlatLimits": "test_flat_limits", "Stairs": "test_stairs",
-                                "PaperGround": "test_paper_ground", "Elsewhere": "test_elsewhere"})
+                                "PaperGround": "test_paper_ground", "Elsewhere": "test_elsewhere",
+                                "FarFromTheOrigin": "test_far_from_the_origin"})

@@ -100,6 +100,19 @@ struct Gains {
   // 24.5 mm off (1.4 mm at the sole), and walk_flat started 22 m from the
   // origin falls at its first step (README, "Walking and the stair climb").
   bool dls_at_sole = true;
+  // m: the double-support CoP distribution (DistributeCop, Fig. 3) takes a
+  // desired CoP this close to a bridge between the feet as on it (the
+  // bridge's ends are the feet's CoPs) and this close to a foot's edge as on
+  // that foot. 0 (the default, as the gait was tuned): exact comparisons, and
+  // a desired CoP that the support polygon's projection put on such an edge
+  // goes one way or the other with the rounding of the robot's distance from
+  // the world origin: the same stance 9 m away asks 30 N m more of an ankle
+  // in its first tick, and stairs_steep moved 9 m climbs 2.30 / 1.84 mm
+  // against 1.38 / 2.18 mm at the origin. At 1e-9 both climbs are the same to
+  // the last digit of metrics.json, but stairs_mismatch falls in its first
+  // footstep (its foot contact points 5 mm off: the first transfer's CoP at a
+  // bridge's corner tips the foot), so it is not yet the default.
+  double cop_on_edge = 0.0;
   double escape_gain = 20.0, escape_knee_angle = 0.25;  // singularity escape, rad/s^2 and rad
   // Joint-limit avoidance (the paper lists it as missing): a swing leg's hip
   // and knee joints' accelerations (and, when asked, its ankles' and the

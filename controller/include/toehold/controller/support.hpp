@@ -21,12 +21,16 @@ using model::Vec2;
 // that foot (or the desired CoP itself when it lies beyond that centre,
 // towards the foot's outer edge); w from (18), least squares along the
 // segment between the two CoPs. Foot polygons are convex hulls (4 points
-// flat, 2 on the toes).
+// flat, 2 on the toes). on_edge (m, 0: exact comparisons only): a desired
+// CoP within it of a bridge (L1, L2) takes that bridge's ends as the feet's
+// CoPs, and one within it of a foot's edge counts as on that foot
+// (Gains::cop_on_edge).
 struct CopDistribution {
   Vec2 cop0 = Vec2::Zero(), cop1 = Vec2::Zero();
   double w = 0.5;   // eq. (12): share of foot 0
   bool ok = false;  // false: the construction failed (then w from the nearer foot)
 };
-CopDistribution DistributeCop(const Polygon& foot0, const Polygon& foot1, const Vec2& desired_cop);
+CopDistribution DistributeCop(const Polygon& foot0, const Polygon& foot1, const Vec2& desired_cop,
+                              double on_edge = 0.0);
 
 }  // namespace toehold::controller
