@@ -86,12 +86,14 @@ services:
   - name: controller
     command: [toehold-controller]
   - name: stubborn
-    command: [/bin/sh, -c, "trap '' INT TERM; sleep 300 & sleep 300; wait"]
+    command: [/bin/sh, -c, "trap '' INT TERM; echo traps set; sleep 300 & sleep 300; wait"]
 """)
-        # Read until all four started and the DDS services are up.
+        # Read until all four started, the DDS services are up and the
+        # stubborn one ignores SIGINT (a SIGINT before its trap killed it at
+        # once, on a loaded machine).
         seen = ""
         deadline = time.monotonic() + 20
-        while time.monotonic() < deadline and seen.count("on DDS domain") < 3:
+        while time.monotonic() < deadline and (seen.count("on DDS domain") < 3 or "traps set" not in seen):
             seen += p.stdout.readline()
         pids = started_pids(seen)
         self.assertEqual(set(pids), {"plant", "estimator", "controller", "stubborn"}, seen)
