@@ -5,6 +5,18 @@
 
 namespace toehold::controller {
 
+namespace {
+
+// Eq. (18) in least squares: foot 0's share w of the desired CoP along the
+// segment from cop1 to cop0, within [0, 1] (0.5 when the two coincide).
+double SplitWeight(const Vec2& cop0, const Vec2& cop1, const Vec2& desired) {
+  const Vec2 d01 = cop0 - cop1;
+  const double L2 = d01.squaredNorm();
+  return L2 > 1e-18 ? std::clamp((desired - cop1).dot(d01) / L2, 0.0, 1.0) : 0.5;
+}
+
+}  // namespace
+
 CopDistribution DistributeCop(const Polygon& foot0, const Polygon& foot1, const Vec2& desired, double on_edge) {
   CopDistribution out;
   // The support polygon and its two edges that join the feet (L1, L2).
@@ -36,8 +48,7 @@ CopDistribution DistributeCop(const Polygon& foot0, const Polygon& foot1, const 
     out.cop0 = a;
     out.cop1 = b;
     out.ok = true;
-    const Vec2 ab = a - b;
-    out.w = ab.squaredNorm() > 1e-18 ? std::clamp((desired - b).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.5;
+    out.w = SplitWeight(a, b, desired);
     return out;
   }
   Vec2 dir;
@@ -89,9 +100,7 @@ CopDistribution DistributeCop(const Polygon& foot0, const Polygon& foot1, const 
     out.cop1 = desired + t1 * dir;
     out.ok = true;
   }
-  const Vec2 d01 = out.cop0 - out.cop1;
-  const double L2 = d01.squaredNorm();
-  out.w = L2 > 1e-18 ? std::clamp((desired - out.cop1).dot(d01) / L2, 0.0, 1.0) : 0.5;  // eq. (18), least squares
+  out.w = SplitWeight(out.cop0, out.cop1, desired);
   return out;
 }
 
